@@ -1,1 +1,28 @@
+//! What a lumivox frame is made of, independent of any GPU:
+//!
+//! - [`Camera`]: perspective or orthographic, from eye, target and up;
+//! - [`TransferFunction`]: piecewise-linear `[v, r, g, b, a]` control points, baked
+//!   into a table with opacity correction for the step length;
+//! - [`RenderSettings`] and the JSON [`Scene`] file;
+//! - [`VolumeGeometry`]: where the volume sits in the scene's world frame;
+//! - [`texels`]: how voxels are stored in a 3D texture and mapped back to `[0, 1]`;
+//! - [`gpu_data`]: the uniform blocks, byte-identical to their WGSL twins.
+//!
+//! The GPU renderer and the CPU reference both build their frames from these types,
+//! so the two cannot drift apart in anything but the kernels themselves.
 
+mod camera;
+mod error;
+mod frame;
+pub mod gpu_data;
+mod scene;
+mod settings;
+pub mod texels;
+mod transfer;
+
+pub use camera::{Camera, CameraBasis, Projection};
+pub use error::SceneError;
+pub use frame::VolumeGeometry;
+pub use scene::{DirectionalLight, Scene, TransferFunctionSource};
+pub use settings::{RenderMode, RenderSettings};
+pub use transfer::{Preset, TransferFunction, TF_TABLE_LEN};

@@ -1,1 +1,139 @@
+//! The WGSL kernels of lumivox.
+//!
+//! Shader sources live in the workspace's `shaders/` folder: one compute entry point
+//! per top-level file, shared code in `common/` (include-only). They are embedded at
+//! build time. A line `#import "common/x.wgsl"` is replaced by that file's text, once
+//! per composed module (later imports of the same file are dropped), recursively.
+//!
+//! [`compose`] yields the final WGSL for an entry file; [`validate`] runs it through
+//! naga with the capabilities the renderer requests, so broken shaders fail in plain
+//! `cargo test`, without a GPU.
 
+use std::collections::HashSet;
+
+mod files {
+    include!(concat!(env!("OUT_DIR"), "/shader_files.rs"));
+}
+
+/// Workgroup edge length of every 2D image kernel (8×8 is fastest on lavapipe).
+pub const WORKGROUP_SIZE: u32 = 8;
+
+/// A compute kernel: its entry file and entry point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Kernel {
+    pub file: &'static str,
+    pub entry_point: &'static str,
+}
+
+pub const RAYCAST: Kernel = Kernel { file: "raycast.wgsl", entry_point: "raycast_main" };
+pub const FETCH_CEILING: Kernel = Kernel { file: "fetch_ceiling.wgsl", entry_point: "fetch_ceiling_main" };
+pub const DISPLAY: Kernel = Kernel { file: "display.wgsl", entry_point: "display_main" };
+
+/// Every kernel the renderer builds pipelines for.
+pub const KERNELS: &[Kernel] = &[RAYCAST, FETCH_CEILING, DISPLAY];
+
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ShaderError {
+    #[error("no shader file {0:?} (known: {1})")]
+    MissingFile(String, String),
+    #[error("{file}:{line}: malformed #import (expected #import \"path.wgsl\")")]
+    BadImport { file: String, line: usize },
+    #[error("{file}: WGSL parse error:\n{message}")]
+    Parse { file: String, message: String },
+    #[error("{file}: WGSL validation error:\n{message}")]
+    Validation { file: String, message: String },
+}
+
+/// All embedded shader files, by path relative to `shaders/`.
+pub fn files() -> &'static [(&'static str, &'static str)] {
+    files::FILES
+}
+
+/// The raw text of one shader file.
+pub fn source(path: &str) -> Result<&'static str, ShaderError> {
+    files::FILES.iter().find(|(p, _)| *p == path).map(|(_, s)| *s).ok_or_else(|| {
+        ShaderError::MissingFile(path.into(), files::FILES.iter().map(|(p, _)| *p).collect::<Vec<_>>().join(", "))
+    })
+}
+
+/// The entry file with every `#import` resolved.
+pub fn compose(entry: &str) -> Result<String, ShaderError> {
+    let mut out = String::new();
+    let mut seen = HashSet::new();
+    compose_into(entry, &mut seen, &mut out)?;
+    Ok(out)
+}
+
+fn compose_into(path: &str, seen: &mut HashSet<String>, out: &mut String) -> Result<(), ShaderError> {
+    if !seen.insert(path.to_owned()) {
+        return Ok(());
+    }
+    let text = source(path)?;
+    for (n, line) in text.lines().enumerate() {
+        match line.trim_start().strip_prefix("#import") {
+            Some(rest) => {
+                let target = rest
+                    .trim()
+                    .strip_prefix('"')
+                    .and_then(|r| r.strip_suffix('"'))
+                    .ok_or_else(|| ShaderError::BadImport { file: path.into(), line: n + 1 })?;
+                compose_into(target, seen, out)?;
+            }
+            None => {
+                out.push_str(line);
+                out.push('\n');
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Parses WGSL into a naga module.
+pub fn parse(file: &str, wgsl: &str) -> Result<naga::Module, ShaderError> {
+    naga::front::wgsl::parse_str(wgsl).map_err(|e| ShaderError::Parse {
+        file: file.into(),
+        message: e.emit_to_string(wgsl),
+    })
+}
+
+/// Composes, parses and validates an entry file with the capabilities the renderer
+/// requests (plain WebGPU compute: no optional shader capabilities).
+pub fn validate(entry: &str) -> Result<(naga::Module, naga::valid::ModuleInfo), ShaderError> {
+    let wgsl = compose(entry)?;
+    let module = parse(entry, &wgsl)?;
+    let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
+        .validate(&module)
+        .map_err(|e| ShaderError::Validation {
+            file: entry.into(),
+            message: e.emit_to_string(&wgsl),
+        })?;
+    Ok((module, info))
+}
+
+/// Writes every composed entry file to `dir`, for reading or external tools.
+pub fn dump_composed(dir: &std::path::Path) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    for k in KERNELS {
+        let text = compose(k.file).map_err(std::io::Error::other)?;
+        std::fs::write(dir.join(k.file), text)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn imports_are_resolved_once() {
+        let text = compose(RAYCAST.file).unwrap();
+        assert!(!text.contains("#import"));
+        assert_eq!(text.matches("struct RaycastUniforms").count(), 1);
+    }
+
+    #[test]
+    fn missing_files_are_reported() {
+        assert!(matches!(compose("nope.wgsl"), Err(ShaderError::MissingFile(..))));
+    }
+}

@@ -1,0 +1,173 @@
+//! The scene file: one JSON document that the CLI, the tests and the explorer read.
+//!
+//! ```json
+//! {
+//!   "volume": "chest.json",
+//!   "transfer_function": "ct-skin-bone",
+//!   "camera": { "projection": { "kind": "perspective", "vfov_deg": 30 },
+//!               "eye": [0.9, 3.2, 0.9], "target": [0, 0, 0], "up": [0, 0, 1] },
+//!   "lights": [ { "direction": [-0.3, -1, -0.5], "color": [1, 1, 1], "intensity": 1 } ],
+//!   "settings": { "mode": "dvr", "step_len_voxels": 0.5 },
+//!   "size": [512, 512]
+//! }
+//! ```
+//! `transfer_function` is a preset name, a path to a TF JSON file, or an inline TF.
+//! Relative paths are relative to the scene file. Lights are carried for the shaded
+//! modes; emission–absorption DVR and the projections do not use them.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::{Camera, Preset, RenderSettings, SceneError, TransferFunction};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum TransferFunctionSource {
+    /// A preset name (`ct-bone`, ...) or a path ending in `.json`.
+    Named(String),
+    Inline(TransferFunction),
+}
+
+impl Default for TransferFunctionSource {
+    fn default() -> Self {
+        Self::Named(Preset::Generic.name().into())
+    }
+}
+
+impl TransferFunctionSource {
+    /// Resolves presets and files (relative to `base`) into a validated TF.
+    pub fn resolve(&self, base: &Path) -> Result<TransferFunction, SceneError> {
+        let tf = match self {
+            Self::Inline(tf) => tf.clone(),
+            Self::Named(name) if name.to_ascii_lowercase().ends_with(".json") => {
+                let path = base.join(name);
+                let text = std::fs::read_to_string(&path).map_err(|source| SceneError::Io { path: path.clone(), source })?;
+                TransferFunction::from_json(&text).map_err(|source| SceneError::Json { path, source })?
+            }
+            Self::Named(name) => Preset::from_name(name)?.transfer_function(),
+        };
+        tf.validate()?;
+        Ok(tf)
+    }
+}
+
+/// A directional light: `direction` is where the light travels (towards the scene).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DirectionalLight {
+    pub direction: [f32; 3],
+    #[serde(default = "white")]
+    pub color: [f32; 3],
+    #[serde(default = "unit")]
+    pub intensity: f32,
+}
+
+fn white() -> [f32; 3] {
+    [1.0; 3]
+}
+
+fn unit() -> f32 {
+    1.0
+}
+
+fn default_size() -> [u32; 2] {
+    [512, 512]
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// The volume file; relative to the scene file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub volume: Option<PathBuf>,
+    #[serde(default)]
+    pub transfer_function: TransferFunctionSource,
+    /// `None`: [`Camera::framing_unit_volume`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub camera: Option<Camera>,
+    #[serde(default)]
+    pub lights: Vec<DirectionalLight>,
+    #[serde(default)]
+    pub settings: RenderSettings,
+    #[serde(default = "default_size")]
+    pub size: [u32; 2],
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Self {
+            volume: None,
+            transfer_function: TransferFunctionSource::default(),
+            camera: None,
+            lights: Vec::new(),
+            settings: RenderSettings::default(),
+            size: default_size(),
+        }
+    }
+}
+
+impl Scene {
+    /// Parses a scene; relative paths are resolved against `base`.
+    pub fn from_json(text: &str, base: &Path) -> Result<Self, SceneError> {
+        let mut scene: Scene = serde_json::from_str(text).map_err(|source| SceneError::Json { path: base.into(), source })?;
+        scene.volume = scene.volume.map(|v| base.join(v));
+        if let TransferFunctionSource::Named(name) = &scene.transfer_function {
+            if name.to_ascii_lowercase().ends_with(".json") {
+                scene.transfer_function = TransferFunctionSource::Named(base.join(name).to_string_lossy().into_owned());
+            }
+        }
+        scene.settings.validate()?;
+        Ok(scene)
+    }
+
+    pub fn load(path: &Path) -> Result<Self, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        Self::from_json(&text, base).map_err(|e| match e {
+            SceneError::Json { source, .. } => SceneError::Json { path: path.into(), source },
+            other => other,
+        })
+    }
+
+    pub fn camera(&self) -> Camera {
+        self.camera.unwrap_or_else(Camera::framing_unit_volume)
+    }
+
+    pub fn transfer_function(&self) -> Result<TransferFunction, SceneError> {
+        self.transfer_function.resolve(Path::new(""))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_the_documented_example() {
+        let text = r#"{
+          "volume": "chest.json",
+          "transfer_function": "ct-skin-bone",
+          "camera": { "projection": { "kind": "perspective", "vfov_deg": 30 },
+                      "eye": [0.9, 3.2, 0.9], "target": [0, 0, 0], "up": [0, 0, 1] },
+          "lights": [ { "direction": [-0.3, -1, -0.5], "color": [1, 1, 1], "intensity": 1 } ],
+          "settings": { "mode": "mip", "step_len_voxels": 0.25 },
+          "size": [320, 200]
+        }"#;
+        let s = Scene::from_json(text, Path::new("/data")).unwrap();
+        assert_eq!(s.volume.as_deref(), Some(Path::new("/data/chest.json")));
+        assert_eq!(s.settings.mode, crate::RenderMode::Mip);
+        assert_eq!(s.settings.step_len_voxels, 0.25);
+        assert_eq!(s.size, [320, 200]);
+        assert_eq!(s.lights.len(), 1);
+        assert_eq!(s.transfer_function().unwrap().name.as_deref(), Some("ct-skin-bone"));
+    }
+
+    #[test]
+    fn inline_tf_and_bad_settings() {
+        let s = Scene::from_json(r#"{"transfer_function":{"points":[[0,1,1,1,0.5]]}}"#, Path::new(".")).unwrap();
+        assert_eq!(s.transfer_function().unwrap().points.len(), 1);
+        assert!(Scene::from_json(r#"{"settings":{"step_len_voxels":0}}"#, Path::new(".")).is_err());
+        assert!(Scene::from_json(r#"{"setings":{}}"#, Path::new(".")).is_err());
+    }
+}

@@ -1,0 +1,121 @@
+//! Per-frame render settings.
+
+use serde::{Deserialize, Serialize};
+
+use crate::SceneError;
+
+/// How samples along a ray become a pixel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RenderMode {
+    /// Emission–absorption direct volume rendering, composited front to back.
+    #[default]
+    Dvr,
+    /// Maximum intensity projection.
+    Mip,
+    /// Minimum intensity projection.
+    Minip,
+    /// Average of the scalar along the ray, weighted by segment length.
+    Avg,
+}
+
+impl RenderMode {
+    pub const ALL: [RenderMode; 4] = [Self::Dvr, Self::Mip, Self::Minip, Self::Avg];
+
+    /// The id the WGSL kernels know the mode by (`override RENDER_MODE`).
+    pub fn shader_id(self) -> u32 {
+        match self {
+            Self::Dvr => 0,
+            Self::Mip => 1,
+            Self::Minip => 2,
+            Self::Avg => 3,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Dvr => "dvr",
+            Self::Mip => "mip",
+            Self::Minip => "minip",
+            Self::Avg => "avg",
+        }
+    }
+
+    /// Whether samples are composited with opacity (and so need a step-corrected table).
+    pub fn composites(self) -> bool {
+        self == Self::Dvr
+    }
+}
+
+impl std::str::FromStr for RenderMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| format!("unknown mode {s:?} (dvr, mip, minip, avg)"))
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RenderSettings {
+    pub mode: RenderMode,
+    /// Distance between samples, in voxels (index space).
+    pub step_len_voxels: f32,
+    /// Stop a ray once its accumulated opacity reaches this; above 1 disables it.
+    pub ert_threshold: f32,
+    /// Offset each ray's first sample by a per-pixel pseudo-random fraction of a step.
+    pub jitter: bool,
+    /// Linear, premultiplied RGBA behind the volume.
+    pub background: [f32; 4],
+    /// Seeds the jitter sequence (vary it to accumulate frames).
+    pub frame_index: u32,
+    /// Data values mapped to normalised 0 and 1; `None`: the voxel type's range
+    /// (data min/max for float volumes).
+    pub value_range: Option<[f64; 2]>,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        Self {
+            mode: RenderMode::Dvr,
+            step_len_voxels: 0.5,
+            ert_threshold: 0.99,
+            jitter: true,
+            background: [0.0, 0.0, 0.0, 1.0],
+            frame_index: 0,
+            value_range: None,
+        }
+    }
+}
+
+impl RenderSettings {
+    pub fn validate(&self) -> Result<(), SceneError> {
+        if !(self.step_len_voxels >= 1e-3 && self.step_len_voxels <= 64.0) {
+            return Err(SceneError::Settings(format!(
+                "step_len_voxels {} must be in [0.001, 64]",
+                self.step_len_voxels
+            )));
+        }
+        if !(self.ert_threshold > 0.0) {
+            return Err(SceneError::Settings(format!("ert_threshold {} must be positive", self.ert_threshold)));
+        }
+        if self.background.iter().any(|c| !c.is_finite()) {
+            return Err(SceneError::Settings("background must be finite".into()));
+        }
+        if let Some([lo, hi]) = self.value_range {
+            if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+                return Err(SceneError::Settings(format!("value_range [{lo}, {hi}] must have hi > lo")));
+            }
+        }
+        Ok(())
+    }
+
+    pub fn value_range(&self) -> lumivox_volume::ValueRange {
+        match self.value_range {
+            Some(r) => lumivox_volume::ValueRange::Explicit(r),
+            None => lumivox_volume::ValueRange::Default,
+        }
+    }
+}

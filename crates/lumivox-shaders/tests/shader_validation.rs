@@ -1,0 +1,77 @@
+//! Every WGSL entry file validates with naga, every kernel's entry point and
+//! workgroup size match the Rust constants, and every host uniform struct matches
+//! its WGSL twin member by member.
+
+use lumivox_shaders::{files, validate, KERNELS, WORKGROUP_SIZE};
+
+#[test]
+fn every_entry_file_validates() {
+    let entries: Vec<&str> = files().iter().map(|(p, _)| *p).filter(|p| !p.starts_with("common/")).collect();
+    assert!(entries.len() >= 3, "expected the kernel files, found {entries:?}");
+    for entry in entries {
+        if let Err(e) = validate(entry) {
+            panic!("{e}");
+        }
+    }
+}
+
+#[test]
+fn every_common_file_is_imported_somewhere() {
+    let all: String = files().iter().map(|(_, s)| *s).collect();
+    for (path, _) in files().iter().filter(|(p, _)| p.starts_with("common/")) {
+        assert!(all.contains(&format!("#import \"{path}\"")), "{path} is never imported");
+    }
+}
+
+#[test]
+fn kernels_have_their_entry_points_and_workgroup_size() {
+    for k in KERNELS {
+        let (module, _) = validate(k.file).unwrap();
+        let ep = module
+            .entry_points
+            .iter()
+            .find(|e| e.name == k.entry_point)
+            .unwrap_or_else(|| panic!("{} has no entry point {}", k.file, k.entry_point));
+        assert_eq!(ep.stage, naga::ShaderStage::Compute);
+        assert_eq!(ep.workgroup_size, [WORKGROUP_SIZE, WORKGROUP_SIZE, 1], "{}", k.file);
+    }
+}
+
+/// Member names, offsets and the span of a WGSL struct.
+fn wgsl_layout(module: &naga::Module, name: &str) -> (Vec<(String, u32)>, u32) {
+    let ty = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("no WGSL struct {name}"))
+        .1;
+    match &ty.inner {
+        naga::TypeInner::Struct { members, span } => (
+            members.iter().map(|m| (m.name.clone().unwrap_or_default(), m.offset)).collect(),
+            *span,
+        ),
+        other => panic!("{name} is not a struct: {other:?}"),
+    }
+}
+
+macro_rules! host_layout {
+    ($ty:ty { $($field:ident),* $(,)? }) => {
+        (
+            vec![$((stringify!($field).to_string(), std::mem::offset_of!($ty, $field) as u32)),*],
+            std::mem::size_of::<$ty>() as u32,
+        )
+    };
+}
+
+#[test]
+fn raycast_uniforms_match_wgsl() {
+    use lumivox_scene::gpu_data::RaycastUniforms;
+    let (module, _) = validate("raycast.wgsl").unwrap();
+    let wgsl = wgsl_layout(&module, "RaycastUniforms");
+    let host = host_layout!(RaycastUniforms {
+        tex_from_scene, eye, orthographic, forward, near, right, half_width, up, half_height,
+        volume_dims, step_len_voxels, background, image_size, frame_index, jitter,
+        value_scale, value_offset, ert_threshold, _pad0,
+    });
+    assert_eq!(host, wgsl);
+}

@@ -1,0 +1,93 @@
+// Ray setup for single-pass ray casting: camera ray, procedural ray–box
+// intersection (tutorial, "Procedural Ray Setup/Term."; Röttger et al. 2003) and the
+// division of the inside segment into sampling steps.
+//
+// The segment [t_start, t_exit] inside the texture cube is L voxels long (measured in
+// voxel index space). It is cut into floor(L / Δ) full steps of Δ = step_len_voxels and
+// one last step of fraction f = L/Δ − floor(L/Δ). Each step is represented by one
+// sample at fraction `offset` through it (½ without jitter), and the last step's
+// opacity is corrected for its shorter length, so a homogeneous segment composites to
+// exactly (1 − a)^(L / unit) whatever Δ is.
+
+#import "common/raycast_bindings.wgsl"
+#import "common/hash.wgsl"
+
+struct CameraRay {
+    origin: vec3<f32>,
+    dir: vec3<f32>,
+    t_near: f32,
+}
+
+// The ray through the centre of `pixel` (y down) in scene space.
+fn camera_ray(pixel: vec2<u32>) -> CameraRay {
+    let size = vec2<f32>(u.image_size);
+    let ndc = vec2<f32>(
+        2.0 * (f32(pixel.x) + 0.5) / size.x - 1.0,
+        1.0 - 2.0 * (f32(pixel.y) + 0.5) / size.y,
+    );
+    let plane = ndc.x * u.half_width * u.right + ndc.y * u.half_height * u.up;
+    var ray: CameraRay;
+    if u.orthographic == 1u {
+        ray.origin = u.eye + plane;
+        ray.dir = u.forward;
+        ray.t_near = u.near;
+    } else {
+        ray.origin = u.eye;
+        ray.dir = normalize(u.forward + plane);
+        ray.t_near = u.near / dot(ray.dir, u.forward);
+    }
+    return ray;
+}
+
+// Entry and exit parameters of `o + t d` through the unit cube (slab method).
+// Zero direction components are nudged so that parallel rays get ±huge, not NaN.
+fn intersect_unit_box(o: vec3<f32>, d: vec3<f32>) -> vec2<f32> {
+    let safe_d = select(d, vec3<f32>(1e-20), abs(d) < vec3<f32>(1e-20));
+    let inv = 1.0 / safe_d;
+    let t_a = (vec3<f32>(0.0) - o) * inv;
+    let t_b = (vec3<f32>(1.0) - o) * inv;
+    let t_min = min(t_a, t_b);
+    let t_max = max(t_a, t_b);
+    return vec2<f32>(max(max(t_min.x, t_min.y), t_min.z), min(min(t_max.x, t_max.y), t_max.z));
+}
+
+struct RayMarch {
+    origin: vec3<f32>,    // texture space at t = 0
+    dir: vec3<f32>,       // texture space per unit t
+    t_start: f32,
+    dt: f32,              // t per full step
+    full_steps: u32,
+    last_fraction: f32,   // length of the last step / Δ, in [0, 1)
+    offset: f32,          // where in its step a sample sits, in [0, 1)
+}
+
+// Far more steps than any texture allows; guards against runaway loops.
+const MAX_STEPS: f32 = 1048576.0;
+
+fn setup_march(pixel: vec2<u32>) -> RayMarch {
+    let ray = camera_ray(pixel);
+    var m: RayMarch;
+    m.origin = (u.tex_from_scene * vec4<f32>(ray.origin, 1.0)).xyz;
+    m.dir = (u.tex_from_scene * vec4<f32>(ray.dir, 0.0)).xyz;
+    let hit = intersect_unit_box(m.origin, m.dir);
+    m.t_start = max(hit.x, ray.t_near);
+    let voxels_per_t = length(m.dir * u.volume_dims);
+    let len_voxels = max(hit.y - m.t_start, 0.0) * voxels_per_t;
+    let steps = min(len_voxels / u.step_len_voxels, MAX_STEPS);
+    m.full_steps = u32(floor(steps));
+    m.last_fraction = steps - floor(steps);
+    m.dt = u.step_len_voxels / voxels_per_t;
+    m.offset = 0.5;
+    if u.jitter == 1u {
+        m.offset = pixel_random(pixel, u.frame_index);
+    }
+    return m;
+}
+
+fn step_position(m: RayMarch, i: u32) -> vec3<f32> {
+    return m.origin + m.dir * (m.t_start + (f32(i) + m.offset) * m.dt);
+}
+
+fn last_step_position(m: RayMarch) -> vec3<f32> {
+    return m.origin + m.dir * (m.t_start + (f32(m.full_steps) + m.offset * m.last_fraction) * m.dt);
+}

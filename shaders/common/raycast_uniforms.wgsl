@@ -1,0 +1,25 @@
+// The per-frame uniform block of the ray-casting kernels.
+// Keep in sync with `RaycastUniforms` in crates/lumivox-scene/src/gpu_data.rs
+// (a test compares every member offset).
+
+struct RaycastUniforms {
+    tex_from_scene: mat4x4<f32>,
+    eye: vec3<f32>,
+    orthographic: u32,
+    forward: vec3<f32>,
+    near: f32,
+    right: vec3<f32>,
+    half_width: f32,
+    up: vec3<f32>,
+    half_height: f32,
+    volume_dims: vec3<f32>,
+    step_len_voxels: f32,
+    background: vec4<f32>,
+    image_size: vec2<u32>,
+    frame_index: u32,
+    jitter: u32,
+    value_scale: f32,
+    value_offset: f32,
+    ert_threshold: f32,
+    _pad0: f32,
+}

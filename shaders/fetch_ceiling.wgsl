@@ -1,0 +1,22 @@
+// Performance ceiling for ray casting: the same rays, steps and trilinear fetches as
+// raycast.wgsl, with no classification, compositing or early termination. The sum is
+// written out only so the fetches cannot be optimised away.
+
+#import "common/raycast_bindings.wgsl"
+#import "common/ray.wgsl"
+
+@compute @workgroup_size(8, 8, 1)
+fn fetch_ceiling_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if any(gid.xy >= u.image_size) {
+        return;
+    }
+    let m = setup_march(gid.xy);
+    var sum = 0.0;
+    for (var i = 0u; i < m.full_steps; i++) {
+        sum += textureSampleLevel(volume_tex, linear_clamp, step_position(m, i), 0.0).r;
+    }
+    if m.last_fraction > 0.0 {
+        sum += textureSampleLevel(volume_tex, linear_clamp, last_step_position(m), 0.0).r;
+    }
+    textureStore(output_linear, gid.xy, vec4<f32>(sum * 1e-3, 0.0, 0.0, 1.0));
+}
