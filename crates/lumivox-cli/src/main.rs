@@ -1,1 +1,32 @@
-fn main(){}
+//! `lumivox`: render volumes to PNG/EXR, inspect them, and benchmark the kernels.
+
+mod bench;
+mod info;
+mod render;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Debug, Parser)]
+#[command(name = "lumivox", version, about = "GPU volume ray casting with advanced illumination")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Render a scene or a volume to an image (no input: the embedded chest CT).
+    Render(render::RenderArgs),
+    /// Print a volume's dims, type, geometry, value range and histogram.
+    Info(info::InfoArgs),
+    /// Measure kernel throughput; prints one JSON object per case.
+    Bench(bench::BenchArgs),
+}
+
+fn main() -> anyhow::Result<()> {
+    match Cli::parse().command {
+        Command::Render(args) => render::run(args),
+        Command::Info(args) => info::run(args),
+        Command::Bench(args) => bench::run(args),
+    }
+}

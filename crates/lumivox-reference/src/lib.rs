@@ -1,1 +1,16 @@
+//! CPU twins of the lumivox kernels.
+//!
+//! Each function here mirrors the WGSL function of the same name, in the same order
+//! and with the same loop shapes, so a difference between GPU and CPU images points
+//! at one line. They take the same inputs as the GPU: the texels as uploaded
+//! ([`lumivox_scene::texels::Texels`]), the TF table as baked, and the uniform block
+//! ([`RaycastUniforms`]) byte for byte. Meant for small volumes and images (tests),
+//! not for speed.
+//!
+//! | module | WGSL |
+//! |---|---|
+//! | [`raycast`] | `shaders/raycast.wgsl`, `common/ray.wgsl`, `common/classify.wgsl`, `common/hash.wgsl` |
 
+pub mod raycast;
+
+pub use lumivox_scene::gpu_data::RaycastUniforms;

@@ -1,1 +1,26 @@
+//! GPU volume ray casting on wgpu compute shaders.
+//!
+//! - [`GpuContext`] picks an adapter (a real GPU first, else the CPU; or as
+//!   `LUMIVOX_ADAPTER` says) and opens a device with the features the kernels use.
+//! - [`GpuVolume`] uploads a [`lumivox_volume::Volume`] to a filterable 3D texture.
+//! - [`Renderer`] is long-lived: it owns the pipelines, the sampler and the baked
+//!   transfer-function table, re-baked only when the TF, mode or step changes.
+//! - [`RenderTarget`] is per image size: output textures, uniforms, readback.
+//!
+//! A frame is a small plan of passes (`passes::raycast`, `passes::display`); later
+//! techniques add passes to it rather than rewriting it.
 
+mod context;
+mod error;
+pub mod passes;
+mod readback;
+mod renderer;
+mod target;
+mod transfer_table;
+mod volume_texture;
+
+pub use context::{AdapterChoice, GpuContext};
+pub use error::RenderError;
+pub use renderer::Renderer;
+pub use target::{Frame, RenderTarget};
+pub use volume_texture::GpuVolume;

@@ -1,13 +1,16 @@
 //! How voxels are stored in a 3D texture, and how the kernels map a fetched texel
 //! back to the normalised scalar: `s = clamp(texel · value_scale + value_offset, 0, 1)`.
 //!
+//! Every encoding is affine, `data = texel · data_scale + data_offset`, so a new value
+//! range only changes the two uniforms ([`Texels::value_map`]), never the texture.
+//!
 //! | voxels | texture | texel |
 //! |---|---|---|
 //! | u8 | r8unorm | `v / 255` |
 //! | u16 | r16unorm | `v / 65535` |
 //! | i16 | r16unorm | `(v + 32768) / 65535` (exact) |
 //! | f32 | r32float (needs FLOAT32_FILTERABLE) | `v`, non-finite values clamped to the range |
-//! | anything, when the format above is missing | r16float | `s` itself |
+//! | anything, when the format above is missing | r16float | `s` over the default range |
 //!
 //! The CPU reference reads the same texel values ([`Texels::texel`]), so both sides
 //! interpolate identical numbers.
@@ -58,21 +61,30 @@ pub struct Texels<'a> {
     pub format: TexelFormat,
     pub dims: [u32; 3],
     pub bytes: Cow<'a, [u8]>,
-    pub value_scale: f32,
-    pub value_offset: f32,
+    /// `data = texel · data_scale + data_offset`.
+    pub data_scale: f64,
+    pub data_offset: f64,
+}
+
+/// `[value_scale, value_offset]` such that `s = texel · scale + offset` maps data
+/// value `range[0]` to 0 and `range[1]` to 1, for a texture with the given affine
+/// data encoding.
+pub fn value_map(data_scale: f64, data_offset: f64, range: [f64; 2]) -> [f32; 2] {
+    let [lo, hi] = range;
+    let width = if hi > lo { hi - lo } else { 1.0 };
+    [(data_scale / width) as f32, ((data_offset - lo) / width) as f32]
 }
 
 impl<'a> Texels<'a> {
-    /// Encodes `volume` so that data value `range[0]` maps to 0 and `range[1]` to 1.
-    pub fn encode(volume: &'a Volume, format: TexelFormat, range: [f64; 2]) -> Self {
-        let [lo, hi] = range;
+    /// Encodes `volume` in `format` (r16float quantises over the default value range).
+    pub fn encode(volume: &'a Volume, format: TexelFormat) -> Self {
+        // r16float holds [0, 1] over the data's own range, where its precision is best spent.
+        let [lo, hi] = volume.data_range();
         let width = if hi > lo { hi - lo } else { 1.0 };
-        let affine = |texel_max: f64, texel_zero: f64| {
-            // data = texel * texel_max - texel_zero; s = (data - lo) / width
-            ((texel_max / width) as f32, (-(texel_zero + lo) / width) as f32)
-        };
+        // data = texel * texel_max - texel_zero
+        let affine = |texel_max: f64, texel_zero: f64| (texel_max, -texel_zero);
         let data = volume.data();
-        let (bytes, (value_scale, value_offset)): (Cow<'a, [u8]>, _) = match (format, data) {
+        let (bytes, (data_scale, data_offset)): (Cow<'a, [u8]>, _) = match (format, data) {
             (TexelFormat::R8Unorm, VoxelData::U8(v)) => (Cow::Borrowed(v.as_slice()), affine(255.0, 0.0)),
             (TexelFormat::R16Unorm, VoxelData::U16(v)) => (Cow::Borrowed(bytemuck::cast_slice(v)), affine(65535.0, 0.0)),
             (TexelFormat::R16Unorm, VoxelData::I16(v)) => {
@@ -102,8 +114,8 @@ impl<'a> Texels<'a> {
                     format: TexelFormat::R16Float,
                     dims: volume.dims(),
                     bytes: Cow::Owned(bytes),
-                    value_scale: 1.0,
-                    value_offset: 0.0,
+                    data_scale: width,
+                    data_offset: lo,
                 };
             }
         };
@@ -111,9 +123,14 @@ impl<'a> Texels<'a> {
             format,
             dims: volume.dims(),
             bytes,
-            value_scale,
-            value_offset,
+            data_scale,
+            data_offset,
         }
+    }
+
+    /// The uniforms that map this texture's texels to `[0, 1]` over `range`.
+    pub fn value_map(&self, range: [f64; 2]) -> [f32; 2] {
+        value_map(self.data_scale, self.data_offset, range)
     }
 
     /// The value a texture fetch of texel `index` (linear, X fastest) returns.
@@ -133,8 +150,9 @@ impl<'a> Texels<'a> {
 mod tests {
     use super::*;
 
-    fn normalised(t: &Texels<'_>, i: usize) -> f32 {
-        (t.texel(i) * t.value_scale + t.value_offset).clamp(0.0, 1.0)
+    fn normalised(t: &Texels<'_>, range: [f64; 2], i: usize) -> f32 {
+        let [scale, offset] = t.value_map(range);
+        (t.texel(i) * scale + offset).clamp(0.0, 1.0)
     }
 
     #[test]
@@ -150,9 +168,9 @@ mod tests {
         for v in &vols {
             for c in [caps, none] {
                 let f = TexelFormat::choose(v, c);
-                let t = Texels::encode(v, f, [10.0, 110.0]);
+                let t = Texels::encode(v, f);
                 for (i, want) in [0.0, 0.5, 1.0].into_iter().enumerate() {
-                    let got = normalised(&t, i);
+                    let got = normalised(&t, [10.0, 110.0], i);
                     assert!((got - want).abs() < 2e-3, "{:?} {f:?}: {got} vs {want}", v.voxel_type());
                 }
             }
@@ -161,8 +179,11 @@ mod tests {
 
     #[test]
     fn non_finite_floats_are_clamped() {
-        let v = Volume::new([3, 1, 1], VoxelData::F32(vec![f32::NAN, f32::INFINITY, 0.5])).unwrap();
-        let t = Texels::encode(&v, TexelFormat::R32Float, [0.0, 1.0]);
-        assert_eq!([normalised(&t, 0), normalised(&t, 1), normalised(&t, 2)], [0.0, 1.0, 0.5]);
+        let v = Volume::new([4, 1, 1], VoxelData::F32(vec![f32::NAN, f32::INFINITY, 0.0, 2.0])).unwrap();
+        for format in [TexelFormat::R32Float, TexelFormat::R16Float] {
+            let t = Texels::encode(&v, format);
+            let got: Vec<f32> = (0..4).map(|i| normalised(&t, [0.0, 2.0], i)).collect();
+            assert_eq!(got, [0.0, 1.0, 0.0, 1.0], "{format:?}");
+        }
     }
 }

@@ -47,10 +47,12 @@ pub enum Preset {
     CtSoftTissue,
     MrBrain,
     Generic,
+    /// Transparent black to opaque white; the natural choice for MIP/MinIP/average.
+    GreyRamp,
 }
 
 impl Preset {
-    pub const ALL: [Preset; 5] = [Self::CtBone, Self::CtSkinBone, Self::CtSoftTissue, Self::MrBrain, Self::Generic];
+    pub const ALL: [Preset; 6] = [Self::CtBone, Self::CtSkinBone, Self::CtSoftTissue, Self::MrBrain, Self::Generic, Self::GreyRamp];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -59,6 +61,7 @@ impl Preset {
             Self::CtSoftTissue => "ct-soft-tissue",
             Self::MrBrain => "mr-brain",
             Self::Generic => "generic",
+            Self::GreyRamp => "grey-ramp",
         }
     }
 
@@ -69,34 +72,35 @@ impl Preset {
         })
     }
 
-    /// The preset's control points. CT presets are tuned for 8-bit CT (the default
-    /// dataset) and for 12-bit CT normalised over `[-1024, 3071]` HU alike: both put
-    /// soft tissue near 0.25–0.3 and bone above 0.4.
+    /// The preset's control points, over normalised values. The CT presets are
+    /// tuned on the default dataset (8-bit CT: air ≈ 0, fat and skin ≈ 0.07–0.16,
+    /// contrast blood ≈ 0.45–0.6, bone above 0.6). For CT in HU, pick a
+    /// `value_range` that puts tissues at those fractions.
     pub fn transfer_function(self) -> TransferFunction {
         let points: &[[f32; 5]] = match self {
             Self::CtBone => &[
                 [0.00, 0.0, 0.0, 0.0, 0.0],
-                [0.40, 0.60, 0.40, 0.30, 0.0],
-                [0.50, 0.90, 0.80, 0.65, 0.35],
-                [0.70, 1.00, 0.97, 0.90, 0.80],
+                [0.50, 0.70, 0.50, 0.35, 0.0],
+                [0.62, 0.92, 0.84, 0.70, 0.30],
+                [0.80, 1.00, 0.97, 0.90, 0.80],
                 [1.00, 1.00, 1.00, 1.00, 0.95],
             ],
             Self::CtSkinBone => &[
                 [0.00, 0.0, 0.0, 0.0, 0.0],
-                [0.18, 0.55, 0.25, 0.15, 0.0],
-                [0.24, 0.75, 0.45, 0.32, 0.035],
-                [0.32, 0.80, 0.50, 0.38, 0.0],
-                [0.40, 0.80, 0.72, 0.60, 0.0],
-                [0.50, 0.92, 0.86, 0.74, 0.45],
-                [1.00, 1.00, 1.00, 0.96, 0.90],
+                [0.07, 0.60, 0.30, 0.20, 0.0],
+                [0.10, 0.88, 0.58, 0.45, 0.04],
+                [0.16, 0.88, 0.58, 0.45, 0.0],
+                [0.50, 0.90, 0.30, 0.25, 0.0],
+                [0.75, 0.95, 0.90, 0.80, 0.30],
+                [1.00, 1.00, 1.00, 0.95, 0.90],
             ],
             Self::CtSoftTissue => &[
                 [0.00, 0.0, 0.0, 0.0, 0.0],
-                [0.20, 0.40, 0.08, 0.05, 0.0],
-                [0.26, 0.75, 0.25, 0.18, 0.05],
-                [0.32, 0.90, 0.60, 0.45, 0.10],
-                [0.45, 1.00, 0.95, 0.85, 0.30],
-                [1.00, 1.00, 1.00, 1.00, 0.60],
+                [0.07, 0.40, 0.08, 0.05, 0.0],
+                [0.14, 0.75, 0.25, 0.18, 0.02],
+                [0.40, 0.90, 0.45, 0.35, 0.05],
+                [0.55, 1.00, 0.80, 0.70, 0.25],
+                [1.00, 1.00, 1.00, 1.00, 0.50],
             ],
             Self::MrBrain => &[
                 [0.00, 0.0, 0.0, 0.0, 0.0],
@@ -112,6 +116,7 @@ impl Preset {
                 [0.75, 0.95, 0.75, 0.20, 0.25],
                 [1.00, 1.00, 0.25, 0.10, 0.60],
             ],
+            Self::GreyRamp => &[[0.0, 0.0, 0.0, 0.0, 0.0], [1.0, 1.0, 1.0, 1.0, 1.0]],
         };
         TransferFunction {
             name: Some(self.name().into()),
@@ -124,11 +129,7 @@ impl Preset {
 impl TransferFunction {
     /// A ramp from transparent black at `v = 0` to opaque white at `v = 1`.
     pub fn grey_ramp() -> Self {
-        Self {
-            name: Some("grey-ramp".into()),
-            points: vec![[0.0, 0.0, 0.0, 0.0, 0.0], [1.0, 1.0, 1.0, 1.0, 1.0]],
-            opacity_unit_voxels: 1.0,
-        }
+        Preset::GreyRamp.transfer_function()
     }
 
     /// One colour and opacity for every value.

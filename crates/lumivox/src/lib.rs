@@ -1,1 +1,38 @@
+//! lumivox: GPU volume ray casting with advanced illumination.
+//!
+//! ```no_run
+//! use lumivox::{Camera, GpuContext, GpuVolume, Preset, RenderSettings, RenderTarget, Renderer};
+//!
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let volume = lumivox::assets::default_volume()?;        // or lumivox::volume::load(path)?
+//! let ctx = GpuContext::new()?;                            // real GPU first, else lavapipe
+//! let gpu_volume = GpuVolume::upload(&ctx, &volume)?;
+//! let mut renderer = Renderer::new(&ctx)?;
+//! let mut target = RenderTarget::new(&ctx, 512, 512)?;
+//! let frame = renderer.render_frame(
+//!     &ctx,
+//!     &gpu_volume,
+//!     &Preset::CtSkinBone.transfer_function(),
+//!     &Camera::framing_unit_volume(),
+//!     &RenderSettings::default(),
+//!     &mut target,
+//! )?;
+//! lumivox::output::save_png(&frame, "chest.png")?;
+//! # Ok(()) }
+//! ```
+//!
+//! The crates behind it: [`volume`] (the CPU volume model and loaders),
+//! `lumivox-scene` (camera, TFs, settings, scene file; re-exported at the top level),
+//! `lumivox-shaders` (the WGSL kernels) and `lumivox-render` (the wgpu renderer).
 
+pub mod assets;
+pub mod output;
+
+pub use lumivox_render::{passes, AdapterChoice, Frame, GpuContext, GpuVolume, RenderError, RenderTarget, Renderer};
+pub use lumivox_scene::{
+    gpu_data, texels, Camera, CameraBasis, DirectionalLight, Preset, Projection, RenderMode, RenderSettings, Scene, SceneError,
+    TransferFunction, TransferFunctionSource, VolumeGeometry,
+};
+pub use lumivox_shaders as shaders;
+pub use lumivox_volume as volume;
+pub use lumivox_volume::{Volume, VolumeError};

@@ -1,0 +1,141 @@
+//! `lumivox render [SCENE.json | VOLUME] [--tf FILE|PRESET] [--size WxH] [--mode M] [--out F]`
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use lumivox::{GpuContext, GpuVolume, RenderMode, RenderTarget, Renderer, Scene, TransferFunctionSource, Volume};
+
+#[derive(Debug, clap::Args)]
+pub struct RenderArgs {
+    /// A scene file (.json with a "volume" entry) or a volume (.nii, .nii.gz, .raw(.gz), sidecar .json).
+    pub input: Option<PathBuf>,
+    /// Transfer function: a preset (ct-bone, ct-skin-bone, ct-soft-tissue, mr-brain, generic, grey-ramp) or a TF .json file.
+    #[arg(long)]
+    pub tf: Option<String>,
+    /// Image size, e.g. 512x512.
+    #[arg(long, value_parser = parse_size)]
+    pub size: Option<[u32; 2]>,
+    #[arg(long)]
+    pub mode: Option<RenderMode>,
+    /// Step length in voxels.
+    #[arg(long)]
+    pub step: Option<f32>,
+    /// Data values mapped to 0 and 1, e.g. -1024,3071.
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
+    pub range: Option<[f64; 2]>,
+    /// Disable ray-start jitter.
+    #[arg(long)]
+    pub no_jitter: bool,
+    /// Output image: .png (8-bit sRGB) or .exr (linear float).
+    #[arg(long, short, default_value = "lumivox.png")]
+    pub out: PathBuf,
+    /// Frames to render for timing (the first one is reported separately).
+    #[arg(long, default_value_t = 3)]
+    pub frames: u32,
+}
+
+fn parse_size(s: &str) -> Result<[u32; 2], String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or("expected WxH, e.g. 512x512")?;
+    Ok([w.parse().map_err(|e| format!("width: {e}"))?, h.parse().map_err(|e| format!("height: {e}"))?])
+}
+
+fn parse_range(s: &str) -> Result<[f64; 2], String> {
+    let (lo, hi) = s.split_once(',').ok_or("expected LO,HI, e.g. -1024,3071")?;
+    Ok([lo.trim().parse().map_err(|e| format!("lo: {e}"))?, hi.trim().parse().map_err(|e| format!("hi: {e}"))?])
+}
+
+/// A `.json` is a volume sidecar if it has "dims", else a scene.
+fn is_scene_file(path: &Path) -> Result<bool> {
+    if path.extension().and_then(|e| e.to_str()) != Some("json") {
+        return Ok(false);
+    }
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let value: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    Ok(value.get("dims").is_none())
+}
+
+/// The scene and volume the arguments describe.
+pub fn resolve(input: Option<&Path>) -> Result<(Scene, Volume, String)> {
+    match input {
+        None => Ok((lumivox::assets::default_scene()?, lumivox::assets::default_volume()?, lumivox::assets::DEFAULT_VOLUME_NAME.into())),
+        Some(path) if is_scene_file(path)? => {
+            let scene = Scene::load(path)?;
+            let volume_path = scene.volume.clone().with_context(|| format!("{}: the scene has no \"volume\"", path.display()))?;
+            let volume = lumivox::volume::load(&volume_path)?;
+            Ok((scene, volume, volume_path.display().to_string()))
+        }
+        Some(path) => Ok((Scene::default(), lumivox::volume::load(path)?, path.display().to_string())),
+    }
+}
+
+pub fn run(args: RenderArgs) -> Result<()> {
+    let (mut scene, volume, name) = resolve(args.input.as_deref())?;
+    if let Some(tf) = args.tf {
+        scene.transfer_function = TransferFunctionSource::Named(tf);
+    }
+    if let Some(size) = args.size {
+        scene.size = size;
+    }
+    let s = &mut scene.settings;
+    if let Some(mode) = args.mode {
+        s.mode = mode;
+    }
+    if let Some(step) = args.step {
+        s.step_len_voxels = step;
+    }
+    if args.range.is_some() {
+        s.value_range = args.range;
+    }
+    if args.no_jitter {
+        s.jitter = false;
+    }
+    s.validate()?;
+    let tf = scene.transfer_function()?;
+    let camera = scene.camera();
+
+    let ctx = GpuContext::new()?;
+    println!("adapter: {}", ctx.adapter_summary());
+    let [nx, ny, nz] = volume.dims();
+    println!("volume: {name}: {nx}x{ny}x{nz} {}", volume.voxel_type().name());
+
+    let t = Instant::now();
+    let gpu_volume = GpuVolume::upload(&ctx, &volume)?;
+    ctx.wait_idle()?;
+    println!("upload: {:.1} ms ({:?})", ms(t), gpu_volume.format);
+
+    let mut renderer = Renderer::new(&ctx)?;
+    let mut target = RenderTarget::new(&ctx, scene.size[0], scene.size[1])?;
+    let mut frame_ms = Vec::new();
+    for i in 0..args.frames.max(1) {
+        let t = Instant::now();
+        renderer.render(&ctx, &gpu_volume, &tf, &camera, &scene.settings, &mut target)?;
+        ctx.wait_idle()?;
+        let elapsed = ms(t);
+        if i == 0 {
+            println!("first frame: {elapsed:.1} ms (includes pipeline build)");
+        } else {
+            frame_ms.push(elapsed);
+        }
+    }
+    if !frame_ms.is_empty() {
+        frame_ms.sort_by(f64::total_cmp);
+        let list = frame_ms.iter().map(|t| format!("{t:.1}")).collect::<Vec<_>>().join(", ");
+        println!("frame: median {:.1} ms over {} frames [{list}]", frame_ms[frame_ms.len() / 2], frame_ms.len());
+    }
+    let frame = target.read_frame(&ctx)?;
+    lumivox::output::save(&frame, &args.out)?;
+    println!(
+        "wrote {} ({}x{}, {}, tf {})",
+        args.out.display(),
+        frame.width,
+        frame.height,
+        scene.settings.mode.name(),
+        tf.name.as_deref().unwrap_or("custom")
+    );
+    Ok(())
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}

@@ -1,0 +1,263 @@
+//! Twin of `shaders/raycast.wgsl` and its imports. Keep in step with the WGSL.
+
+use glam::{Mat4, Vec2, Vec3, Vec4};
+use lumivox_scene::gpu_data::RaycastUniforms;
+use lumivox_scene::texels::Texels;
+use lumivox_scene::RenderMode;
+
+/// The GPU's inputs, as the CPU sees them.
+#[derive(Debug, Clone, Copy)]
+pub struct Inputs<'a> {
+    pub texels: &'a Texels<'a>,
+    /// The baked TF table (`Renderer::transfer_table`).
+    pub tf_table: &'a [[f32; 4]],
+    pub u: &'a RaycastUniforms,
+}
+
+// ---- common/hash.wgsl ----
+
+pub fn pcg_hash(v: u32) -> u32 {
+    let state = v.wrapping_mul(747796405).wrapping_add(2891336453);
+    let word = ((state >> ((state >> 28) + 4)) ^ state).wrapping_mul(277803737);
+    (word >> 22) ^ word
+}
+
+pub fn pixel_random(pixel: [u32; 2], frame: u32) -> f32 {
+    let h = pcg_hash(pixel[0].wrapping_add(pcg_hash(pixel[1].wrapping_add(pcg_hash(frame)))));
+    (h >> 8) as f32 * (1.0 / 16777216.0)
+}
+
+// ---- common/ray.wgsl ----
+
+#[derive(Debug, Clone, Copy)]
+pub struct CameraRay {
+    pub origin: Vec3,
+    pub dir: Vec3,
+    pub t_near: f32,
+}
+
+pub fn camera_ray(u: &RaycastUniforms, pixel: [u32; 2]) -> CameraRay {
+    let size = Vec2::new(u.image_size[0] as f32, u.image_size[1] as f32);
+    let ndc = Vec2::new(
+        2.0 * (pixel[0] as f32 + 0.5) / size.x - 1.0,
+        1.0 - 2.0 * (pixel[1] as f32 + 0.5) / size.y,
+    );
+    let plane = ndc.x * u.half_width * Vec3::from(u.right) + ndc.y * u.half_height * Vec3::from(u.up);
+    let (eye, forward) = (Vec3::from(u.eye), Vec3::from(u.forward));
+    if u.orthographic == 1 {
+        CameraRay { origin: eye + plane, dir: forward, t_near: u.near }
+    } else {
+        let dir = (forward + plane).normalize();
+        CameraRay { origin: eye, dir, t_near: u.near / dir.dot(forward) }
+    }
+}
+
+pub fn intersect_unit_box(o: Vec3, d: Vec3) -> Vec2 {
+    let safe_d = Vec3::select(d.abs().cmplt(Vec3::splat(1e-20)), Vec3::splat(1e-20), d);
+    let inv = 1.0 / safe_d;
+    let t_a = (Vec3::ZERO - o) * inv;
+    let t_b = (Vec3::ONE - o) * inv;
+    let t_min = t_a.min(t_b);
+    let t_max = t_a.max(t_b);
+    Vec2::new(t_min.x.max(t_min.y).max(t_min.z), t_max.x.min(t_max.y).min(t_max.z))
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct RayMarch {
+    pub origin: Vec3,
+    pub dir: Vec3,
+    pub t_start: f32,
+    pub dt: f32,
+    pub full_steps: u32,
+    pub last_fraction: f32,
+    pub offset: f32,
+}
+
+const MAX_STEPS: f32 = 1048576.0;
+
+pub fn setup_march(u: &RaycastUniforms, pixel: [u32; 2]) -> RayMarch {
+    let ray = camera_ray(u, pixel);
+    let tex_from_scene = Mat4::from_cols_array_2d(&u.tex_from_scene);
+    let origin = (tex_from_scene * ray.origin.extend(1.0)).truncate();
+    let dir = (tex_from_scene * ray.dir.extend(0.0)).truncate();
+    let hit = intersect_unit_box(origin, dir);
+    let t_start = hit.x.max(ray.t_near);
+    let voxels_per_t = (dir * Vec3::from(u.volume_dims)).length();
+    let len_voxels = (hit.y - t_start).max(0.0) * voxels_per_t;
+    let steps = (len_voxels / u.step_len_voxels).min(MAX_STEPS);
+    let mut offset = 0.5;
+    if u.jitter == 1 {
+        offset = pixel_random(pixel, u.frame_index);
+    }
+    RayMarch {
+        origin,
+        dir,
+        t_start,
+        dt: u.step_len_voxels / voxels_per_t,
+        full_steps: steps.floor() as u32,
+        last_fraction: steps - steps.floor(),
+        offset,
+    }
+}
+
+pub fn step_position(m: &RayMarch, i: u32) -> Vec3 {
+    m.origin + m.dir * (m.t_start + (i as f32 + m.offset) * m.dt)
+}
+
+pub fn last_step_position(m: &RayMarch) -> Vec3 {
+    m.origin + m.dir * (m.t_start + (m.full_steps as f32 + m.offset * m.last_fraction) * m.dt)
+}
+
+// ---- texture sampling (what textureSampleLevel does with a linear clamp sampler) ----
+
+/// Trilinear interpolation at texture coordinate `p`, clamp-to-edge, texel centres
+/// at `(i + ½) / N`.
+pub fn sample_volume(texels: &Texels<'_>, p: Vec3) -> f32 {
+    let [nx, ny, nz] = texels.dims;
+    let n = [nx as i64, ny as i64, nz as i64];
+    let x = p * Vec3::new(nx as f32, ny as f32, nz as f32) - 0.5;
+    let base = x.floor();
+    let f = x - base;
+    let i0 = [base.x as i64, base.y as i64, base.z as i64];
+    let at = |dx: i64, dy: i64, dz: i64| {
+        let c = |i: i64, d: usize| (i0[d] + i).clamp(0, n[d] - 1) as usize;
+        texels.texel(c(dx, 0) + nx as usize * (c(dy, 1) + ny as usize * c(dz, 2)))
+    };
+    let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+    let x00 = lerp(at(0, 0, 0), at(1, 0, 0), f.x);
+    let x10 = lerp(at(0, 1, 0), at(1, 1, 0), f.x);
+    let x01 = lerp(at(0, 0, 1), at(1, 0, 1), f.x);
+    let x11 = lerp(at(0, 1, 1), at(1, 1, 1), f.x);
+    lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z)
+}
+
+/// Linear interpolation of the TF table at coordinate `coord` (texel centres).
+pub fn sample_table(table: &[[f32; 4]], coord: f32) -> Vec4 {
+    let n = table.len();
+    let x = coord * n as f32 - 0.5;
+    let base = x.floor();
+    let f = x - base;
+    let i = |k: i64| Vec4::from(table[k.clamp(0, n as i64 - 1) as usize]);
+    let a = i(base as i64);
+    let b = i(base as i64 + 1);
+    a + (b - a) * f
+}
+
+// ---- common/classify.wgsl ----
+
+pub fn normalised_scalar(inp: &Inputs<'_>, pos_in_tex: Vec3) -> f32 {
+    let texel = sample_volume(inp.texels, pos_in_tex);
+    (texel * inp.u.value_scale + inp.u.value_offset).clamp(0.0, 1.0)
+}
+
+pub fn classify(inp: &Inputs<'_>, s: f32) -> Vec4 {
+    let n = inp.tf_table.len() as f32;
+    let coord = (s * (n - 1.0) + 0.5) / n;
+    sample_table(inp.tf_table, coord)
+}
+
+// ---- raycast.wgsl ----
+
+fn composite(acc: Vec4, color: Vec3, alpha: f32) -> Vec4 {
+    acc + (1.0 - acc.w) * (color * alpha).extend(alpha)
+}
+
+pub fn march_dvr(inp: &Inputs<'_>, m: &RayMarch) -> Vec4 {
+    let u = inp.u;
+    let mut acc = Vec4::ZERO;
+    for i in 0..m.full_steps {
+        let src = classify(inp, normalised_scalar(inp, step_position(m, i)));
+        acc = composite(acc, src.truncate(), src.w);
+        if acc.w >= u.ert_threshold {
+            return acc;
+        }
+    }
+    if m.last_fraction > 0.0 {
+        let src = classify(inp, normalised_scalar(inp, last_step_position(m)));
+        let alpha = 1.0 - (1.0 - src.w).max(0.0).powf(m.last_fraction);
+        acc = composite(acc, src.truncate(), alpha);
+    }
+    acc
+}
+
+pub fn march_projection(inp: &Inputs<'_>, m: &RayMarch, mode: RenderMode) -> f32 {
+    let id = mode.shader_id();
+    let reduce = |best: f32, s: f32| if id == 1 { best.max(s) } else { best.min(s) };
+    let mut best = if id == 2 { 2.0 } else { -1.0 };
+    let mut sum = 0.0;
+    for i in 0..m.full_steps {
+        let s = normalised_scalar(inp, step_position(m, i));
+        best = reduce(best, s);
+        sum += s;
+    }
+    let mut weight = m.full_steps as f32;
+    if m.last_fraction > 0.0 {
+        let s = normalised_scalar(inp, last_step_position(m));
+        best = reduce(best, s);
+        sum += s * m.last_fraction;
+        weight += m.last_fraction;
+    }
+    if weight <= 0.0 {
+        return -1.0;
+    }
+    if id == 3 { sum / weight } else { best }
+}
+
+/// One pixel of `raycast_main`.
+pub fn raycast_main(inp: &Inputs<'_>, mode: RenderMode, pixel: [u32; 2]) -> [f32; 4] {
+    let m = setup_march(inp.u, pixel);
+    let mut acc = Vec4::ZERO;
+    if mode == RenderMode::Dvr {
+        acc = march_dvr(inp, &m);
+    } else {
+        let s = march_projection(inp, &m, mode);
+        if s >= 0.0 {
+            let c = classify(inp, s);
+            acc = (c.truncate() * c.w).extend(c.w);
+        }
+    }
+    (acc + (1.0 - acc.w) * Vec4::from(inp.u.background)).to_array()
+}
+
+/// The whole image, row-major from the top.
+pub fn render(inp: &Inputs<'_>, mode: RenderMode) -> Vec<[f32; 4]> {
+    let [w, h] = inp.u.image_size;
+    (0..h).flat_map(|y| (0..w).map(move |x| [x, y])).map(|p| raycast_main(inp, mode, p)).collect()
+}
+
+/// Samples taken per frame without early termination: full steps plus the last
+/// partial one, summed over pixels. Used to turn frame times into samples/s.
+pub fn count_samples(u: &RaycastUniforms) -> u64 {
+    let [w, h] = u.image_size;
+    let mut total = 0u64;
+    for y in 0..h {
+        for x in 0..w {
+            let m = setup_march(u, [x, y]);
+            total += u64::from(m.full_steps) + u64::from(m.last_fraction > 0.0);
+        }
+    }
+    total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn box_intersection_handles_parallel_and_missing_rays() {
+        let hit = intersect_unit_box(Vec3::new(0.5, 0.5, -1.0), Vec3::Z);
+        assert!((hit.x - 1.0).abs() < 1e-6 && (hit.y - 2.0).abs() < 1e-6);
+        let miss = intersect_unit_box(Vec3::new(2.0, 0.5, -1.0), Vec3::Z);
+        assert!(miss.x > miss.y);
+        let behind = intersect_unit_box(Vec3::new(0.5, 0.5, 3.0), Vec3::Z);
+        assert!(behind.y < 0.0);
+    }
+
+    #[test]
+    fn hash_is_stable() {
+        // Pinned values: the WGSL twin must produce the same sequence.
+        assert_eq!(pcg_hash(0), 129708002);
+        let r = pixel_random([3, 7], 1);
+        assert!((0.0..1.0).contains(&r));
+    }
+}

@@ -1,0 +1,158 @@
+//! Adapter choice and device creation.
+//!
+//! `AdapterChoice::Auto` prefers a discrete GPU, then an integrated one, then any
+//! other, and the CPU (Mesa lavapipe) last. `LUMIVOX_ADAPTER=cpu|gpu|<substring of the
+//! adapter name>` overrides it. The device is opened with the adapter's own limits
+//! (so large volumes fit) and with the optional features the kernels can use:
+//! 16-bit normalised textures and filterable 32-bit float textures.
+
+use lumivox_scene::texels::TexelCaps;
+
+use crate::RenderError;
+
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum AdapterChoice {
+    #[default]
+    Auto,
+    /// A software adapter (device type CPU).
+    Cpu,
+    /// Any hardware adapter.
+    Gpu,
+    /// The first adapter whose name contains this (case-insensitive).
+    Name(String),
+}
+
+impl AdapterChoice {
+    /// Reads `LUMIVOX_ADAPTER`; unset or empty means [`AdapterChoice::Auto`].
+    pub fn from_env() -> Self {
+        match std::env::var("LUMIVOX_ADAPTER").ok().as_deref().map(str::trim) {
+            None | Some("") | Some("auto") => Self::Auto,
+            Some("cpu") => Self::Cpu,
+            Some("gpu") => Self::Gpu,
+            Some(name) => Self::Name(name.to_owned()),
+        }
+    }
+
+    fn describe(&self) -> String {
+        match self {
+            Self::Auto => String::new(),
+            Self::Cpu => " of type CPU (LUMIVOX_ADAPTER=cpu)".into(),
+            Self::Gpu => " of type GPU (LUMIVOX_ADAPTER=gpu)".into(),
+            Self::Name(n) => format!(" named like {n:?} (LUMIVOX_ADAPTER)"),
+        }
+    }
+}
+
+/// An open device and what it can do.
+#[derive(Debug)]
+pub struct GpuContext {
+    pub instance: wgpu::Instance,
+    pub adapter: wgpu::Adapter,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub info: wgpu::AdapterInfo,
+}
+
+fn rank(ty: wgpu::DeviceType) -> u32 {
+    match ty {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Other => 3,
+        wgpu::DeviceType::Cpu => 4,
+    }
+}
+
+impl GpuContext {
+    /// Opens a device on the adapter `LUMIVOX_ADAPTER` asks for (default: best).
+    pub fn new() -> Result<Self, RenderError> {
+        Self::with_choice(&AdapterChoice::from_env())
+    }
+
+    pub fn with_choice(choice: &AdapterChoice) -> Result<Self, RenderError> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+        adapters.sort_by_key(|a| {
+            let info = a.get_info();
+            // Vulkan/Metal/DX12 before GL for the same device.
+            (rank(info.device_type), u32::from(info.backend == wgpu::Backend::Gl))
+        });
+        let found = if adapters.is_empty() {
+            "none".to_owned()
+        } else {
+            adapters
+                .iter()
+                .map(|a| {
+                    let i = a.get_info();
+                    format!("{} ({:?}, {:?})", i.name, i.device_type, i.backend)
+                })
+                .collect::<Vec<_>>()
+                .join("; ")
+        };
+        let usable = |a: &wgpu::Adapter| {
+            // The kernels need compute and storage textures: no downlevel GL without them.
+            a.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::COMPUTE_SHADERS)
+        };
+        let adapter = adapters
+            .into_iter()
+            .filter(usable)
+            .find(|a| {
+                let info = a.get_info();
+                match choice {
+                    AdapterChoice::Auto => true,
+                    AdapterChoice::Cpu => info.device_type == wgpu::DeviceType::Cpu,
+                    AdapterChoice::Gpu => info.device_type != wgpu::DeviceType::Cpu,
+                    AdapterChoice::Name(n) => info.name.to_lowercase().contains(&n.to_lowercase()),
+                }
+            })
+            .ok_or_else(|| RenderError::NoAdapter { wanted: choice.describe(), found })?;
+        let info = adapter.get_info();
+        let optional = wgpu::Features::TEXTURE_FORMAT_16BIT_NORM | wgpu::Features::FLOAT32_FILTERABLE | wgpu::Features::TIMESTAMP_QUERY;
+        let descriptor = wgpu::DeviceDescriptor {
+            label: Some("lumivox"),
+            required_features: adapter.features() & optional,
+            required_limits: adapter.limits(),
+            ..Default::default()
+        };
+        let (device, queue) = pollster::block_on(adapter.request_device(&descriptor)).map_err(|source| RenderError::RequestDevice {
+            adapter: info.name.clone(),
+            source,
+        })?;
+        Ok(Self { instance, adapter, device, queue, info })
+    }
+
+    /// A one-line description: name, type and backend.
+    pub fn adapter_summary(&self) -> String {
+        format!("{} ({:?}, {:?}, driver {})", self.info.name, self.info.device_type, self.info.backend, self.info.driver_info)
+    }
+
+    pub fn texel_caps(&self) -> TexelCaps {
+        let f = self.device.features();
+        TexelCaps {
+            norm16: f.contains(wgpu::Features::TEXTURE_FORMAT_16BIT_NORM),
+            float32_filterable: f.contains(wgpu::Features::FLOAT32_FILTERABLE),
+        }
+    }
+
+    /// Runs `f` inside a validation error scope and turns a captured error into
+    /// [`RenderError::Gpu`], so bad resources are messages, not panics.
+    pub fn scoped<T>(&self, during: &'static str, f: impl FnOnce(&wgpu::Device) -> T) -> Result<T, RenderError> {
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let value = f(&self.device);
+        let oom_err = pollster::block_on(oom.pop());
+        let validation_err = pollster::block_on(validation.pop());
+        match oom_err.or(validation_err) {
+            Some(e) => Err(RenderError::Gpu { during, message: e.to_string() }),
+            None => Ok(value),
+        }
+    }
+
+    /// Blocks until all submitted work has finished.
+    pub fn wait_idle(&self) -> Result<(), RenderError> {
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map(|_| ())
+            .map_err(|e| RenderError::Gpu { during: "waiting for the GPU", message: e.to_string() })
+    }
+}

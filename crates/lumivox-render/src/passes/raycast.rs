@@ -1,0 +1,110 @@
+//! The ray-casting pass (`shaders/raycast.wgsl`) and its fetch-only ceiling
+//! (`shaders/fetch_ceiling.wgsl`). One pipeline per render mode, specialised with
+//! the `RENDER_MODE` override so that no per-sample branch on the mode remains;
+//! each is built the first time its mode is used.
+
+use std::collections::HashMap;
+
+use lumivox_scene::RenderMode;
+
+use super::{compute_pipeline, workgroups};
+use crate::{GpuContext, RenderError};
+
+#[derive(Debug)]
+pub struct RaycastPass {
+    pub(crate) bind_group_layout: wgpu::BindGroupLayout,
+    layout: wgpu::PipelineLayout,
+    pipelines: HashMap<RenderMode, wgpu::ComputePipeline>,
+    ceiling: Option<wgpu::ComputePipeline>,
+}
+
+impl RaycastPass {
+    pub fn new(ctx: &GpuContext) -> Self {
+        let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty,
+            count: None,
+        };
+        let texture = |dim| wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: true },
+            view_dimension: dim,
+            multisampled: false,
+        };
+        let bind_group_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("lumivox raycast"),
+            entries: &[
+                entry(0, wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None }),
+                entry(1, texture(wgpu::TextureViewDimension::D3)),
+                entry(2, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)),
+                entry(3, texture(wgpu::TextureViewDimension::D2)),
+                entry(
+                    4,
+                    wgpu::BindingType::StorageTexture {
+                        access: wgpu::StorageTextureAccess::WriteOnly,
+                        format: wgpu::TextureFormat::Rgba32Float,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                    },
+                ),
+            ],
+        });
+        let layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("lumivox raycast"),
+            bind_group_layouts: &[Some(&bind_group_layout)],
+            immediate_size: 0,
+        });
+        Self { bind_group_layout, layout, pipelines: HashMap::new(), ceiling: None }
+    }
+
+    fn pipeline(&mut self, ctx: &GpuContext, mode: RenderMode) -> Result<&wgpu::ComputePipeline, RenderError> {
+        if !self.pipelines.contains_key(&mode) {
+            let p = compute_pipeline(ctx, &self.layout, lumivox_shaders::RAYCAST, &[("RENDER_MODE", f64::from(mode.shader_id()))])?;
+            self.pipelines.insert(mode, p);
+        }
+        Ok(&self.pipelines[&mode])
+    }
+
+    fn ceiling_pipeline(&mut self, ctx: &GpuContext) -> Result<&wgpu::ComputePipeline, RenderError> {
+        if self.ceiling.is_none() {
+            self.ceiling = Some(compute_pipeline(ctx, &self.layout, lumivox_shaders::FETCH_CEILING, &[])?);
+        }
+        Ok(self.ceiling.as_ref().expect("just built"))
+    }
+
+    /// Builds every pipeline now rather than on first use (e.g. before timing).
+    pub fn prepare_all(&mut self, ctx: &GpuContext) -> Result<(), RenderError> {
+        for mode in RenderMode::ALL {
+            self.pipeline(ctx, mode)?;
+        }
+        self.ceiling_pipeline(ctx)?;
+        Ok(())
+    }
+
+    pub(crate) fn encode(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        kernel: RaycastKernel,
+        bind_group: &wgpu::BindGroup,
+        size: (u32, u32),
+    ) -> Result<(), RenderError> {
+        let pipeline = match kernel {
+            RaycastKernel::Render(mode) => self.pipeline(ctx, mode)?,
+            RaycastKernel::FetchCeiling => self.ceiling_pipeline(ctx)?,
+        };
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("lumivox raycast"), timestamp_writes: None });
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, bind_group, &[]);
+        let (x, y) = workgroups(size.0, size.1);
+        pass.dispatch_workgroups(x, y, 1);
+        Ok(())
+    }
+}
+
+/// Which ray-casting kernel a frame runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RaycastKernel {
+    Render(RenderMode),
+    /// Same rays and fetches, nothing else: the speed limit for `Render`.
+    FetchCeiling,
+}

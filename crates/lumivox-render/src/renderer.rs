@@ -1,0 +1,168 @@
+//! The long-lived renderer: pipelines, sampler and the baked TF table.
+//!
+//! A frame is: validate → bake the TF table if its key changed → write uniforms →
+//! ray-cast pass → display pass → submit. Nothing is rebuilt per frame except the
+//! uniform contents; bind groups are cached on the target by what they reference.
+
+use lumivox_scene::gpu_data::RaycastUniforms;
+use lumivox_scene::{Camera, RenderSettings, TransferFunction};
+
+use crate::passes::display::DisplayPass;
+use crate::passes::raycast::{RaycastKernel, RaycastPass};
+use crate::transfer_table::TransferTable;
+use crate::volume_texture::next_id;
+use crate::{Frame, GpuContext, GpuVolume, RenderError, RenderTarget};
+
+#[derive(Debug)]
+pub struct Renderer {
+    id: u64,
+    raycast: RaycastPass,
+    display: DisplayPass,
+    sampler: wgpu::Sampler,
+    tf_table: TransferTable,
+}
+
+impl Renderer {
+    pub fn new(ctx: &GpuContext) -> Result<Self, RenderError> {
+        let sampler = ctx.device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("lumivox linear clamp"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            address_mode_w: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Nearest,
+            ..Default::default()
+        });
+        Ok(Self {
+            id: next_id(),
+            raycast: RaycastPass::new(ctx),
+            display: DisplayPass::new(ctx)?,
+            sampler,
+            tf_table: TransferTable::new(ctx),
+        })
+    }
+
+    /// Builds every pipeline now, so that the first frame of a mode is not slower.
+    pub fn prepare_all(&mut self, ctx: &GpuContext) -> Result<(), RenderError> {
+        self.raycast.prepare_all(ctx)
+    }
+
+    /// The TF table exactly as the kernels see it for `settings`.
+    pub fn transfer_table(&self, tf: &TransferFunction, settings: &RenderSettings) -> Vec<[f32; 4]> {
+        let mut table = TransferTable::table_for(tf, settings);
+        if !self.tf_table.is_float32() {
+            for e in &mut table {
+                *e = e.map(|c| half::f16::from_f32(c).to_f32());
+            }
+        }
+        table
+    }
+
+    /// The uniforms a frame of `volume` with these parameters uses.
+    pub fn uniforms(
+        volume: &GpuVolume,
+        camera: &Camera,
+        settings: &RenderSettings,
+        size: [u32; 2],
+    ) -> Result<RaycastUniforms, RenderError> {
+        settings.validate()?;
+        let basis = camera.basis(size[0], size[1])?;
+        let [scale, offset] = volume.value_map(settings.value_range());
+        Ok(RaycastUniforms::new(&volume.geometry, &basis, settings, size, scale, offset))
+    }
+
+    /// Renders one frame into `target` and submits it; read it with
+    /// [`RenderTarget::read_frame`] or use [`Renderer::render_frame`].
+    pub fn render(
+        &mut self,
+        ctx: &GpuContext,
+        volume: &GpuVolume,
+        tf: &TransferFunction,
+        camera: &Camera,
+        settings: &RenderSettings,
+        target: &mut RenderTarget,
+    ) -> Result<wgpu::SubmissionIndex, RenderError> {
+        tf.validate()?;
+        self.run(ctx, volume, Some(tf), camera, settings, target, RaycastKernel::Render(settings.mode))
+    }
+
+    /// Runs the fetch-only ceiling kernel with the same rays as [`Renderer::render`].
+    pub fn render_fetch_ceiling(
+        &mut self,
+        ctx: &GpuContext,
+        volume: &GpuVolume,
+        camera: &Camera,
+        settings: &RenderSettings,
+        target: &mut RenderTarget,
+    ) -> Result<wgpu::SubmissionIndex, RenderError> {
+        self.run(ctx, volume, None, camera, settings, target, RaycastKernel::FetchCeiling)
+    }
+
+    /// Renders, waits and reads the frame back.
+    pub fn render_frame(
+        &mut self,
+        ctx: &GpuContext,
+        volume: &GpuVolume,
+        tf: &TransferFunction,
+        camera: &Camera,
+        settings: &RenderSettings,
+        target: &mut RenderTarget,
+    ) -> Result<Frame, RenderError> {
+        self.render(ctx, volume, tf, camera, settings, target)?;
+        target.read_frame(ctx)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn run(
+        &mut self,
+        ctx: &GpuContext,
+        volume: &GpuVolume,
+        tf: Option<&TransferFunction>,
+        camera: &Camera,
+        settings: &RenderSettings,
+        target: &mut RenderTarget,
+        kernel: RaycastKernel,
+    ) -> Result<wgpu::SubmissionIndex, RenderError> {
+        let size = [target.width, target.height];
+        let uniforms = Self::uniforms(volume, camera, settings, size)?;
+        if let Some(tf) = tf {
+            self.tf_table.update(ctx, tf, settings);
+        }
+        ctx.queue.write_buffer(&target.uniforms, 0, bytemuck::bytes_of(&uniforms));
+        let key = (self.id, volume.id);
+        if target.raycast_bind_group.as_ref().map(|(k, _)| *k) != Some(key) {
+            let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("lumivox raycast"),
+                layout: &self.raycast.bind_group_layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: target.uniforms.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&volume.view) },
+                    wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&self.sampler) },
+                    wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&self.tf_table.view) },
+                    wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&target.linear_view) },
+                ],
+            });
+            target.raycast_bind_group = Some((key, bind_group));
+        }
+        if target.display_bind_group.as_ref().map(|(k, _)| *k) != Some(self.id) {
+            let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("lumivox display"),
+                layout: &self.display.bind_group_layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&target.linear_view) },
+                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&target.display_view) },
+                ],
+            });
+            target.display_bind_group = Some((self.id, bind_group));
+        }
+        let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("lumivox frame") });
+        let raycast_bg = &target.raycast_bind_group.as_ref().expect("set above").1;
+        self.raycast.encode(ctx, &mut encoder, kernel, raycast_bg, (target.width, target.height))?;
+        if kernel != RaycastKernel::FetchCeiling {
+            let display_bg = &target.display_bind_group.as_ref().expect("set above").1;
+            self.display.encode(&mut encoder, display_bg, (target.width, target.height));
+        }
+        Ok(ctx.queue.submit([encoder.finish()]))
+    }
+}
