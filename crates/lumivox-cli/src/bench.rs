@@ -16,8 +16,7 @@
 use std::time::Instant;
 
 use anyhow::{bail, Result};
-use lumivox::{Camera, GpuContext, GpuVolume, Preset, RenderMode, RenderSettings, RenderTarget, Renderer, Volume};
-use lumivox::volume::VoxelData;
+use lumivox::{Camera, GpuContext, GpuVolume, Preset, RenderMode, RenderSettings, RenderTarget, Renderer};
 use serde_json::json;
 
 #[derive(Debug, clap::Args)]
@@ -40,24 +39,6 @@ pub struct BenchArgs {
     pub step: f32,
 }
 
-/// A deterministic u8 test volume: nested shells and lobes, smooth but not empty.
-pub fn synthetic_volume(n: u32) -> Volume {
-    let mut data = Vec::with_capacity((n as usize).pow(3));
-    let inv = 1.0 / n as f32;
-    for z in 0..n {
-        for y in 0..n {
-            for x in 0..n {
-                let p = glam::Vec3::new(x as f32, y as f32, z as f32) * inv * 2.0 - 1.0;
-                let r = p.length();
-                let lobes = (p.x * 9.0).sin() * (p.y * 7.0).sin() * (p.z * 5.0).sin();
-                let v = (1.0 - r).max(0.0) * (0.6 + 0.4 * lobes);
-                data.push((v.clamp(0.0, 1.0) * 255.0) as u8);
-            }
-        }
-    }
-    Volume::new([n, n, n], VoxelData::U8(data)).expect("valid synthetic volume")
-}
-
 struct Case {
     name: &'static str,
     mode: RenderMode,
@@ -71,7 +52,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     }
     let (volume, volume_name) = match &args.volume {
         Some(p) => (lumivox::volume::load(p)?, p.display().to_string()),
-        None => (synthetic_volume(args.dims), format!("synthetic {}^3 u8", args.dims)),
+        None => (lumivox::volume::synthetic::lobed_ball(args.dims), format!("synthetic lobed ball {}^3 u8", args.dims)),
     };
     let ctx = GpuContext::new()?;
     let gpu_volume = GpuVolume::upload(&ctx, &volume)?;

@@ -17,6 +17,7 @@
 mod error;
 pub mod load;
 mod stats;
+pub mod synthetic;
 mod volume;
 
 pub use error::VolumeError;

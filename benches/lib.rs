@@ -1,0 +1,1 @@
+//! Criterion benchmarks live in `raycast.rs`; `lumivox bench` prints the same cases as JSON.
