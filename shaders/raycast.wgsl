@@ -21,14 +21,13 @@ fn composite(acc: vec4<f32>, color: vec3<f32>, alpha: f32) -> vec4<f32> {
 
 fn march_dvr(m: RayMarch) -> vec4<f32> {
     var acc = vec4<f32>(0.0);
-    for (var i = 0u; i < m.full_steps; i++) {
+    // Early ray termination is part of the loop condition: the loop already ends
+    // per lane, and a separate exit path per sample would cost more.
+    for (var i = 0u; i < m.full_steps && acc.a < u.ert_threshold; i++) {
         let src = classify(normalised_scalar(step_position(m, i)));
         acc = composite(acc, src.rgb, src.a);
-        if acc.a >= u.ert_threshold {
-            return acc;
-        }
     }
-    if m.last_fraction > 0.0 {
+    if m.last_fraction > 0.0 && acc.a < u.ert_threshold {
         let src = classify(normalised_scalar(last_step_position(m)));
         // a' = 1 − (1 − a_Δ)^f for a step of f·Δ voxels.
         let alpha = 1.0 - pow(max(1.0 - src.a, 0.0), m.last_fraction);

@@ -1,5 +1,8 @@
 // Post-classification: interpolate the scalar trilinearly, map it to [0, 1], then
-// look the colour up in the linearly filtered transfer-function table.
+// interpolate the transfer-function table linearly at it.
+//
+// The table is a storage buffer, not a filtered texture: two loads and a mix cost
+// far less than a texture sample on software rasterisers and no more on GPUs.
 
 #import "common/raycast_bindings.wgsl"
 
@@ -8,9 +11,12 @@ fn normalised_scalar(pos_in_tex: vec3<f32>) -> f32 {
     return clamp(texel * u.value_scale + u.value_offset, 0.0, 1.0);
 }
 
-// Table entry i holds v = i / (N - 1); sample on texel centres.
+// Entry i holds v = i / (N − 1); s is already clamped to [0, 1].
 fn classify(s: f32) -> vec4<f32> {
-    let n = f32(textureDimensions(tf_table).x);
-    let coord = (s * (n - 1.0) + 0.5) / n;
-    return textureSampleLevel(tf_table, linear_clamp, vec2<f32>(coord, 0.5), 0.0);
+    let x = s * f32(TF_TABLE_LEN - 1u);
+    let i = min(u32(x), TF_TABLE_LEN - 2u);
+    let pair = tf_pairs[i];
+    let a = vec4<f32>(unpack2x16float(pair.x), unpack2x16float(pair.y));
+    let b = vec4<f32>(unpack2x16float(pair.z), unpack2x16float(pair.w));
+    return mix(a, b, x - f32(i));
 }

@@ -5,5 +5,9 @@
 @group(0) @binding(0) var<uniform> u: RaycastUniforms;
 @group(0) @binding(1) var volume_tex: texture_3d<f32>;
 @group(0) @binding(2) var linear_clamp: sampler;
-@group(0) @binding(3) var tf_table: texture_2d<f32>;
+// The baked transfer function: TF_TABLE_LEN entries at v = i / (N − 1), element i
+// holding entries i and i + 1 as pack2x16float words (r|g, b|a, r'|g', b'|a').
+// Keep equal to lumivox_scene::TF_TABLE_LEN (checked by a test).
+const TF_TABLE_LEN: u32 = 1024u;
+@group(0) @binding(3) var<storage, read> tf_pairs: array<vec4<u32>, TF_TABLE_LEN>;
 @group(0) @binding(4) var output_linear: texture_storage_2d<rgba32float, write>;

@@ -66,7 +66,7 @@ impl Case {
         let ctx = gpu();
         let gv = GpuVolume::upload(ctx, &self.volume).expect("upload");
         let texels = Texels::encode(&self.volume, TexelFormat::choose(&self.volume, ctx.texel_caps()));
-        let table = renderer().transfer_table(&self.tf, &self.settings);
+        let table = Renderer::transfer_table(&self.tf, &self.settings);
         let u = Renderer::uniforms(&gv, &self.camera, &self.settings, self.size).expect("uniforms");
         let inputs = lumivox_reference::raycast::Inputs { texels: &texels, tf_table: &table, u: &u };
         lumivox_reference::raycast::render(&inputs, self.settings.mode)

@@ -88,14 +88,15 @@ fn mip_and_minip_find_the_known_extrema() {
         let gpu = Case::pixel(&case.gpu(), 4, 4);
         let cpu = case.cpu()[4 * 9 + 4];
         for (side, px) in [("GPU", gpu), ("CPU", cpu)] {
-            assert!((px[0] - expected).abs() < 1e-4, "{}: {side} centre = {}, expected {expected}", mode.name(), px[0]);
+            // The TF table holds f16 (relative precision 2^-11): 5e-4 at these values.
+            assert!((px[0] - expected).abs() < 5e-4, "{}: {side} centre = {}, expected {expected}", mode.name(), px[0]);
             assert!((px[3] - 1.0).abs() < 1e-6);
         }
     }
     // Off the block, the maximum is the field value.
     let case = plateau_case(RenderMode::Mip);
     let corner = Case::pixel(&case.gpu(), 0, 0)[0];
-    assert!((corner - 50.0 / 255.0).abs() < 1e-4, "corner MIP {corner}");
+    assert!((corner - 50.0 / 255.0).abs() < 5e-4, "corner MIP {corner}");
 }
 
 #[test]

@@ -1,7 +1,8 @@
 //! `lumivox bench [--suite basic] [--size 512] [--frames 10] [--volume PATH]`
 //!
 //! Prints one JSON object per case. Frame times are wall-clock per frame (submit
-//! and wait), the median of `--frames` after two warm-up frames. Samples per frame
+//! and wait), the median of `--frames` after two warm-up rounds; the cases take
+//! turns frame by frame. Samples per frame
 //! come from the CPU twin's ray setup (`lumivox_reference::raycast::count_samples`),
 //! identical to the kernels' step counts, with early termination off so that DVR and
 //! the fetch-only ceiling take exactly the same samples.
@@ -67,28 +68,36 @@ pub fn run(args: BenchArgs) -> Result<()> {
         Case { name: "dvr_ert", mode: RenderMode::Dvr, ceiling: false, ert: 0.99 },
         Case { name: "mip", mode: RenderMode::Mip, ceiling: false, ert: 2.0 },
     ];
-    let mut results = Vec::new();
+    // Frames of all cases are interleaved round by round, so that machine noise
+    // hits every case alike and the ratios stay meaningful.
+    let mut prepared = Vec::new();
     for case in &cases {
         let settings = RenderSettings { mode: case.mode, step_len_voxels: args.step, ert_threshold: case.ert, jitter: false, ..Default::default() };
         let uniforms = Renderer::uniforms(&gpu_volume, &camera, &settings, [args.size, args.size])?;
         let samples = lumivox_reference::raycast::count_samples(&uniforms);
-        let mut times = Vec::with_capacity(args.frames);
-        for i in 0..args.frames + 2 {
+        prepared.push((case, settings, samples, Vec::with_capacity(args.frames)));
+    }
+    for round in 0..args.frames + 2 {
+        for (case, settings, _, times) in &mut prepared {
             let t = Instant::now();
             if case.ceiling {
-                renderer.render_fetch_ceiling(&ctx, &gpu_volume, &camera, &settings, &mut target)?;
+                renderer.render_fetch_ceiling(&ctx, &gpu_volume, &camera, settings, &mut target)?;
             } else {
-                renderer.render(&ctx, &gpu_volume, &tf, &camera, &settings, &mut target)?;
+                renderer.render(&ctx, &gpu_volume, &tf, &camera, settings, &mut target)?;
             }
             ctx.wait_idle()?;
-            if i >= 2 {
+            if round >= 2 {
                 times.push(t.elapsed().as_secs_f64());
             }
         }
-        times.sort_by(f64::total_cmp);
-        let median = times[times.len() / 2];
-        results.push((case.name, median, samples));
     }
+    let results: Vec<(&str, f64, u64)> = prepared
+        .into_iter()
+        .map(|(case, _, samples, mut times)| {
+            times.sort_by(f64::total_cmp);
+            (case.name, times[times.len() / 2], samples)
+        })
+        .collect();
     let ceiling_rate = results.iter().find(|r| r.0 == "fetch_ceiling").map(|r| r.2 as f64 / r.1);
     for (name, median, samples) in &results {
         let rate = *samples as f64 / median;

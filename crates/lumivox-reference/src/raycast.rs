@@ -131,18 +131,6 @@ pub fn sample_volume(texels: &Texels<'_>, p: Vec3) -> f32 {
     lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z)
 }
 
-/// Linear interpolation of the TF table at coordinate `coord` (texel centres).
-pub fn sample_table(table: &[[f32; 4]], coord: f32) -> Vec4 {
-    let n = table.len();
-    let x = coord * n as f32 - 0.5;
-    let base = x.floor();
-    let f = x - base;
-    let i = |k: i64| Vec4::from(table[k.clamp(0, n as i64 - 1) as usize]);
-    let a = i(base as i64);
-    let b = i(base as i64 + 1);
-    a + (b - a) * f
-}
-
 // ---- common/classify.wgsl ----
 
 pub fn normalised_scalar(inp: &Inputs<'_>, pos_in_tex: Vec3) -> f32 {
@@ -151,9 +139,12 @@ pub fn normalised_scalar(inp: &Inputs<'_>, pos_in_tex: Vec3) -> f32 {
 }
 
 pub fn classify(inp: &Inputs<'_>, s: f32) -> Vec4 {
-    let n = inp.tf_table.len() as f32;
-    let coord = (s * (n - 1.0) + 0.5) / n;
-    sample_table(inp.tf_table, coord)
+    let table = inp.tf_table;
+    let last = table.len() as u32 - 1;
+    let x = s * last as f32;
+    let i = (x as u32).min(last - 1);
+    let (a, b) = (Vec4::from(table[i as usize]), Vec4::from(table[i as usize + 1]));
+    a.lerp(b, x - i as f32)
 }
 
 // ---- raycast.wgsl ----
@@ -165,14 +156,13 @@ fn composite(acc: Vec4, color: Vec3, alpha: f32) -> Vec4 {
 pub fn march_dvr(inp: &Inputs<'_>, m: &RayMarch) -> Vec4 {
     let u = inp.u;
     let mut acc = Vec4::ZERO;
-    for i in 0..m.full_steps {
+    let mut i = 0;
+    while i < m.full_steps && acc.w < u.ert_threshold {
         let src = classify(inp, normalised_scalar(inp, step_position(m, i)));
         acc = composite(acc, src.truncate(), src.w);
-        if acc.w >= u.ert_threshold {
-            return acc;
-        }
+        i += 1;
     }
-    if m.last_fraction > 0.0 {
+    if m.last_fraction > 0.0 && acc.w < u.ert_threshold {
         let src = classify(inp, normalised_scalar(inp, last_step_position(m)));
         let alpha = 1.0 - (1.0 - src.w).max(0.0).powf(m.last_fraction);
         acc = composite(acc, src.truncate(), alpha);

@@ -90,8 +90,10 @@ impl GpuContext {
                 .join("; ")
         };
         let usable = |a: &wgpu::Adapter| {
-            // The kernels need compute and storage textures: no downlevel GL without them.
-            a.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::COMPUTE_SHADERS)
+            // The kernels need compute shaders and f16 unpacking (see
+            // lumivox_shaders::REQUIRED_CAPABILITIES); old GL adapters lack them.
+            let needed = wgpu::DownlevelFlags::COMPUTE_SHADERS | wgpu::DownlevelFlags::SHADER_F16_IN_F32;
+            a.get_downlevel_capabilities().flags.contains(needed)
         };
         let adapter = adapters
             .into_iter()

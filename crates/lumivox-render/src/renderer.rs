@@ -49,14 +49,8 @@ impl Renderer {
     }
 
     /// The TF table exactly as the kernels see it for `settings`.
-    pub fn transfer_table(&self, tf: &TransferFunction, settings: &RenderSettings) -> Vec<[f32; 4]> {
-        let mut table = TransferTable::table_for(tf, settings);
-        if !self.tf_table.is_float32() {
-            for e in &mut table {
-                *e = e.map(|c| half::f16::from_f32(c).to_f32());
-            }
-        }
-        table
+    pub fn transfer_table(tf: &TransferFunction, settings: &RenderSettings) -> Vec<[f32; 4]> {
+        TransferTable::table_for(tf, settings)
     }
 
     /// The uniforms a frame of `volume` with these parameters uses.
@@ -139,7 +133,7 @@ impl Renderer {
                     wgpu::BindGroupEntry { binding: 0, resource: target.uniforms.as_entire_binding() },
                     wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&volume.view) },
                     wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&self.sampler) },
-                    wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&self.tf_table.view) },
+                    wgpu::BindGroupEntry { binding: 3, resource: self.tf_table.buffer.as_entire_binding() },
                     wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&target.linear_view) },
                 ],
             });

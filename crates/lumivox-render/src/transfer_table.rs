@@ -1,5 +1,9 @@
-//! The baked transfer-function table on the GPU: a `TF_TABLE_LEN × 1` texture,
-//! rgba32float where the device filters it, else rgba16float.
+//! The baked transfer-function table on the GPU.
+//!
+//! `TF_TABLE_LEN` entries, rounded to f16, stored as *pairs*: element `i` of the
+//! storage buffer holds entries `i` and `i + 1` packed as four `pack2x16float`
+//! words, so `classify` interpolates linearly between them with a single 16-byte
+//! load per sample (docs/performance.md has the measurements behind this layout).
 //!
 //! It is re-baked only when what it depends on changes: the TF itself, and the
 //! step length for compositing modes (opacity correction).
@@ -15,68 +19,75 @@ struct BakeKey {
     corrected_for_step: Option<f32>,
 }
 
+impl BakeKey {
+    fn new(tf: &TransferFunction, settings: &RenderSettings) -> Self {
+        Self { tf: tf.clone(), corrected_for_step: settings.mode.composites().then_some(settings.step_len_voxels) }
+    }
+}
+
 #[derive(Debug)]
 pub(crate) struct TransferTable {
-    pub texture: wgpu::Texture,
-    pub view: wgpu::TextureView,
-    float32: bool,
+    pub buffer: wgpu::Buffer,
     baked: Option<BakeKey>,
+}
+
+fn f16_bits(c: f32) -> u32 {
+    u32::from(half::f16::from_f32(c).to_bits())
+}
+
+/// Entry pairs `(i, i + 1)` as `[pack2x16float(r,g), pack2x16float(b,a)]` twice.
+fn packed_pairs(table: &[[f32; 4]]) -> Vec<[u32; 4]> {
+    let pack = |e: &[f32; 4]| [f16_bits(e[0]) | (f16_bits(e[1]) << 16), f16_bits(e[2]) | (f16_bits(e[3]) << 16)];
+    (0..table.len())
+        .map(|i| {
+            let [a0, a1] = pack(&table[i]);
+            let [b0, b1] = pack(&table[(i + 1).min(table.len() - 1)]);
+            [a0, a1, b0, b1]
+        })
+        .collect()
 }
 
 impl TransferTable {
     pub fn new(ctx: &GpuContext) -> Self {
-        let float32 = ctx.texel_caps().float32_filterable;
-        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("lumivox transfer function"),
-            size: wgpu::Extent3d { width: TF_TABLE_LEN as u32, height: 1, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: if float32 { wgpu::TextureFormat::Rgba32Float } else { wgpu::TextureFormat::Rgba16Float },
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
+            size: (TF_TABLE_LEN * std::mem::size_of::<[u32; 4]>()) as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
         });
-        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        Self { texture, view, float32, baked: None }
+        Self { buffer, baked: None }
     }
 
-    /// The table the kernels sample for `settings` (the CPU reference uses it too).
+    /// The table exactly as the kernels read it for `settings`: baked, then
+    /// rounded to f16 (the CPU reference interpolates these same numbers).
     pub fn table_for(tf: &TransferFunction, settings: &RenderSettings) -> Vec<[f32; 4]> {
-        tf.bake(settings.mode.composites().then_some(settings.step_len_voxels))
-    }
-
-    /// Whether the table is stored as f32 (else f16, rounding each entry).
-    pub fn is_float32(&self) -> bool {
-        self.float32
+        let round = |c: f32| half::f16::from_f32(c).to_f32();
+        tf.bake(BakeKey::new(tf, settings).corrected_for_step).into_iter().map(|e| e.map(round)).collect()
     }
 
     /// Uploads a new table if the TF or the opacity correction changed.
     pub fn update(&mut self, ctx: &GpuContext, tf: &TransferFunction, settings: &RenderSettings) {
-        let key = BakeKey {
-            tf: tf.clone(),
-            corrected_for_step: settings.mode.composites().then_some(settings.step_len_voxels),
-        };
+        let key = BakeKey::new(tf, settings);
         if self.baked.as_ref() == Some(&key) {
             return;
         }
-        let table = Self::table_for(tf, settings);
-        let bytes: Vec<u8> = if self.float32 {
-            bytemuck::cast_slice(&table).to_vec()
-        } else {
-            table.iter().flatten().flat_map(|&c| half::f16::from_f32(c).to_le_bytes()).collect()
-        };
-        let bpt = if self.float32 { 16 } else { 8 };
-        ctx.queue.write_texture(
-            wgpu::TexelCopyTextureInfo {
-                texture: &self.texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            &bytes,
-            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(TF_TABLE_LEN as u32 * bpt), rows_per_image: Some(1) },
-            wgpu::Extent3d { width: TF_TABLE_LEN as u32, height: 1, depth_or_array_layers: 1 },
-        );
+        let packed = packed_pairs(&Self::table_for(tf, settings));
+        ctx.queue.write_buffer(&self.buffer, 0, bytemuck::cast_slice(&packed));
         self.baked = Some(key);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pairs_hold_each_entry_and_its_successor() {
+        let table: Vec<[f32; 4]> = (0..4).map(|i| [i as f32, 0.5, 0.25, 1.0]).collect();
+        let p = packed_pairs(&table);
+        let unpack = |w: u32| [half::f16::from_bits(w as u16).to_f32(), half::f16::from_bits((w >> 16) as u16).to_f32()];
+        assert_eq!(unpack(p[1][0]), [1.0, 0.5]);
+        assert_eq!(unpack(p[1][2]), [2.0, 0.5]);
+        assert_eq!(unpack(p[3][2]), [3.0, 0.5], "the last pair repeats the last entry");
     }
 }

@@ -97,12 +97,17 @@ pub fn parse(file: &str, wgsl: &str) -> Result<naga::Module, ShaderError> {
     })
 }
 
-/// Composes, parses and validates an entry file with the capabilities the renderer
-/// requests (plain WebGPU compute: no optional shader capabilities).
+/// The shader capabilities the kernels use beyond core WebGPU. The renderer only
+/// opens adapters that grant them (`unpack2x16float` needs f16-in-f32 support:
+/// wgpu's `DownlevelFlags::SHADER_F16_IN_F32`, present on Vulkan, Metal and DX12).
+pub const REQUIRED_CAPABILITIES: naga::valid::Capabilities = naga::valid::Capabilities::SHADER_FLOAT16_IN_FLOAT32;
+
+/// Composes, parses and validates an entry file with [`REQUIRED_CAPABILITIES`],
+/// exactly what the renderer requests.
 pub fn validate(entry: &str) -> Result<(naga::Module, naga::valid::ModuleInfo), ShaderError> {
     let wgsl = compose(entry)?;
     let module = parse(entry, &wgsl)?;
-    let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
+    let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), REQUIRED_CAPABILITIES)
         .validate(&module)
         .map_err(|e| ShaderError::Validation {
             file: entry.into(),

@@ -75,3 +75,13 @@ fn raycast_uniforms_match_wgsl() {
     });
     assert_eq!(host, wgsl);
 }
+
+#[test]
+fn tf_table_length_matches_the_host() {
+    let (module, _) = validate("raycast.wgsl").unwrap();
+    let (_, c) = module.constants.iter().find(|(_, c)| c.name.as_deref() == Some("TF_TABLE_LEN")).expect("TF_TABLE_LEN in WGSL");
+    match module.global_expressions[c.init] {
+        naga::Expression::Literal(naga::Literal::U32(n)) => assert_eq!(n as usize, lumivox_scene::TF_TABLE_LEN),
+        ref other => panic!("TF_TABLE_LEN is not a u32 literal: {other:?}"),
+    }
+}

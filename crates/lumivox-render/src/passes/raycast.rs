@@ -37,7 +37,7 @@ impl RaycastPass {
                 entry(0, wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None }),
                 entry(1, texture(wgpu::TextureViewDimension::D3)),
                 entry(2, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)),
-                entry(3, texture(wgpu::TextureViewDimension::D2)),
+                entry(3, wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only: true }, has_dynamic_offset: false, min_binding_size: None }),
                 entry(
                     4,
                     wgpu::BindingType::StorageTexture {
