@@ -4,8 +4,10 @@
 //! 0.5-voxel steps, early termination off (so both kernels take the same samples).
 //! `LUMIVOX_BENCH_SMOKE=1` shrinks it to 48³ at 48² for a quick check.
 
-use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use lumivox::{Camera, GpuContext, GpuVolume, Preset, RenderMode, RenderSettings, RenderTarget, Renderer};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use lumivox::{
+    Camera, GpuContext, GpuVolume, Preset, RenderMode, RenderSettings, RenderTarget, Renderer,
+};
 
 fn raycast(c: &mut Criterion) {
     let smoke = std::env::var("LUMIVOX_BENCH_SMOKE").is_ok_and(|v| v == "1");
@@ -18,20 +20,29 @@ fn raycast(c: &mut Criterion) {
     let mut target = RenderTarget::new(&ctx, size, size).expect("target");
     let camera = Camera::framing_unit_volume();
     let tf = Preset::Generic.transfer_function();
-    let settings = RenderSettings { mode: RenderMode::Dvr, ert_threshold: 2.0, jitter: false, ..Default::default() };
+    let settings = RenderSettings {
+        mode: RenderMode::Dvr,
+        ert_threshold: 2.0,
+        jitter: false,
+        ..Default::default()
+    };
 
     let mut group = c.benchmark_group(format!("raycast_{dims}cubed_{size}px"));
     group.sample_size(10);
     group.throughput(Throughput::Elements(u64::from(size) * u64::from(size)));
     group.bench_function("dvr", |b| {
         b.iter(|| {
-            renderer.render(&ctx, &gv, &tf, &camera, &settings, &mut target).expect("render");
+            renderer
+                .render(&ctx, &gv, &tf, &camera, &settings, &mut target)
+                .expect("render");
             ctx.wait_idle().expect("wait");
         })
     });
     group.bench_function("fetch_ceiling", |b| {
         b.iter(|| {
-            renderer.render_fetch_ceiling(&ctx, &gv, &camera, &settings, &mut target).expect("render");
+            renderer
+                .render_fetch_ceiling(&ctx, &gv, &camera, &settings, &mut target)
+                .expect("render");
             ctx.wait_idle().expect("wait");
         })
     });

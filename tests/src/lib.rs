@@ -14,7 +14,10 @@ use std::sync::{Mutex, OnceLock};
 
 use lumivox::texels::{TexelFormat, Texels};
 use lumivox::volume::VoxelData;
-use lumivox::{AdapterChoice, Camera, Frame, GpuContext, GpuVolume, RenderSettings, RenderTarget, Renderer, TransferFunction, Volume};
+use lumivox::{
+    AdapterChoice, Camera, Frame, GpuContext, GpuVolume, RenderSettings, RenderTarget, Renderer,
+    TransferFunction, Volume,
+};
 
 /// The test device: `LUMIVOX_ADAPTER` if set, else the CPU adapter (lavapipe), so
 /// that results match the committed references.
@@ -58,17 +61,33 @@ impl Case {
         let ctx = gpu();
         let gv = GpuVolume::upload(ctx, &self.volume).expect("upload");
         let mut target = RenderTarget::new(ctx, self.size[0], self.size[1]).expect("target");
-        renderer().render_frame(ctx, &gv, &self.tf, &self.camera, &self.settings, &mut target).expect("render")
+        renderer()
+            .render_frame(
+                ctx,
+                &gv,
+                &self.tf,
+                &self.camera,
+                &self.settings,
+                &mut target,
+            )
+            .expect("render")
     }
 
     /// The CPU twin, fed exactly what the GPU gets.
     pub fn cpu(&self) -> Vec<[f32; 4]> {
         let ctx = gpu();
         let gv = GpuVolume::upload(ctx, &self.volume).expect("upload");
-        let texels = Texels::encode(&self.volume, TexelFormat::choose(&self.volume, ctx.texel_caps()));
+        let texels = Texels::encode(
+            &self.volume,
+            TexelFormat::choose(&self.volume, ctx.texel_caps()),
+        );
         let table = Renderer::transfer_table(&self.tf, &self.settings);
         let u = Renderer::uniforms(&gv, &self.camera, &self.settings, self.size).expect("uniforms");
-        let inputs = lumivox_reference::raycast::Inputs { texels: &texels, tf_table: &table, u: &u };
+        let inputs = lumivox_reference::raycast::Inputs {
+            texels: &texels,
+            tf_table: &table,
+            u: &u,
+        };
         lumivox_reference::raycast::render(&inputs, self.settings.mode)
     }
 
@@ -80,7 +99,10 @@ impl Case {
 /// The largest per-channel difference between two linear images.
 pub fn max_abs_diff(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
     assert_eq!(a.len(), b.len(), "image sizes differ");
-    a.iter().zip(b).flat_map(|(p, q)| p.iter().zip(q).map(|(x, y)| (x - y).abs())).fold(0.0, f32::max)
+    a.iter()
+        .zip(b)
+        .flat_map(|(p, q)| p.iter().zip(q).map(|(x, y)| (x - y).abs()))
+        .fold(0.0, f32::max)
 }
 
 /// A volume from a function of the voxel index.
@@ -103,7 +125,11 @@ pub fn workspace_root() -> PathBuf {
 // ---- perceptual image comparison ----
 
 fn srgb_to_linear(c: f32) -> f32 {
-    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
 }
 
 /// CIE L*a*b* (D65) of an sRGB8 pixel.
@@ -112,7 +138,13 @@ pub fn srgb8_to_lab(p: [u8; 3]) -> [f32; 3] {
     let x = (0.4124 * r + 0.3576 * g + 0.1805 * b) / 0.95047;
     let y = 0.2126 * r + 0.7152 * g + 0.0722 * b;
     let z = (0.0193 * r + 0.1192 * g + 0.9505 * b) / 1.08883;
-    let f = |t: f32| if t > 0.008856 { t.cbrt() } else { 7.787 * t + 16.0 / 116.0 };
+    let f = |t: f32| {
+        if t > 0.008856 {
+            t.cbrt()
+        } else {
+            7.787 * t + 16.0 / 116.0
+        }
+    };
     let (fx, fy, fz) = (f(x), f(y), f(z));
     [116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)]
 }
@@ -122,7 +154,10 @@ pub fn delta_e(a: &image::RgbaImage, b: &image::RgbaImage) -> Vec<f32> {
     a.pixels()
         .zip(b.pixels())
         .map(|(p, q)| {
-            let (l1, l2) = (srgb8_to_lab([p[0], p[1], p[2]]), srgb8_to_lab([q[0], q[1], q[2]]));
+            let (l1, l2) = (
+                srgb8_to_lab([p[0], p[1], p[2]]),
+                srgb8_to_lab([q[0], q[1], q[2]]),
+            );
             ((l1[0] - l2[0]).powi(2) + (l1[1] - l2[1]).powi(2) + (l1[2] - l2[2]).powi(2)).sqrt()
         })
         .collect()
@@ -139,7 +174,9 @@ pub struct Tolerance {
 
 /// Compares `actual` with `tests/references/NAME.png`; blesses with `LUMIVOX_BLESS=1`.
 pub fn image_check(name: &str, actual: &image::RgbaImage, tol: Tolerance) {
-    let reference_path = workspace_root().join("tests/references").join(format!("{name}.png"));
+    let reference_path = workspace_root()
+        .join("tests/references")
+        .join(format!("{name}.png"));
     let out_dir = workspace_root().join("target/image-tests");
     if std::env::var("LUMIVOX_BLESS").is_ok_and(|v| v == "1") {
         std::fs::create_dir_all(reference_path.parent().expect("dir")).expect("mkdir");
@@ -148,22 +185,34 @@ pub fn image_check(name: &str, actual: &image::RgbaImage, tol: Tolerance) {
         return;
     }
     let reference = image::open(&reference_path)
-        .unwrap_or_else(|e| panic!("missing reference {} ({e}); run with LUMIVOX_BLESS=1 to create it", reference_path.display()))
+        .unwrap_or_else(|e| {
+            panic!(
+                "missing reference {} ({e}); run with LUMIVOX_BLESS=1 to create it",
+                reference_path.display()
+            )
+        })
         .to_rgba8();
-    assert_eq!(reference.dimensions(), actual.dimensions(), "{name}: size differs from the reference");
+    assert_eq!(
+        reference.dimensions(),
+        actual.dimensions(),
+        "{name}: size differs from the reference"
+    );
     let de = delta_e(actual, &reference);
     let mean = de.iter().sum::<f32>() / de.len() as f32;
     let outliers = de.iter().filter(|&&d| d > tol.outlier_delta_e).count() as f32 / de.len() as f32;
     let pass = mean <= tol.mean_delta_e && outliers <= tol.outlier_fraction;
     if !pass {
         std::fs::create_dir_all(&out_dir).expect("mkdir");
-        actual.save(out_dir.join(format!("{name}-actual.png"))).expect("write actual");
+        actual
+            .save(out_dir.join(format!("{name}-actual.png")))
+            .expect("write actual");
         let (w, h) = actual.dimensions();
         let diff = image::RgbaImage::from_fn(w, h, |x, y| {
             let d = (de[(y * w + x) as usize] * 10.0).min(255.0) as u8;
             image::Rgba([d, d / 2, 0, 255])
         });
-        diff.save(out_dir.join(format!("{name}-diff.png"))).expect("write diff");
+        diff.save(out_dir.join(format!("{name}-diff.png")))
+            .expect("write diff");
     }
     assert!(
         pass,
@@ -174,7 +223,10 @@ pub fn image_check(name: &str, actual: &image::RgbaImage, tol: Tolerance) {
         tol.outlier_fraction * 100.0,
         out_dir.display()
     );
-    eprintln!("{name}: mean ΔE {mean:.4}, {:.3}% outliers", outliers * 100.0);
+    eprintln!(
+        "{name}: mean ΔE {mean:.4}, {:.3}% outliers",
+        outliers * 100.0
+    );
 }
 
 #[cfg(test)]

@@ -3,7 +3,7 @@
 
 use glam::Vec3;
 use lumivox::{Camera, Projection, RenderMode, RenderSettings, TransferFunction};
-use lumivox_tests::{volume_from_fn, Case};
+use lumivox_tests::{Case, volume_from_fn};
 
 /// Orthographic camera looking down −Z at the scene origin, `height` world units tall.
 fn ortho_down_z(height: f32) -> Camera {
@@ -43,10 +43,22 @@ fn homogeneous_slab_matches_closed_form_at_every_step() {
         tf.opacity_unit_voxels = unit;
         let expected = (1.0 - alpha).powf(20.0 / unit);
         for step in [0.3f32, 0.5, 1.0, 1.7, 3.0] {
-            let case = Case { volume: volume.clone(), tf: tf.clone(), camera: ortho_down_z(0.5), settings: transmittance_settings(step), size: [9, 9] };
+            let case = Case {
+                volume: volume.clone(),
+                tf: tf.clone(),
+                camera: ortho_down_z(0.5),
+                settings: transmittance_settings(step),
+                size: [9, 9],
+            };
             let (gpu, cpu) = centre_transmittance(&case);
-            assert!((gpu - expected).abs() < 1e-3, "a={alpha}, unit={unit}, step {step}: GPU T = {gpu}, closed form {expected}");
-            assert!((cpu - expected).abs() < 1e-3, "a={alpha}, unit={unit}, step {step}: CPU T = {cpu}, closed form {expected}");
+            assert!(
+                (gpu - expected).abs() < 1e-3,
+                "a={alpha}, unit={unit}, step {step}: GPU T = {gpu}, closed form {expected}"
+            );
+            assert!(
+                (cpu - expected).abs() < 1e-3,
+                "a={alpha}, unit={unit}, step {step}: CPU T = {cpu}, closed form {expected}"
+            );
         }
     }
 }
@@ -58,38 +70,80 @@ fn oblique_ray_through_slab_sees_the_longer_path() {
     let tf = TransferFunction::constant([1.0; 3], 0.1);
     let theta = 35f32.to_radians();
     let dir = Vec3::new(theta.sin(), 0.0, -theta.cos());
-    let camera = Camera { projection: Projection::Orthographic { height: 0.05 }, eye: -3.0 * dir, target: Vec3::ZERO, up: Vec3::Y, near: 1e-3 };
+    let camera = Camera {
+        projection: Projection::Orthographic { height: 0.05 },
+        eye: -3.0 * dir,
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        near: 1e-3,
+    };
     let expected = 0.9f32.powf(8.0 / theta.cos());
     for step in [0.5f32, 0.77] {
-        let case = Case { volume: volume.clone(), tf: tf.clone(), camera, settings: transmittance_settings(step), size: [5, 5] };
+        let case = Case {
+            volume: volume.clone(),
+            tf: tf.clone(),
+            camera,
+            settings: transmittance_settings(step),
+            size: [5, 5],
+        };
         let (gpu, cpu) = centre_transmittance(&case);
-        assert!((gpu - expected).abs() < 1e-3, "step {step}: GPU {gpu} vs {expected}");
-        assert!((cpu - expected).abs() < 1e-3, "step {step}: CPU {cpu} vs {expected}");
+        assert!(
+            (gpu - expected).abs() < 1e-3,
+            "step {step}: GPU {gpu} vs {expected}"
+        );
+        assert!(
+            (cpu - expected).abs() < 1e-3,
+            "step {step}: CPU {cpu} vs {expected}"
+        );
     }
 }
 
 /// A block of 200 inside a field of 50: known maximum and minimum along the centre ray.
 fn plateau_case(mode: RenderMode) -> Case {
-    let volume = volume_from_fn([21, 21, 21], |x, y, z| if (9..=11).contains(&x) && (9..=11).contains(&y) && (9..=11).contains(&z) { 200.0 } else { 50.0 });
+    let volume = volume_from_fn([21, 21, 21], |x, y, z| {
+        if (9..=11).contains(&x) && (9..=11).contains(&y) && (9..=11).contains(&z) {
+            200.0
+        } else {
+            50.0
+        }
+    });
     Case {
         volume,
         // Opaque, value-as-brightness: the pixel shows the projected scalar itself.
-        tf: TransferFunction { name: None, points: vec![[0.0, 0.0, 0.0, 0.0, 1.0], [1.0, 1.0, 1.0, 1.0, 1.0]], opacity_unit_voxels: 1.0 },
+        tf: TransferFunction {
+            name: None,
+            points: vec![[0.0, 0.0, 0.0, 0.0, 1.0], [1.0, 1.0, 1.0, 1.0, 1.0]],
+            opacity_unit_voxels: 1.0,
+        },
         camera: ortho_down_z(0.9),
-        settings: RenderSettings { mode, jitter: false, value_range: Some([0.0, 255.0]), background: [0.0; 4], ..Default::default() },
+        settings: RenderSettings {
+            mode,
+            jitter: false,
+            value_range: Some([0.0, 255.0]),
+            background: [0.0; 4],
+            ..Default::default()
+        },
         size: [9, 9],
     }
 }
 
 #[test]
 fn mip_and_minip_find_the_known_extrema() {
-    for (mode, expected) in [(RenderMode::Mip, 200.0 / 255.0), (RenderMode::Minip, 50.0 / 255.0)] {
+    for (mode, expected) in [
+        (RenderMode::Mip, 200.0 / 255.0),
+        (RenderMode::Minip, 50.0 / 255.0),
+    ] {
         let case = plateau_case(mode);
         let gpu = Case::pixel(&case.gpu(), 4, 4);
         let cpu = case.cpu()[4 * 9 + 4];
         for (side, px) in [("GPU", gpu), ("CPU", cpu)] {
             // The TF table holds f16 (relative precision 2^-11): 5e-4 at these values.
-            assert!((px[0] - expected).abs() < 5e-4, "{}: {side} centre = {}, expected {expected}", mode.name(), px[0]);
+            assert!(
+                (px[0] - expected).abs() < 5e-4,
+                "{}: {side} centre = {}, expected {expected}",
+                mode.name(),
+                px[0]
+            );
             assert!((px[3] - 1.0).abs() < 1e-6);
         }
     }
@@ -103,9 +157,25 @@ fn mip_and_minip_find_the_known_extrema() {
 fn average_of_a_linear_ramp_is_its_midpoint() {
     // Values rise linearly along z; the length-weighted mean over the ray is the middle value.
     let volume = volume_from_fn([8, 8, 64], |_, _, z| z as f32);
-    let tf = TransferFunction { name: None, points: vec![[0.0, 0.0, 0.0, 0.0, 1.0], [1.0, 1.0, 1.0, 1.0, 1.0]], opacity_unit_voxels: 1.0 };
-    let settings = RenderSettings { mode: RenderMode::Avg, jitter: false, value_range: Some([0.0, 63.0]), background: [0.0; 4], ..Default::default() };
-    let case = Case { volume, tf, camera: ortho_down_z(0.05), settings, size: [3, 3] };
+    let tf = TransferFunction {
+        name: None,
+        points: vec![[0.0, 0.0, 0.0, 0.0, 1.0], [1.0, 1.0, 1.0, 1.0, 1.0]],
+        opacity_unit_voxels: 1.0,
+    };
+    let settings = RenderSettings {
+        mode: RenderMode::Avg,
+        jitter: false,
+        value_range: Some([0.0, 63.0]),
+        background: [0.0; 4],
+        ..Default::default()
+    };
+    let case = Case {
+        volume,
+        tf,
+        camera: ortho_down_z(0.05),
+        settings,
+        size: [3, 3],
+    };
     let gpu = Case::pixel(&case.gpu(), 1, 1)[0];
     // Clamp-to-edge holds the end values for half a voxel at each end: symmetric, so the mean stays 0.5.
     assert!((gpu - 0.5).abs() < 2e-3, "average {gpu}");
@@ -117,7 +187,13 @@ fn rays_parallel_to_faces_and_grazing_the_edge() {
     // the volume, so columns of pixels lie outside, on, and inside the x faces.
     let volume = volume_from_fn([16, 16, 16], |_, _, _| 0.5);
     let tf = TransferFunction::constant([1.0; 3], 0.1);
-    let case = Case { volume, tf, camera: ortho_down_z(2.0), settings: transmittance_settings(0.5), size: [32, 32] };
+    let case = Case {
+        volume,
+        tf,
+        camera: ortho_down_z(2.0),
+        settings: transmittance_settings(0.5),
+        size: [32, 32],
+    };
     let frame = case.gpu();
     let cpu = case.cpu();
     let inside = 1.0 - 0.9f32.powf(16.0);
@@ -130,18 +206,30 @@ fn rays_parallel_to_faces_and_grazing_the_edge() {
         if scene_x.abs() > 0.5 + 1e-3 {
             assert_eq!(a, 0.0, "column {x} (x = {scene_x}) is outside the volume");
         } else if scene_x.abs() < 0.5 - 1e-3 {
-            assert!((a - inside).abs() < 1e-3, "column {x}: alpha {a}, expected {inside}");
+            assert!(
+                (a - inside).abs() < 1e-3,
+                "column {x}: alpha {a}, expected {inside}"
+            );
         }
         assert!((a - c).abs() < 1e-4, "column {x}: GPU {a} vs CPU {c}");
     }
     // A ray exactly along a face plane must not produce NaN or more than the slab.
     let grazing = Case {
-        camera: Camera { projection: Projection::Orthographic { height: 1.0 }, eye: Vec3::new(0.5, 0.0, 3.0), target: Vec3::new(0.5, 0.0, 0.0), up: Vec3::Y, near: 1e-3 },
+        camera: Camera {
+            projection: Projection::Orthographic { height: 1.0 },
+            eye: Vec3::new(0.5, 0.0, 3.0),
+            target: Vec3::new(0.5, 0.0, 0.0),
+            up: Vec3::Y,
+            near: 1e-3,
+        },
         size: [2, 2],
         ..case.clone()
     };
     for p in grazing.gpu().linear.iter().chain(grazing.cpu().iter()) {
-        assert!(p.iter().all(|c| c.is_finite()) && p[3] <= inside + 1e-3, "grazing ray gave {p:?}");
+        assert!(
+            p.iter().all(|c| c.is_finite()) && p[3] <= inside + 1e-3,
+            "grazing ray gave {p:?}"
+        );
     }
 }
 
@@ -152,27 +240,65 @@ fn camera_inside_the_volume_starts_at_the_near_plane() {
     let volume = volume_from_fn([32, 32, 32], |_, _, _| 0.5);
     let tf = TransferFunction::constant([1.0; 3], 0.04);
     let near = 0.05;
-    let camera = Camera { projection: Projection::Perspective { vfov_deg: 40.0 }, eye: Vec3::new(0.0, 0.0, 0.2), target: Vec3::new(0.0, 0.0, -1.0), up: Vec3::Y, near };
+    let camera = Camera {
+        projection: Projection::Perspective { vfov_deg: 40.0 },
+        eye: Vec3::new(0.0, 0.0, 0.2),
+        target: Vec3::new(0.0, 0.0, -1.0),
+        up: Vec3::Y,
+        near,
+    };
     // An odd image size puts a pixel centre exactly on the optical axis.
-    let case = Case { volume, tf, camera, settings: transmittance_settings(0.5), size: [7, 7] };
+    let case = Case {
+        volume,
+        tf,
+        camera,
+        settings: transmittance_settings(0.5),
+        size: [7, 7],
+    };
     let expected = 0.96f32.powf((0.7 - near) * 32.0);
     let (gpu, cpu) = centre_transmittance(&case);
-    assert!((gpu - expected).abs() < 1e-3 && (cpu - expected).abs() < 1e-3, "GPU {gpu}, CPU {cpu}, expected {expected}");
+    assert!(
+        (gpu - expected).abs() < 1e-3 && (cpu - expected).abs() < 1e-3,
+        "GPU {gpu}, CPU {cpu}, expected {expected}"
+    );
 }
 
 #[test]
 fn volume_behind_the_camera_and_empty_volumes_show_the_background() {
     let background = [0.2, 0.3, 0.4, 1.0];
-    let settings = RenderSettings { background, jitter: false, ..Default::default() };
+    let settings = RenderSettings {
+        background,
+        jitter: false,
+        ..Default::default()
+    };
     let volume = volume_from_fn([8, 8, 8], |_, _, _| 1.0);
-    let away = Camera { projection: Projection::Perspective { vfov_deg: 60.0 }, eye: Vec3::new(0.0, 0.0, 2.0), target: Vec3::new(0.0, 0.0, 5.0), up: Vec3::Y, near: 1e-3 };
-    let behind = Case { volume, tf: TransferFunction::constant([1.0; 3], 0.5), camera: away, settings: settings.clone(), size: [8, 8] };
+    let away = Camera {
+        projection: Projection::Perspective { vfov_deg: 60.0 },
+        eye: Vec3::new(0.0, 0.0, 2.0),
+        target: Vec3::new(0.0, 0.0, 5.0),
+        up: Vec3::Y,
+        near: 1e-3,
+    };
+    let behind = Case {
+        volume,
+        tf: TransferFunction::constant([1.0; 3], 0.5),
+        camera: away,
+        settings: settings.clone(),
+        size: [8, 8],
+    };
     // A volume whose every value maps to zero opacity.
     let empty = Case {
         volume: volume_from_fn([8, 8, 8], |_, _, _| 0.0),
-        tf: TransferFunction { name: None, points: vec![[0.0, 1.0, 1.0, 1.0, 0.0], [0.5, 1.0, 1.0, 1.0, 1.0]], opacity_unit_voxels: 1.0 },
+        tf: TransferFunction {
+            name: None,
+            points: vec![[0.0, 1.0, 1.0, 1.0, 0.0], [0.5, 1.0, 1.0, 1.0, 1.0]],
+            opacity_unit_voxels: 1.0,
+        },
         camera: ortho_down_z(1.0),
-        settings: RenderSettings { value_range: Some([0.0, 1.0]), ..settings },
+        settings: RenderSettings {
+            value_range: Some([0.0, 1.0]),
+            ..settings
+        },
         size: [8, 8],
     };
     for (name, case) in [("behind", behind), ("empty", empty)] {
@@ -188,8 +314,17 @@ fn one_voxel_thick_volume_is_one_voxel_of_absorption() {
     let volume = volume_from_fn([8, 8, 1], |_, _, _| 0.5);
     let tf = TransferFunction::constant([1.0; 3], 0.3);
     for step in [0.25f32, 0.5, 2.0] {
-        let case = Case { volume: volume.clone(), tf: tf.clone(), camera: ortho_down_z(0.5), settings: transmittance_settings(step), size: [5, 5] };
+        let case = Case {
+            volume: volume.clone(),
+            tf: tf.clone(),
+            camera: ortho_down_z(0.5),
+            settings: transmittance_settings(step),
+            size: [5, 5],
+        };
         let (gpu, cpu) = centre_transmittance(&case);
-        assert!((gpu - 0.7).abs() < 1e-3 && (cpu - 0.7).abs() < 1e-3, "step {step}: GPU {gpu}, CPU {cpu}, expected 0.7");
+        assert!(
+            (gpu - 0.7).abs() < 1e-3 && (cpu - 0.7).abs() < 1e-3,
+            "step {step}: GPU {gpu}, CPU {cpu}, expected 0.7"
+        );
     }
 }

@@ -5,7 +5,7 @@
 use glam::Vec3;
 use lumivox::volume::VoxelData;
 use lumivox::{Camera, Preset, Projection, RenderMode, RenderSettings, TransferFunction, Volume};
-use lumivox_tests::{max_abs_diff, volume_from_fn, Case};
+use lumivox_tests::{Case, max_abs_diff, volume_from_fn};
 
 const TOLERANCE: f32 = 2.0 / 255.0;
 
@@ -14,19 +14,27 @@ fn blobs(n: u32) -> Volume {
     volume_from_fn([n, n + 3, n - 5], |x, y, z| {
         let p = Vec3::new(x as f32, y as f32, z as f32) / n as f32 - 0.5;
         let shell = (1.0 - ((p.length() - 0.3).abs() * 12.0)).max(0.0);
-        let lobes = ((p.x * 17.0).sin() * (p.y * 11.0).cos() * (p.z * 13.0).sin() * 0.5 + 0.5) * (0.5 - p.length()).max(0.0);
+        let lobes = ((p.x * 17.0).sin() * (p.y * 11.0).cos() * (p.z * 13.0).sin() * 0.5 + 0.5)
+            * (0.5 - p.length()).max(0.0);
         shell * 0.8 + lobes
     })
 }
 
 fn u8_copy(v: &Volume) -> Volume {
     let [lo, hi] = v.data_range();
-    let data = (0..v.voxel_count()).map(|i| (((v.data().get_f64(i) - lo) / (hi - lo)) * 255.0) as u8).collect();
-    Volume::new(v.dims(), VoxelData::U8(data)).unwrap().with_spacing(Vec3::new(1.0, 0.8, 1.5)).unwrap()
+    let data = (0..v.voxel_count())
+        .map(|i| (((v.data().get_f64(i) - lo) / (hi - lo)) * 255.0) as u8)
+        .collect();
+    Volume::new(v.dims(), VoxelData::U8(data))
+        .unwrap()
+        .with_spacing(Vec3::new(1.0, 0.8, 1.5))
+        .unwrap()
 }
 
 fn i16_copy(v: &Volume) -> Volume {
-    let data = (0..v.voxel_count()).map(|i| (v.data().get_f64(i) * 3000.0 - 1000.0) as i16).collect();
+    let data = (0..v.voxel_count())
+        .map(|i| (v.data().get_f64(i) * 3000.0 - 1000.0) as i16)
+        .collect();
     Volume::new(v.dims(), VoxelData::I16(data)).unwrap()
 }
 
@@ -40,17 +48,28 @@ fn cameras() -> Vec<Camera> {
         up: Vec3::Z,
         near: 0.01,
     };
-    vec![Camera::orbit(Vec3::ZERO, 2.6, 30.0, 20.0, 35.0), ortho, inside]
+    vec![
+        Camera::orbit(Vec3::ZERO, 2.6, 30.0, 20.0, 35.0),
+        ortho,
+        inside,
+    ]
 }
 
 fn compare(case: &Case, label: &str) {
     let gpu = case.gpu();
     let cpu = case.cpu();
     let diff = max_abs_diff(&gpu.linear, &cpu);
-    let coverage = gpu.linear.iter().filter(|p| p[3] > 0.05).count() as f32 / gpu.linear.len() as f32;
+    let coverage =
+        gpu.linear.iter().filter(|p| p[3] > 0.05).count() as f32 / gpu.linear.len() as f32;
     eprintln!("{label}: max |gpu - cpu| = {diff:.2e}, coverage {coverage:.2}");
-    assert!(coverage > 0.05, "{label}: the image is (nearly) empty; the comparison would prove nothing");
-    assert!(diff <= TOLERANCE, "{label}: GPU and CPU differ by {diff} (> {TOLERANCE})");
+    assert!(
+        coverage > 0.05,
+        "{label}: the image is (nearly) empty; the comparison would prove nothing"
+    );
+    assert!(
+        diff <= TOLERANCE,
+        "{label}: GPU and CPU differ by {diff} (> {TOLERANCE})"
+    );
 }
 
 #[test]
@@ -58,14 +77,32 @@ fn every_mode_and_camera_matches_the_cpu_twin() {
     let volume = blobs(40);
     for (ci, camera) in cameras().into_iter().enumerate() {
         for mode in RenderMode::ALL {
-            let tf = if mode == RenderMode::Dvr { Preset::Generic.transfer_function() } else { TransferFunction::constant([1.0; 3], 1.0) };
+            let tf = if mode == RenderMode::Dvr {
+                Preset::Generic.transfer_function()
+            } else {
+                TransferFunction::constant([1.0; 3], 1.0)
+            };
             let tf = if mode == RenderMode::Dvr {
                 tf
             } else {
-                TransferFunction { points: vec![[0.0, 0.0, 0.0, 0.0, 1.0], [1.0, 1.0, 1.0, 1.0, 1.0]], ..tf }
+                TransferFunction {
+                    points: vec![[0.0, 0.0, 0.0, 0.0, 1.0], [1.0, 1.0, 1.0, 1.0, 1.0]],
+                    ..tf
+                }
             };
-            let settings = RenderSettings { mode, jitter: false, background: [0.0, 0.0, 0.0, 0.0], ..Default::default() };
-            let case = Case { volume: volume.clone(), tf, camera, settings, size: [48, 40] };
+            let settings = RenderSettings {
+                mode,
+                jitter: false,
+                background: [0.0, 0.0, 0.0, 0.0],
+                ..Default::default()
+            };
+            let case = Case {
+                volume: volume.clone(),
+                tf,
+                camera,
+                settings,
+                size: [48, 40],
+            };
             compare(&case, &format!("camera {ci}, {}", mode.name()));
         }
     }
@@ -74,9 +111,17 @@ fn every_mode_and_camera_matches_the_cpu_twin() {
 #[test]
 fn jitter_steps_and_voxel_types_match_the_cpu_twin() {
     let f32_volume = blobs(36);
-    let volumes = [("u8", u8_copy(&f32_volume)), ("i16", i16_copy(&f32_volume)), ("f32", f32_volume)];
+    let volumes = [
+        ("u8", u8_copy(&f32_volume)),
+        ("i16", i16_copy(&f32_volume)),
+        ("f32", f32_volume),
+    ];
     for (name, volume) in volumes {
-        let range = if name == "i16" { Some([-1000.0, 2000.0]) } else { None };
+        let range = if name == "i16" {
+            Some([-1000.0, 2000.0])
+        } else {
+            None
+        };
         for (jitter, step) in [(true, 0.5), (false, 0.37), (true, 1.3)] {
             let settings = RenderSettings {
                 jitter,
@@ -102,17 +147,28 @@ fn jitter_steps_and_voxel_types_match_the_cpu_twin() {
 fn early_termination_matches_and_changes_the_image_little() {
     let volume = blobs(32);
     let mut tf = Preset::CtBone.transfer_function();
-    tf.points = vec![[0.0, 1.0, 0.5, 0.2, 0.0], [0.2, 1.0, 0.6, 0.3, 0.6], [1.0, 1.0, 1.0, 1.0, 0.9]];
+    tf.points = vec![
+        [0.0, 1.0, 0.5, 0.2, 0.0],
+        [0.2, 1.0, 0.6, 0.3, 0.6],
+        [1.0, 1.0, 1.0, 1.0, 0.9],
+    ];
     let base = Case {
         volume,
         tf,
         camera: Camera::framing_unit_volume(),
-        settings: RenderSettings { jitter: false, ert_threshold: 0.95, ..Default::default() },
+        settings: RenderSettings {
+            jitter: false,
+            ert_threshold: 0.95,
+            ..Default::default()
+        },
         size: [32, 32],
     };
     compare(&base, "ert 0.95");
     let mut full = base.clone();
     full.settings.ert_threshold = 2.0;
     let d = max_abs_diff(&base.gpu().linear, &full.gpu().linear);
-    assert!(d > 0.0 && d <= 0.05 + 1e-6, "ERT at 0.95 should change pixels by at most the remaining 5%: {d}");
+    assert!(
+        d > 0.0 && d <= 0.05 + 1e-6,
+        "ERT at 0.95 should change pixels by at most the remaining 5%: {d}"
+    );
 }

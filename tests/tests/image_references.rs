@@ -2,12 +2,16 @@
 //! mean CIE ΔE*ab. Bless with `LUMIVOX_BLESS=1 cargo test -p lumivox-tests --test image_references`.
 
 use lumivox::{Frame, GpuVolume, Preset, RenderMode, RenderTarget, TransferFunction};
-use lumivox_tests::{gpu, image_check, renderer, Tolerance};
+use lumivox_tests::{Tolerance, gpu, image_check, renderer};
 
 /// Set on llvmpipe (Mesa 22.3.6, LLVM 15), where a rerun is bit-identical (ΔE 0).
 /// The slack covers other drivers' texture-filtering precision (8-bit filter
 /// weights on most GPUs move edges of thin bone by a pixel).
-const TOLERANCE: Tolerance = Tolerance { mean_delta_e: 1.0, outlier_fraction: 0.01, outlier_delta_e: 10.0 };
+const TOLERANCE: Tolerance = Tolerance {
+    mean_delta_e: 1.0,
+    outlier_fraction: 0.01,
+    outlier_delta_e: 10.0,
+};
 
 fn render_default(mode: RenderMode, tf: TransferFunction) -> Frame {
     let ctx = gpu();
@@ -15,39 +19,69 @@ fn render_default(mode: RenderMode, tf: TransferFunction) -> Frame {
     let volume = lumivox::assets::default_volume().expect("default volume");
     let gv = GpuVolume::upload(ctx, &volume).expect("upload");
     let mut target = RenderTarget::new(ctx, 128, 128).expect("target");
-    let settings = lumivox::RenderSettings { mode, ..scene.settings.clone() };
-    renderer().render_frame(ctx, &gv, &tf, &scene.camera(), &settings, &mut target).expect("render")
+    let settings = lumivox::RenderSettings {
+        mode,
+        ..scene.settings.clone()
+    };
+    renderer()
+        .render_frame(ctx, &gv, &tf, &scene.camera(), &settings, &mut target)
+        .expect("render")
 }
 
 fn check(name: &str, frame: &Frame) {
     let img = lumivox::output::display_image(frame);
     // A black or background-only picture must never pass as a match.
-    let lit = frame.linear.iter().filter(|p| p[0] + p[1] + p[2] > 0.2).count();
-    assert!(lit > frame.linear.len() / 20, "{name}: only {lit} lit pixels; the render is (nearly) empty");
+    let lit = frame
+        .linear
+        .iter()
+        .filter(|p| p[0] + p[1] + p[2] > 0.2)
+        .count();
+    assert!(
+        lit > frame.linear.len() / 20,
+        "{name}: only {lit} lit pixels; the render is (nearly) empty"
+    );
     image_check(name, &img, TOLERANCE);
 }
 
 #[test]
 fn chest_dvr_skin_bone() {
-    check("chest_dvr_skin_bone", &render_default(RenderMode::Dvr, Preset::CtSkinBone.transfer_function()));
+    check(
+        "chest_dvr_skin_bone",
+        &render_default(RenderMode::Dvr, Preset::CtSkinBone.transfer_function()),
+    );
 }
 
 #[test]
 fn chest_dvr_bone() {
-    check("chest_dvr_bone", &render_default(RenderMode::Dvr, Preset::CtBone.transfer_function()));
+    check(
+        "chest_dvr_bone",
+        &render_default(RenderMode::Dvr, Preset::CtBone.transfer_function()),
+    );
 }
 
 #[test]
 fn chest_mip() {
-    check("chest_mip", &render_default(RenderMode::Mip, Preset::GreyRamp.transfer_function()));
+    check(
+        "chest_mip",
+        &render_default(RenderMode::Mip, Preset::GreyRamp.transfer_function()),
+    );
 }
 
 #[test]
 fn a_different_picture_fails_the_check() {
     // The harness itself must be able to fail: bone vs skin+bone is far apart.
-    let bone = lumivox::output::display_image(&render_default(RenderMode::Dvr, Preset::CtBone.transfer_function()));
-    let skin = lumivox::output::display_image(&render_default(RenderMode::Dvr, Preset::CtSkinBone.transfer_function()));
+    let bone = lumivox::output::display_image(&render_default(
+        RenderMode::Dvr,
+        Preset::CtBone.transfer_function(),
+    ));
+    let skin = lumivox::output::display_image(&render_default(
+        RenderMode::Dvr,
+        Preset::CtSkinBone.transfer_function(),
+    ));
     let de = lumivox_tests::delta_e(&bone, &skin);
     let mean = de.iter().sum::<f32>() / de.len() as f32;
-    assert!(mean > TOLERANCE.mean_delta_e, "two different presets differ by only ΔE {mean}");
+    assert!(
+        mean > TOLERANCE.mean_delta_e,
+        "two different presets differ by only ΔE {mean}"
+    );
 }

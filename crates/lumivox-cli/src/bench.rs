@@ -16,8 +16,10 @@
 
 use std::time::Instant;
 
-use anyhow::{bail, Result};
-use lumivox::{Camera, GpuContext, GpuVolume, Preset, RenderMode, RenderSettings, RenderTarget, Renderer};
+use anyhow::{Result, bail};
+use lumivox::{
+    Camera, GpuContext, GpuVolume, Preset, RenderMode, RenderSettings, RenderTarget, Renderer,
+};
 use serde_json::json;
 
 #[derive(Debug, clap::Args)]
@@ -53,7 +55,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
     }
     let (volume, volume_name) = match &args.volume {
         Some(p) => (lumivox::volume::load(p)?, p.display().to_string()),
-        None => (lumivox::volume::synthetic::lobed_ball(args.dims), format!("synthetic lobed ball {}^3 u8", args.dims)),
+        None => (
+            lumivox::volume::synthetic::lobed_ball(args.dims),
+            format!("synthetic lobed ball {}^3 u8", args.dims),
+        ),
     };
     let ctx = GpuContext::new()?;
     let gpu_volume = GpuVolume::upload(&ctx, &volume)?;
@@ -63,16 +68,42 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let camera = Camera::framing_unit_volume();
     let tf = Preset::Generic.transfer_function();
     let cases = [
-        Case { name: "dvr", mode: RenderMode::Dvr, ceiling: false, ert: 2.0 },
-        Case { name: "fetch_ceiling", mode: RenderMode::Dvr, ceiling: true, ert: 2.0 },
-        Case { name: "dvr_ert", mode: RenderMode::Dvr, ceiling: false, ert: 0.99 },
-        Case { name: "mip", mode: RenderMode::Mip, ceiling: false, ert: 2.0 },
+        Case {
+            name: "dvr",
+            mode: RenderMode::Dvr,
+            ceiling: false,
+            ert: 2.0,
+        },
+        Case {
+            name: "fetch_ceiling",
+            mode: RenderMode::Dvr,
+            ceiling: true,
+            ert: 2.0,
+        },
+        Case {
+            name: "dvr_ert",
+            mode: RenderMode::Dvr,
+            ceiling: false,
+            ert: 0.99,
+        },
+        Case {
+            name: "mip",
+            mode: RenderMode::Mip,
+            ceiling: false,
+            ert: 2.0,
+        },
     ];
     // Frames of all cases are interleaved round by round, so that machine noise
     // hits every case alike and the ratios stay meaningful.
     let mut prepared = Vec::new();
     for case in &cases {
-        let settings = RenderSettings { mode: case.mode, step_len_voxels: args.step, ert_threshold: case.ert, jitter: false, ..Default::default() };
+        let settings = RenderSettings {
+            mode: case.mode,
+            step_len_voxels: args.step,
+            ert_threshold: case.ert,
+            jitter: false,
+            ..Default::default()
+        };
         let uniforms = Renderer::uniforms(&gpu_volume, &camera, &settings, [args.size, args.size])?;
         let samples = lumivox_reference::raycast::count_samples(&uniforms);
         prepared.push((case, settings, samples, Vec::with_capacity(args.frames)));
@@ -98,7 +129,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
             (case.name, times[times.len() / 2], samples)
         })
         .collect();
-    let ceiling_rate = results.iter().find(|r| r.0 == "fetch_ceiling").map(|r| r.2 as f64 / r.1);
+    let ceiling_rate = results
+        .iter()
+        .find(|r| r.0 == "fetch_ceiling")
+        .map(|r| r.2 as f64 / r.1);
     for (name, median, samples) in &results {
         let rate = *samples as f64 / median;
         let mut obj = json!({
@@ -113,10 +147,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
             "step_len_voxels": args.step,
             "adapter": ctx.adapter_summary(),
         });
-        if name.starts_with("dvr") {
-            if let Some(c) = ceiling_rate {
-                obj["ratio_to_ceiling"] = json!((rate / c * 1000.0).round() / 1000.0);
-            }
+        if name.starts_with("dvr")
+            && let Some(c) = ceiling_rate
+        {
+            obj["ratio_to_ceiling"] = json!((rate / c * 1000.0).round() / 1000.0);
         }
         println!("{obj}");
     }

@@ -13,8 +13,13 @@ pub struct InfoArgs {
 
 /// Anatomical letter of the world direction an axis points to (RAS+ world).
 fn axis_code(v: glam::Vec3) -> String {
-    let (i, s) = v.abs().to_array().into_iter().enumerate().fold((0, 0.0f32), |b, (i, x)| if x > b.1 { (i, x) } else { b });
-    let _ = s;
+    let i = v
+        .abs()
+        .to_array()
+        .into_iter()
+        .enumerate()
+        .fold((0, 0.0f32), |b, (i, x)| if x > b.1 { (i, x) } else { b })
+        .0;
     let positive = v[i] >= 0.0;
     match (i, positive) {
         (0, true) => "R",
@@ -30,7 +35,10 @@ fn axis_code(v: glam::Vec3) -> String {
 pub fn run(args: InfoArgs) -> Result<()> {
     let (volume, name) = match &args.volume {
         Some(p) => (lumivox::volume::load(p)?, p.display().to_string()),
-        None => (lumivox::assets::default_volume()?, lumivox::assets::DEFAULT_VOLUME_NAME.into()),
+        None => (
+            lumivox::assets::default_volume()?,
+            lumivox::assets::DEFAULT_VOLUME_NAME.into(),
+        ),
     };
     let [nx, ny, nz] = volume.dims();
     let sp = volume.spacing();
@@ -38,7 +46,10 @@ pub fn run(args: InfoArgs) -> Result<()> {
     let o = volume.origin();
     let d = volume.direction();
     println!("file:        {name}");
-    println!("dims:        {nx} x {ny} x {nz}  ({} voxels)", volume.voxel_count());
+    println!(
+        "dims:        {nx} x {ny} x {nz}  ({} voxels)",
+        volume.voxel_count()
+    );
     println!("type:        {}", volume.voxel_type().name());
     println!("spacing:     {} x {} x {}", sp.x, sp.y, sp.z);
     println!("extent:      {:.2} x {:.2} x {:.2}", ex.x, ex.y, ex.z);
@@ -53,25 +64,44 @@ pub fn run(args: InfoArgs) -> Result<()> {
     println!("world_from_voxel:");
     for r in 0..3 {
         let row = m.row(r);
-        println!("  [{:10.4} {:10.4} {:10.4} {:12.4}]", row.x, row.y, row.z, row.w);
+        println!(
+            "  [{:10.4} {:10.4} {:10.4} {:12.4}]",
+            row.x, row.y, row.z, row.w
+        );
     }
     let stats = ValueStats::of(&volume);
     let [lo, hi] = volume.normalization_range(ValueRange::Default);
-    println!("range:       {} .. {}  (normalised over {lo} .. {hi} by default)", stats.min, stats.max);
+    println!(
+        "range:       {} .. {}  (normalised over {lo} .. {hi} by default)",
+        stats.min, stats.max
+    );
     println!(
         "values:      mean {:.3}, std {:.3}, p1 {:.3}, median {:.3}, p99 {:.3}",
         stats.mean, stats.std_dev, stats.p01, stats.p50, stats.p99
     );
     if stats.non_finite > 0 {
-        println!("non-finite:  {} voxels (NaN/Inf; rendered as the range ends)", stats.non_finite);
+        println!(
+            "non-finite:  {} voxels (NaN/Inf; rendered as the range ends)",
+            stats.non_finite
+        );
     }
     let hist = Histogram::of(&volume, 16);
     let peak = hist.counts.iter().copied().max().unwrap_or(1).max(1) as f64;
     let width = (hist.hi - hist.lo) / hist.counts.len() as f64;
     println!("histogram (log scale):");
     for (i, &c) in hist.counts.iter().enumerate() {
-        let bar = if c == 0 { 0 } else { (((c as f64).ln_1p() / peak.ln_1p()) * 40.0).round() as usize };
-        println!("  {:>12.2} .. {:<12.2} {:>10}  {}", hist.lo + width * i as f64, hist.lo + width * (i + 1) as f64, c, "#".repeat(bar));
+        let bar = if c == 0 {
+            0
+        } else {
+            (((c as f64).ln_1p() / peak.ln_1p()) * 40.0).round() as usize
+        };
+        println!(
+            "  {:>12.2} .. {:<12.2} {:>10}  {}",
+            hist.lo + width * i as f64,
+            hist.lo + width * (i + 1) as f64,
+            c,
+            "#".repeat(bar)
+        );
     }
     Ok(())
 }

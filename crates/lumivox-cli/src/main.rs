@@ -7,7 +7,11 @@ mod render;
 use clap::{Parser, Subcommand};
 
 #[derive(Debug, Parser)]
-#[command(name = "lumivox", version, about = "GPU volume ray casting with advanced illumination")]
+#[command(
+    name = "lumivox",
+    version,
+    about = "GPU volume ray casting with advanced illumination"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -4,7 +4,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use lumivox::{GpuContext, GpuVolume, RenderMode, RenderTarget, Renderer, Scene, TransferFunctionSource, Volume};
+use lumivox::{
+    GpuContext, GpuVolume, RenderMode, RenderTarget, Renderer, Scene, TransferFunctionSource,
+    Volume,
+};
 
 #[derive(Debug, clap::Args)]
 pub struct RenderArgs {
@@ -36,13 +39,21 @@ pub struct RenderArgs {
 }
 
 fn parse_size(s: &str) -> Result<[u32; 2], String> {
-    let (w, h) = s.split_once(['x', 'X']).ok_or("expected WxH, e.g. 512x512")?;
-    Ok([w.parse().map_err(|e| format!("width: {e}"))?, h.parse().map_err(|e| format!("height: {e}"))?])
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or("expected WxH, e.g. 512x512")?;
+    Ok([
+        w.parse().map_err(|e| format!("width: {e}"))?,
+        h.parse().map_err(|e| format!("height: {e}"))?,
+    ])
 }
 
 fn parse_range(s: &str) -> Result<[f64; 2], String> {
     let (lo, hi) = s.split_once(',').ok_or("expected LO,HI, e.g. -1024,3071")?;
-    Ok([lo.trim().parse().map_err(|e| format!("lo: {e}"))?, hi.trim().parse().map_err(|e| format!("hi: {e}"))?])
+    Ok([
+        lo.trim().parse().map_err(|e| format!("lo: {e}"))?,
+        hi.trim().parse().map_err(|e| format!("hi: {e}"))?,
+    ])
 }
 
 /// A `.json` is a volume sidecar if it has "dims", else a scene.
@@ -50,22 +61,35 @@ fn is_scene_file(path: &Path) -> Result<bool> {
     if path.extension().and_then(|e| e.to_str()) != Some("json") {
         return Ok(false);
     }
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let value: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
     Ok(value.get("dims").is_none())
 }
 
 /// The scene and volume the arguments describe.
 pub fn resolve(input: Option<&Path>) -> Result<(Scene, Volume, String)> {
     match input {
-        None => Ok((lumivox::assets::default_scene()?, lumivox::assets::default_volume()?, lumivox::assets::DEFAULT_VOLUME_NAME.into())),
+        None => Ok((
+            lumivox::assets::default_scene()?,
+            lumivox::assets::default_volume()?,
+            lumivox::assets::DEFAULT_VOLUME_NAME.into(),
+        )),
         Some(path) if is_scene_file(path)? => {
             let scene = Scene::load(path)?;
-            let volume_path = scene.volume.clone().with_context(|| format!("{}: the scene has no \"volume\"", path.display()))?;
+            let volume_path = scene
+                .volume
+                .clone()
+                .with_context(|| format!("{}: the scene has no \"volume\"", path.display()))?;
             let volume = lumivox::volume::load(&volume_path)?;
             Ok((scene, volume, volume_path.display().to_string()))
         }
-        Some(path) => Ok((Scene::default(), lumivox::volume::load(path)?, path.display().to_string())),
+        Some(path) => Ok((
+            Scene::default(),
+            lumivox::volume::load(path)?,
+            path.display().to_string(),
+        )),
     }
 }
 
@@ -97,7 +121,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let ctx = GpuContext::new()?;
     println!("adapter: {}", ctx.adapter_summary());
     let [nx, ny, nz] = volume.dims();
-    println!("volume: {name}: {nx}x{ny}x{nz} {}", volume.voxel_type().name());
+    println!(
+        "volume: {name}: {nx}x{ny}x{nz} {}",
+        volume.voxel_type().name()
+    );
 
     let t = Instant::now();
     let gpu_volume = GpuVolume::upload(&ctx, &volume)?;
@@ -109,7 +136,14 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let mut frame_ms = Vec::new();
     for i in 0..args.frames.max(1) {
         let t = Instant::now();
-        renderer.render(&ctx, &gpu_volume, &tf, &camera, &scene.settings, &mut target)?;
+        renderer.render(
+            &ctx,
+            &gpu_volume,
+            &tf,
+            &camera,
+            &scene.settings,
+            &mut target,
+        )?;
         ctx.wait_idle()?;
         let elapsed = ms(t);
         if i == 0 {
@@ -120,8 +154,16 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     if !frame_ms.is_empty() {
         frame_ms.sort_by(f64::total_cmp);
-        let list = frame_ms.iter().map(|t| format!("{t:.1}")).collect::<Vec<_>>().join(", ");
-        println!("frame: median {:.1} ms over {} frames [{list}]", frame_ms[frame_ms.len() / 2], frame_ms.len());
+        let list = frame_ms
+            .iter()
+            .map(|t| format!("{t:.1}"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        println!(
+            "frame: median {:.1} ms over {} frames [{list}]",
+            frame_ms[frame_ms.len() / 2],
+            frame_ms.len()
+        );
     }
     let frame = target.read_frame(&ctx)?;
     lumivox::output::save(&frame, &args.out)?;

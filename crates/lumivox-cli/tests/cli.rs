@@ -7,7 +7,10 @@ fn lumivox(args: &[&str], dir: &std::path::Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_lumivox"))
         .args(args)
         .current_dir(dir)
-        .env("LUMIVOX_ADAPTER", std::env::var("LUMIVOX_ADAPTER").unwrap_or_else(|_| "cpu".into()))
+        .env(
+            "LUMIVOX_ADAPTER",
+            std::env::var("LUMIVOX_ADAPTER").unwrap_or_else(|_| "cpu".into()),
+        )
         .output()
         .expect("run lumivox")
 }
@@ -23,14 +26,41 @@ fn render_without_arguments_writes_lumivox_png() {
     let dir = temp_dir("render");
     let out = lumivox(&["render", "--size", "96x80", "--frames", "2"], &dir);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
-    for line in ["adapter:", "upload:", "first frame:", "frame: median", "wrote lumivox.png"] {
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for line in [
+        "adapter:",
+        "upload:",
+        "first frame:",
+        "frame: median",
+        "wrote lumivox.png",
+    ] {
         assert!(stdout.contains(line), "missing {line:?} in:\n{stdout}");
     }
     let img = image::open(dir.join("lumivox.png")).unwrap();
     assert_eq!((img.width(), img.height()), (96, 80));
-    let out = lumivox(&["render", "--size", "32x32", "--mode", "mip", "--tf", "grey-ramp", "--out", "x.exr"], &dir);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = lumivox(
+        &[
+            "render",
+            "--size",
+            "32x32",
+            "--mode",
+            "mip",
+            "--tf",
+            "grey-ramp",
+            "--out",
+            "x.exr",
+        ],
+        &dir,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(std::fs::metadata(dir.join("x.exr")).unwrap().len() > 1000);
     std::fs::remove_dir_all(dir).ok();
 }
@@ -40,19 +70,37 @@ fn info_describes_the_default_volume() {
     let out = lumivox(&["info"], &temp_dir("info"));
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success());
-    assert!(stdout.contains("256 x 256 x 133") && stdout.contains("u8") && stdout.contains("1.40625 x 1.40625 x 2.5"), "{stdout}");
+    assert!(
+        stdout.contains("256 x 256 x 133")
+            && stdout.contains("u8")
+            && stdout.contains("1.40625 x 1.40625 x 2.5"),
+        "{stdout}"
+    );
     assert!(stdout.contains("orientation: LAI"), "{stdout}");
 }
 
 #[test]
 fn bench_prints_one_json_object_per_case() {
-    let out = lumivox(&["bench", "--size", "32", "--dims", "32", "--frames", "2"], &temp_dir("bench"));
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let out = lumivox(
+        &["bench", "--size", "32", "--dims", "32", "--frames", "2"],
+        &temp_dir("bench"),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
     let cases: Vec<&str> = lines.iter().map(|l| l["case"].as_str().unwrap()).collect();
     assert_eq!(cases, ["dvr", "fetch_ceiling", "dvr_ert", "mip"]);
     for l in &lines {
-        assert!(l["samples_per_s"].as_f64().unwrap() > 0.0 && l["median_ms"].as_f64().unwrap() > 0.0, "{l}");
+        assert!(
+            l["samples_per_s"].as_f64().unwrap() > 0.0 && l["median_ms"].as_f64().unwrap() > 0.0,
+            "{l}"
+        );
     }
     assert!(lines[0]["ratio_to_ceiling"].as_f64().unwrap() > 0.0);
 }
@@ -61,7 +109,12 @@ fn bench_prints_one_json_object_per_case() {
 fn bad_input_is_a_message_not_a_panic() {
     let dir = temp_dir("bad");
     std::fs::write(dir.join("broken.nii"), b"not a nifti file at all").unwrap();
-    for args in [&["info", "broken.nii"][..], &["render", "missing.nii.gz"], &["render", "--tf", "nope"], &["render", "--size", "0x5"]] {
+    for args in [
+        &["info", "broken.nii"][..],
+        &["render", "missing.nii.gz"],
+        &["render", "--tf", "nope"],
+        &["render", "--size", "0x5"],
+    ] {
         let out = lumivox(args, &dir);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success(), "{args:?} should fail");

@@ -1,9 +1,9 @@
 //! Twin of `shaders/raycast.wgsl` and its imports. Keep in step with the WGSL.
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
+use lumivox_scene::RenderMode;
 use lumivox_scene::gpu_data::RaycastUniforms;
 use lumivox_scene::texels::Texels;
-use lumivox_scene::RenderMode;
 
 /// The GPU's inputs, as the CPU sees them.
 #[derive(Debug, Clone, Copy)]
@@ -42,13 +42,22 @@ pub fn camera_ray(u: &RaycastUniforms, pixel: [u32; 2]) -> CameraRay {
         2.0 * (pixel[0] as f32 + 0.5) / size.x - 1.0,
         1.0 - 2.0 * (pixel[1] as f32 + 0.5) / size.y,
     );
-    let plane = ndc.x * u.half_width * Vec3::from(u.right) + ndc.y * u.half_height * Vec3::from(u.up);
+    let plane =
+        ndc.x * u.half_width * Vec3::from(u.right) + ndc.y * u.half_height * Vec3::from(u.up);
     let (eye, forward) = (Vec3::from(u.eye), Vec3::from(u.forward));
     if u.orthographic == 1 {
-        CameraRay { origin: eye + plane, dir: forward, t_near: u.near }
+        CameraRay {
+            origin: eye + plane,
+            dir: forward,
+            t_near: u.near,
+        }
     } else {
         let dir = (forward + plane).normalize();
-        CameraRay { origin: eye, dir, t_near: u.near / dir.dot(forward) }
+        CameraRay {
+            origin: eye,
+            dir,
+            t_near: u.near / dir.dot(forward),
+        }
     }
 }
 
@@ -59,7 +68,10 @@ pub fn intersect_unit_box(o: Vec3, d: Vec3) -> Vec2 {
     let t_b = (Vec3::ONE - o) * inv;
     let t_min = t_a.min(t_b);
     let t_max = t_a.max(t_b);
-    Vec2::new(t_min.x.max(t_min.y).max(t_min.z), t_max.x.min(t_max.y).min(t_max.z))
+    Vec2::new(
+        t_min.x.max(t_min.y).max(t_min.z),
+        t_max.x.min(t_max.y).min(t_max.z),
+    )
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -143,7 +155,10 @@ pub fn classify(inp: &Inputs<'_>, s: f32) -> Vec4 {
     let last = table.len() as u32 - 1;
     let x = s * last as f32;
     let i = (x as u32).min(last - 1);
-    let (a, b) = (Vec4::from(table[i as usize]), Vec4::from(table[i as usize + 1]));
+    let (a, b) = (
+        Vec4::from(table[i as usize]),
+        Vec4::from(table[i as usize + 1]),
+    );
     a.lerp(b, x - i as f32)
 }
 
@@ -212,7 +227,10 @@ pub fn raycast_main(inp: &Inputs<'_>, mode: RenderMode, pixel: [u32; 2]) -> [f32
 /// The whole image, row-major from the top.
 pub fn render(inp: &Inputs<'_>, mode: RenderMode) -> Vec<[f32; 4]> {
     let [w, h] = inp.u.image_size;
-    (0..h).flat_map(|y| (0..w).map(move |x| [x, y])).map(|p| raycast_main(inp, mode, p)).collect()
+    (0..h)
+        .flat_map(|y| (0..w).map(move |x| [x, y]))
+        .map(|p| raycast_main(inp, mode, p))
+        .collect()
 }
 
 /// Samples taken per frame without early termination: full steps plus the last

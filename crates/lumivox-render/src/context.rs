@@ -25,7 +25,11 @@ pub enum AdapterChoice {
 impl AdapterChoice {
     /// Reads `LUMIVOX_ADAPTER`; unset or empty means [`AdapterChoice::Auto`].
     pub fn from_env() -> Self {
-        match std::env::var("LUMIVOX_ADAPTER").ok().as_deref().map(str::trim) {
+        match std::env::var("LUMIVOX_ADAPTER")
+            .ok()
+            .as_deref()
+            .map(str::trim)
+        {
             None | Some("") | Some("auto") => Self::Auto,
             Some("cpu") => Self::Cpu,
             Some("gpu") => Self::Gpu,
@@ -70,12 +74,16 @@ impl GpuContext {
     }
 
     pub fn with_choice(choice: &AdapterChoice) -> Result<Self, RenderError> {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
         adapters.sort_by_key(|a| {
             let info = a.get_info();
             // Vulkan/Metal/DX12 before GL for the same device.
-            (rank(info.device_type), u32::from(info.backend == wgpu::Backend::Gl))
+            (
+                rank(info.device_type),
+                u32::from(info.backend == wgpu::Backend::Gl),
+            )
         });
         let found = if adapters.is_empty() {
             "none".to_owned()
@@ -92,7 +100,8 @@ impl GpuContext {
         let usable = |a: &wgpu::Adapter| {
             // The kernels need compute shaders and f16 unpacking (see
             // lumivox_shaders::REQUIRED_CAPABILITIES); old GL adapters lack them.
-            let needed = wgpu::DownlevelFlags::COMPUTE_SHADERS | wgpu::DownlevelFlags::SHADER_F16_IN_F32;
+            let needed =
+                wgpu::DownlevelFlags::COMPUTE_SHADERS | wgpu::DownlevelFlags::SHADER_F16_IN_F32;
             a.get_downlevel_capabilities().flags.contains(needed)
         };
         let adapter = adapters
@@ -107,25 +116,41 @@ impl GpuContext {
                     AdapterChoice::Name(n) => info.name.to_lowercase().contains(&n.to_lowercase()),
                 }
             })
-            .ok_or_else(|| RenderError::NoAdapter { wanted: choice.describe(), found })?;
+            .ok_or_else(|| RenderError::NoAdapter {
+                wanted: choice.describe(),
+                found,
+            })?;
         let info = adapter.get_info();
-        let optional = wgpu::Features::TEXTURE_FORMAT_16BIT_NORM | wgpu::Features::FLOAT32_FILTERABLE | wgpu::Features::TIMESTAMP_QUERY;
+        let optional =
+            wgpu::Features::TEXTURE_FORMAT_16BIT_NORM | wgpu::Features::FLOAT32_FILTERABLE;
         let descriptor = wgpu::DeviceDescriptor {
             label: Some("lumivox"),
             required_features: adapter.features() & optional,
             required_limits: adapter.limits(),
             ..Default::default()
         };
-        let (device, queue) = pollster::block_on(adapter.request_device(&descriptor)).map_err(|source| RenderError::RequestDevice {
-            adapter: info.name.clone(),
-            source,
-        })?;
-        Ok(Self { instance, adapter, device, queue, info })
+        let (device, queue) =
+            pollster::block_on(adapter.request_device(&descriptor)).map_err(|source| {
+                RenderError::RequestDevice {
+                    adapter: info.name.clone(),
+                    source,
+                }
+            })?;
+        Ok(Self {
+            instance,
+            adapter,
+            device,
+            queue,
+            info,
+        })
     }
 
     /// A one-line description: name, type and backend.
     pub fn adapter_summary(&self) -> String {
-        format!("{} ({:?}, {:?}, driver {})", self.info.name, self.info.device_type, self.info.backend, self.info.driver_info)
+        format!(
+            "{} ({:?}, {:?}, driver {})",
+            self.info.name, self.info.device_type, self.info.backend, self.info.driver_info
+        )
     }
 
     pub fn texel_caps(&self) -> TexelCaps {
@@ -138,14 +163,21 @@ impl GpuContext {
 
     /// Runs `f` inside a validation error scope and turns a captured error into
     /// [`RenderError::Gpu`], so bad resources are messages, not panics.
-    pub fn scoped<T>(&self, during: &'static str, f: impl FnOnce(&wgpu::Device) -> T) -> Result<T, RenderError> {
+    pub fn scoped<T>(
+        &self,
+        during: &'static str,
+        f: impl FnOnce(&wgpu::Device) -> T,
+    ) -> Result<T, RenderError> {
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let value = f(&self.device);
         let oom_err = pollster::block_on(oom.pop());
         let validation_err = pollster::block_on(validation.pop());
         match oom_err.or(validation_err) {
-            Some(e) => Err(RenderError::Gpu { during, message: e.to_string() }),
+            Some(e) => Err(RenderError::Gpu {
+                during,
+                message: e.to_string(),
+            }),
             None => Ok(value),
         }
     }
@@ -155,6 +187,9 @@ impl GpuContext {
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
             .map(|_| ())
-            .map_err(|e| RenderError::Gpu { during: "waiting for the GPU", message: e.to_string() })
+            .map_err(|e| RenderError::Gpu {
+                during: "waiting for the GPU",
+                message: e.to_string(),
+            })
     }
 }

@@ -20,7 +20,11 @@ pub enum RenderError {
     )]
     VolumeTooLarge { dims: [u32; 3], max: u32 },
     #[error("{what} needs {bytes} bytes, more than this GPU's {limit}-byte limit")]
-    OverLimit { what: &'static str, bytes: u64, limit: u64 },
+    OverLimit {
+        what: &'static str,
+        bytes: u64,
+        limit: u64,
+    },
     #[error("image size {width}x{height} exceeds this GPU's 2D texture limit of {max}")]
     ImageTooLarge { width: u32, height: u32, max: u32 },
     #[error(transparent)]
@@ -28,7 +32,10 @@ pub enum RenderError {
     #[error(transparent)]
     Shader(#[from] lumivox_shaders::ShaderError),
     #[error("GPU error while {during}: {message}")]
-    Gpu { during: &'static str, message: String },
+    Gpu {
+        during: &'static str,
+        message: String,
+    },
     #[error("reading back the image failed: {0}")]
     Readback(String),
 }

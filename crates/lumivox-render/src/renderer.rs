@@ -63,7 +63,14 @@ impl Renderer {
         settings.validate()?;
         let basis = camera.basis(size[0], size[1])?;
         let [scale, offset] = volume.value_map(settings.value_range());
-        Ok(RaycastUniforms::new(&volume.geometry, &basis, settings, size, scale, offset))
+        Ok(RaycastUniforms::new(
+            &volume.geometry,
+            &basis,
+            settings,
+            size,
+            scale,
+            offset,
+        ))
     }
 
     /// Renders one frame into `target` and submits it; read it with
@@ -78,7 +85,15 @@ impl Renderer {
         target: &mut RenderTarget,
     ) -> Result<wgpu::SubmissionIndex, RenderError> {
         tf.validate()?;
-        self.run(ctx, volume, Some(tf), camera, settings, target, RaycastKernel::Render(settings.mode))
+        self.run(
+            ctx,
+            volume,
+            Some(tf),
+            camera,
+            settings,
+            target,
+            RaycastKernel::Render(settings.mode),
+        )
     }
 
     /// Runs the fetch-only ceiling kernel with the same rays as [`Renderer::render`].
@@ -90,7 +105,15 @@ impl Renderer {
         settings: &RenderSettings,
         target: &mut RenderTarget,
     ) -> Result<wgpu::SubmissionIndex, RenderError> {
-        self.run(ctx, volume, None, camera, settings, target, RaycastKernel::FetchCeiling)
+        self.run(
+            ctx,
+            volume,
+            None,
+            camera,
+            settings,
+            target,
+            RaycastKernel::FetchCeiling,
+        )
     }
 
     /// Renders, waits and reads the frame back.
@@ -123,18 +146,34 @@ impl Renderer {
         if let Some(tf) = tf {
             self.tf_table.update(ctx, tf, settings);
         }
-        ctx.queue.write_buffer(&target.uniforms, 0, bytemuck::bytes_of(&uniforms));
+        ctx.queue
+            .write_buffer(&target.uniforms, 0, bytemuck::bytes_of(&uniforms));
         let key = (self.id, volume.id);
         if target.raycast_bind_group.as_ref().map(|(k, _)| *k) != Some(key) {
             let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("lumivox raycast"),
                 layout: &self.raycast.bind_group_layout,
                 entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: target.uniforms.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&volume.view) },
-                    wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&self.sampler) },
-                    wgpu::BindGroupEntry { binding: 3, resource: self.tf_table.buffer.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&target.linear_view) },
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: target.uniforms.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(&volume.view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: wgpu::BindingResource::Sampler(&self.sampler),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: self.tf_table.buffer.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: wgpu::BindingResource::TextureView(&target.linear_view),
+                    },
                 ],
             });
             target.raycast_bind_group = Some((key, bind_group));
@@ -144,18 +183,35 @@ impl Renderer {
                 label: Some("lumivox display"),
                 layout: &self.display.bind_group_layout,
                 entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&target.linear_view) },
-                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&target.display_view) },
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::TextureView(&target.linear_view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(&target.display_view),
+                    },
                 ],
             });
             target.display_bind_group = Some((self.id, bind_group));
         }
-        let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("lumivox frame") });
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("lumivox frame"),
+            });
         let raycast_bg = &target.raycast_bind_group.as_ref().expect("set above").1;
-        self.raycast.encode(ctx, &mut encoder, kernel, raycast_bg, (target.width, target.height))?;
+        self.raycast.encode(
+            ctx,
+            &mut encoder,
+            kernel,
+            raycast_bg,
+            (target.width, target.height),
+        )?;
         if kernel != RaycastKernel::FetchCeiling {
             let display_bg = &target.display_bind_group.as_ref().expect("set above").1;
-            self.display.encode(&mut encoder, display_bg, (target.width, target.height));
+            self.display
+                .encode(&mut encoder, display_bg, (target.width, target.height));
         }
         Ok(ctx.queue.submit([encoder.finish()]))
     }

@@ -41,17 +41,26 @@ impl RenderTarget {
         let image = |label, format| {
             ctx.device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
-                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
                 format,
-                usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
+                usage: wgpu::TextureUsages::STORAGE_BINDING
+                    | wgpu::TextureUsages::TEXTURE_BINDING
+                    | wgpu::TextureUsages::COPY_SRC,
                 view_formats: &[],
             })
         };
         let (linear, display) = ctx.scoped("creating the render target", |_| {
-            (image("lumivox linear image", wgpu::TextureFormat::Rgba32Float), image("lumivox display image", wgpu::TextureFormat::Rgba8Unorm))
+            (
+                image("lumivox linear image", wgpu::TextureFormat::Rgba32Float),
+                image("lumivox display image", wgpu::TextureFormat::Rgba8Unorm),
+            )
         })?;
         let uniforms = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("lumivox raycast uniforms"),
@@ -84,6 +93,11 @@ impl RenderTarget {
     }
 
     pub fn read_frame(&self, ctx: &GpuContext) -> Result<Frame, RenderError> {
-        Ok(Frame { width: self.width, height: self.height, linear: self.read_linear(ctx)?, display: self.read_display(ctx)? })
+        Ok(Frame {
+            width: self.width,
+            height: self.height,
+            linear: self.read_linear(ctx)?,
+            display: self.read_display(ctx)?,
+        })
     }
 }

@@ -8,7 +8,7 @@
 //! It is re-baked only when what it depends on changes: the TF itself, and the
 //! step length for compositing modes (opacity correction).
 
-use lumivox_scene::{RenderSettings, TransferFunction, TF_TABLE_LEN};
+use lumivox_scene::{RenderSettings, TF_TABLE_LEN, TransferFunction};
 
 use crate::GpuContext;
 
@@ -21,7 +21,13 @@ struct BakeKey {
 
 impl BakeKey {
     fn new(tf: &TransferFunction, settings: &RenderSettings) -> Self {
-        Self { tf: tf.clone(), corrected_for_step: settings.mode.composites().then_some(settings.step_len_voxels) }
+        Self {
+            tf: tf.clone(),
+            corrected_for_step: settings
+                .mode
+                .composites()
+                .then_some(settings.step_len_voxels),
+        }
     }
 }
 
@@ -37,7 +43,12 @@ fn f16_bits(c: f32) -> u32 {
 
 /// Entry pairs `(i, i + 1)` as `[pack2x16float(r,g), pack2x16float(b,a)]` twice.
 fn packed_pairs(table: &[[f32; 4]]) -> Vec<[u32; 4]> {
-    let pack = |e: &[f32; 4]| [f16_bits(e[0]) | (f16_bits(e[1]) << 16), f16_bits(e[2]) | (f16_bits(e[3]) << 16)];
+    let pack = |e: &[f32; 4]| {
+        [
+            f16_bits(e[0]) | (f16_bits(e[1]) << 16),
+            f16_bits(e[2]) | (f16_bits(e[3]) << 16),
+        ]
+    };
     (0..table.len())
         .map(|i| {
             let [a0, a1] = pack(&table[i]);
@@ -55,14 +66,20 @@ impl TransferTable {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        Self { buffer, baked: None }
+        Self {
+            buffer,
+            baked: None,
+        }
     }
 
     /// The table exactly as the kernels read it for `settings`: baked, then
     /// rounded to f16 (the CPU reference interpolates these same numbers).
     pub fn table_for(tf: &TransferFunction, settings: &RenderSettings) -> Vec<[f32; 4]> {
         let round = |c: f32| half::f16::from_f32(c).to_f32();
-        tf.bake(BakeKey::new(tf, settings).corrected_for_step).into_iter().map(|e| e.map(round)).collect()
+        tf.bake(BakeKey::new(tf, settings).corrected_for_step)
+            .into_iter()
+            .map(|e| e.map(round))
+            .collect()
     }
 
     /// Uploads a new table if the TF or the opacity correction changed.
@@ -72,7 +89,8 @@ impl TransferTable {
             return;
         }
         let packed = packed_pairs(&Self::table_for(tf, settings));
-        ctx.queue.write_buffer(&self.buffer, 0, bytemuck::cast_slice(&packed));
+        ctx.queue
+            .write_buffer(&self.buffer, 0, bytemuck::cast_slice(&packed));
         self.baked = Some(key);
     }
 }
@@ -85,9 +103,18 @@ mod tests {
     fn pairs_hold_each_entry_and_its_successor() {
         let table: Vec<[f32; 4]> = (0..4).map(|i| [i as f32, 0.5, 0.25, 1.0]).collect();
         let p = packed_pairs(&table);
-        let unpack = |w: u32| [half::f16::from_bits(w as u16).to_f32(), half::f16::from_bits((w >> 16) as u16).to_f32()];
+        let unpack = |w: u32| {
+            [
+                half::f16::from_bits(w as u16).to_f32(),
+                half::f16::from_bits((w >> 16) as u16).to_f32(),
+            ]
+        };
         assert_eq!(unpack(p[1][0]), [1.0, 0.5]);
         assert_eq!(unpack(p[1][2]), [2.0, 0.5]);
-        assert_eq!(unpack(p[3][2]), [3.0, 0.5], "the last pair repeats the last entry");
+        assert_eq!(
+            unpack(p[3][2]),
+            [3.0, 0.5],
+            "the last pair repeats the last entry"
+        );
     }
 }

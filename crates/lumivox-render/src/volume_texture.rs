@@ -5,8 +5,8 @@
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use lumivox_scene::texels::{value_map, TexelFormat, Texels};
 use lumivox_scene::VolumeGeometry;
+use lumivox_scene::texels::{TexelFormat, Texels, value_map};
 use lumivox_volume::{ValueRange, Volume};
 
 use crate::{GpuContext, RenderError};
@@ -51,7 +51,11 @@ impl GpuVolume {
         let format = TexelFormat::choose(volume, ctx.texel_caps());
         let texels = Texels::encode(volume, format);
         let bpt = format.bytes_per_texel();
-        let size = wgpu::Extent3d { width: dims[0], height: dims[1], depth_or_array_layers: dims[2] };
+        let size = wgpu::Extent3d {
+            width: dims[0],
+            height: dims[1],
+            depth_or_array_layers: dims[2],
+        };
         let texture = ctx.scoped("creating the volume texture", |device| {
             device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("lumivox volume"),
@@ -84,7 +88,10 @@ impl GpuVolume {
                     bytes_per_row: Some(dims[0] * bpt as u32),
                     rows_per_image: Some(dims[1]),
                 },
-                wgpu::Extent3d { depth_or_array_layers: depth, ..size },
+                wgpu::Extent3d {
+                    depth_or_array_layers: depth,
+                    ..size
+                },
             );
             z += depth;
         }

@@ -59,7 +59,13 @@ pub struct CameraBasis {
 impl Camera {
     /// A perspective camera on a sphere around `target`: azimuth 0 looks from +Y
     /// towards −Y (an anterior view in RAS), elevation lifts the eye towards +Z.
-    pub fn orbit(target: Vec3, distance: f32, azimuth_deg: f32, elevation_deg: f32, vfov_deg: f32) -> Self {
+    pub fn orbit(
+        target: Vec3,
+        distance: f32,
+        azimuth_deg: f32,
+        elevation_deg: f32,
+        vfov_deg: f32,
+    ) -> Self {
         let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
         let dir = Vec3::new(az.sin() * el.cos(), az.cos() * el.cos(), el.sin());
         Self {
@@ -76,15 +82,25 @@ impl Camera {
     pub fn framing_unit_volume() -> Self {
         let vfov = 30.0f32;
         let radius = 3f32.sqrt() / 2.0;
-        Self::orbit(Vec3::ZERO, radius / (vfov.to_radians() / 2.0).sin(), 20.0, 15.0, vfov)
+        Self::orbit(
+            Vec3::ZERO,
+            radius / (vfov.to_radians() / 2.0).sin(),
+            20.0,
+            15.0,
+            vfov,
+        )
     }
 
     pub fn basis(&self, width: u32, height: u32) -> Result<CameraBasis, SceneError> {
         if width == 0 || height == 0 {
-            return Err(SceneError::Camera(format!("image size {width}x{height} is empty")));
+            return Err(SceneError::Camera(format!(
+                "image size {width}x{height} is empty"
+            )));
         }
         if !(self.eye.is_finite() && self.target.is_finite() && self.up.is_finite()) {
-            return Err(SceneError::Camera("eye, target and up must be finite".into()));
+            return Err(SceneError::Camera(
+                "eye, target and up must be finite".into(),
+            ));
         }
         let forward = (self.target - self.eye).normalize_or_zero();
         if forward == Vec3::ZERO {
@@ -92,7 +108,9 @@ impl Camera {
         }
         let side = forward.cross(self.up.normalize_or_zero());
         if side.length() < 1e-4 {
-            return Err(SceneError::Camera("up is zero or parallel to the view direction".into()));
+            return Err(SceneError::Camera(
+                "up is zero or parallel to the view direction".into(),
+            ));
         }
         let right = side.normalize();
         let up = right.cross(forward);
@@ -100,19 +118,26 @@ impl Camera {
         let (half_height, orthographic) = match self.projection {
             Projection::Perspective { vfov_deg } => {
                 if !(vfov_deg > 0.0 && vfov_deg < 179.0) {
-                    return Err(SceneError::Camera(format!("vfov_deg {vfov_deg} must be in (0, 179)")));
+                    return Err(SceneError::Camera(format!(
+                        "vfov_deg {vfov_deg} must be in (0, 179)"
+                    )));
                 }
                 ((vfov_deg.to_radians() / 2.0).tan(), false)
             }
             Projection::Orthographic { height } => {
                 if !(height > 0.0 && height.is_finite()) {
-                    return Err(SceneError::Camera(format!("orthographic height {height} must be positive")));
+                    return Err(SceneError::Camera(format!(
+                        "orthographic height {height} must be positive"
+                    )));
                 }
                 (height / 2.0, true)
             }
         };
         if !(self.near >= 0.0 && self.near.is_finite()) {
-            return Err(SceneError::Camera(format!("near {} must be non-negative", self.near)));
+            return Err(SceneError::Camera(format!(
+                "near {} must be non-negative",
+                self.near
+            )));
         }
         Ok(CameraBasis {
             eye: self.eye,
@@ -132,7 +157,9 @@ mod tests {
 
     #[test]
     fn basis_is_orthonormal_and_right_handed() {
-        let b = Camera::orbit(Vec3::ZERO, 3.0, 30.0, 20.0, 40.0).basis(200, 100).unwrap();
+        let b = Camera::orbit(Vec3::ZERO, 3.0, 30.0, 20.0, 40.0)
+            .basis(200, 100)
+            .unwrap();
         assert!((b.forward.length() - 1.0).abs() < 1e-6);
         assert!(b.forward.dot(b.right).abs() < 1e-6 && b.forward.dot(b.up).abs() < 1e-6);
         assert!((b.right.cross(b.up) + b.forward).length() < 1e-5);
@@ -141,7 +168,9 @@ mod tests {
 
     #[test]
     fn front_view_puts_patient_right_on_viewer_left() {
-        let b = Camera::orbit(Vec3::ZERO, 3.0, 0.0, 0.0, 30.0).basis(64, 64).unwrap();
+        let b = Camera::orbit(Vec3::ZERO, 3.0, 0.0, 0.0, 30.0)
+            .basis(64, 64)
+            .unwrap();
         // RAS: +X is the patient's right; the viewer's right must be the patient's left.
         assert!((b.right - Vec3::NEG_X).length() < 1e-6);
         assert!((b.up - Vec3::Z).length() < 1e-6);
@@ -156,7 +185,8 @@ mod tests {
         c.target = c.eye;
         assert!(c.basis(8, 8).is_err());
         assert!(Camera::framing_unit_volume().basis(0, 8).is_err());
-        let json = r#"{"projection":{"kind":"orthographic","height":1.5},"eye":[0,3,0],"target":[0,0,0]}"#;
+        let json =
+            r#"{"projection":{"kind":"orthographic","height":1.5},"eye":[0,3,0],"target":[0,0,0]}"#;
         let c: Camera = serde_json::from_str(json).unwrap();
         assert!(c.basis(8, 8).unwrap().orthographic);
     }

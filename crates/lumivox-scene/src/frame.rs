@@ -34,13 +34,18 @@ impl VolumeGeometry {
         let world_from_tex = world_from_voxel * voxel_from_tex;
         let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
         for corner in 0..8u32 {
-            let c = Vec3::new((corner & 1) as f32, ((corner >> 1) & 1) as f32, ((corner >> 2) & 1) as f32);
+            let c = Vec3::new(
+                (corner & 1) as f32,
+                ((corner >> 1) & 1) as f32,
+                ((corner >> 2) & 1) as f32,
+            );
             let p = world_from_tex.transform_point3(c);
             lo = lo.min(p);
             hi = hi.max(p);
         }
         let largest = (hi - lo).max_element().max(f32::MIN_POSITIVE);
-        let scene_from_world = Mat4::from_scale(Vec3::splat(1.0 / largest)) * Mat4::from_translation(-(lo + hi) / 2.0);
+        let scene_from_world =
+            Mat4::from_scale(Vec3::splat(1.0 / largest)) * Mat4::from_translation(-(lo + hi) / 2.0);
         Self {
             dims,
             scene_from_tex: scene_from_world * world_from_tex,
@@ -68,10 +73,18 @@ mod tests {
         // extent (4, 2, 8): z is largest.
         let lo = g.scene_from_tex.transform_point3(Vec3::ZERO);
         let hi = g.scene_from_tex.transform_point3(Vec3::ONE);
-        assert!((lo - Vec3::new(-0.25, -0.125, -0.5)).length() < 1e-6, "{lo}");
+        assert!(
+            (lo - Vec3::new(-0.25, -0.125, -0.5)).length() < 1e-6,
+            "{lo}"
+        );
         assert!((hi - Vec3::new(0.25, 0.125, 0.5)).length() < 1e-6, "{hi}");
         // voxel (0,0,0)'s centre is at tex (1/8, 1/4, 1/4).
-        let c = g.scene_from_tex.transform_point3(Vec3::new(0.125, 0.25, 0.25));
-        assert!((c - Vec3::new(-0.1875, -0.0625, -0.25)).length() < 1e-6, "{c}");
+        let c = g
+            .scene_from_tex
+            .transform_point3(Vec3::new(0.125, 0.25, 0.25));
+        assert!(
+            (c - Vec3::new(-0.1875, -0.0625, -0.25)).length() < 1e-6,
+            "{c}"
+        );
     }
 }

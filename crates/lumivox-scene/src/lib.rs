@@ -25,4 +25,4 @@ pub use error::SceneError;
 pub use frame::VolumeGeometry;
 pub use scene::{DirectionalLight, Scene, TransferFunctionSource};
 pub use settings::{RenderMode, RenderSettings};
-pub use transfer::{Preset, TransferFunction, TF_TABLE_LEN};
+pub use transfer::{Preset, TF_TABLE_LEN, TransferFunction};

@@ -42,8 +42,12 @@ impl TransferFunctionSource {
             Self::Inline(tf) => tf.clone(),
             Self::Named(name) if name.to_ascii_lowercase().ends_with(".json") => {
                 let path = base.join(name);
-                let text = std::fs::read_to_string(&path).map_err(|source| SceneError::Io { path: path.clone(), source })?;
-                TransferFunction::from_json(&text).map_err(|source| SceneError::Json { path, source })?
+                let text = std::fs::read_to_string(&path).map_err(|source| SceneError::Io {
+                    path: path.clone(),
+                    source,
+                })?;
+                TransferFunction::from_json(&text)
+                    .map_err(|source| SceneError::Json { path, source })?
             }
             Self::Named(name) => Preset::from_name(name)?.transfer_function(),
         };
@@ -110,22 +114,32 @@ impl Default for Scene {
 impl Scene {
     /// Parses a scene; relative paths are resolved against `base`.
     pub fn from_json(text: &str, base: &Path) -> Result<Self, SceneError> {
-        let mut scene: Scene = serde_json::from_str(text).map_err(|source| SceneError::Json { path: base.into(), source })?;
+        let mut scene: Scene = serde_json::from_str(text).map_err(|source| SceneError::Json {
+            path: base.into(),
+            source,
+        })?;
         scene.volume = scene.volume.map(|v| base.join(v));
-        if let TransferFunctionSource::Named(name) = &scene.transfer_function {
-            if name.to_ascii_lowercase().ends_with(".json") {
-                scene.transfer_function = TransferFunctionSource::Named(base.join(name).to_string_lossy().into_owned());
-            }
+        if let TransferFunctionSource::Named(name) = &scene.transfer_function
+            && name.to_ascii_lowercase().ends_with(".json")
+        {
+            scene.transfer_function =
+                TransferFunctionSource::Named(base.join(name).to_string_lossy().into_owned());
         }
         scene.settings.validate()?;
         Ok(scene)
     }
 
     pub fn load(path: &Path) -> Result<Self, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            path: path.into(),
+            source,
+        })?;
         let base = path.parent().unwrap_or(Path::new("."));
         Self::from_json(&text, base).map_err(|e| match e {
-            SceneError::Json { source, .. } => SceneError::Json { path: path.into(), source },
+            SceneError::Json { source, .. } => SceneError::Json {
+                path: path.into(),
+                source,
+            },
             other => other,
         })
     }
@@ -160,12 +174,19 @@ mod tests {
         assert_eq!(s.settings.step_len_voxels, 0.25);
         assert_eq!(s.size, [320, 200]);
         assert_eq!(s.lights.len(), 1);
-        assert_eq!(s.transfer_function().unwrap().name.as_deref(), Some("ct-skin-bone"));
+        assert_eq!(
+            s.transfer_function().unwrap().name.as_deref(),
+            Some("ct-skin-bone")
+        );
     }
 
     #[test]
     fn inline_tf_and_bad_settings() {
-        let s = Scene::from_json(r#"{"transfer_function":{"points":[[0,1,1,1,0.5]]}}"#, Path::new(".")).unwrap();
+        let s = Scene::from_json(
+            r#"{"transfer_function":{"points":[[0,1,1,1,0.5]]}}"#,
+            Path::new("."),
+        )
+        .unwrap();
         assert_eq!(s.transfer_function().unwrap().points.len(), 1);
         assert!(Scene::from_json(r#"{"settings":{"step_len_voxels":0}}"#, Path::new(".")).is_err());
         assert!(Scene::from_json(r#"{"setings":{}}"#, Path::new(".")).is_err());

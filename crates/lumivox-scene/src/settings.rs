@@ -98,16 +98,21 @@ impl RenderSettings {
                 self.step_len_voxels
             )));
         }
-        if !(self.ert_threshold > 0.0) {
-            return Err(SceneError::Settings(format!("ert_threshold {} must be positive", self.ert_threshold)));
+        if self.ert_threshold.is_nan() || self.ert_threshold <= 0.0 {
+            return Err(SceneError::Settings(format!(
+                "ert_threshold {} must be positive",
+                self.ert_threshold
+            )));
         }
         if self.background.iter().any(|c| !c.is_finite()) {
             return Err(SceneError::Settings("background must be finite".into()));
         }
-        if let Some([lo, hi]) = self.value_range {
-            if !(lo.is_finite() && hi.is_finite() && hi > lo) {
-                return Err(SceneError::Settings(format!("value_range [{lo}, {hi}] must have hi > lo")));
-            }
+        if let Some([lo, hi]) = self.value_range
+            && !(lo.is_finite() && hi.is_finite() && hi > lo)
+        {
+            return Err(SceneError::Settings(format!(
+                "value_range [{lo}, {hi}] must have hi > lo"
+            )));
         }
         Ok(())
     }

@@ -72,7 +72,10 @@ pub struct Texels<'a> {
 pub fn value_map(data_scale: f64, data_offset: f64, range: [f64; 2]) -> [f32; 2] {
     let [lo, hi] = range;
     let width = if hi > lo { hi - lo } else { 1.0 };
-    [(data_scale / width) as f32, ((data_offset - lo) / width) as f32]
+    [
+        (data_scale / width) as f32,
+        ((data_offset - lo) / width) as f32,
+    ]
 }
 
 impl<'a> Texels<'a> {
@@ -85,11 +88,18 @@ impl<'a> Texels<'a> {
         let affine = |texel_max: f64, texel_zero: f64| (texel_max, -texel_zero);
         let data = volume.data();
         let (bytes, (data_scale, data_offset)): (Cow<'a, [u8]>, _) = match (format, data) {
-            (TexelFormat::R8Unorm, VoxelData::U8(v)) => (Cow::Borrowed(v.as_slice()), affine(255.0, 0.0)),
-            (TexelFormat::R16Unorm, VoxelData::U16(v)) => (Cow::Borrowed(bytemuck::cast_slice(v)), affine(65535.0, 0.0)),
+            (TexelFormat::R8Unorm, VoxelData::U8(v)) => {
+                (Cow::Borrowed(v.as_slice()), affine(255.0, 0.0))
+            }
+            (TexelFormat::R16Unorm, VoxelData::U16(v)) => {
+                (Cow::Borrowed(bytemuck::cast_slice(v)), affine(65535.0, 0.0))
+            }
             (TexelFormat::R16Unorm, VoxelData::I16(v)) => {
                 let shifted: Vec<u16> = v.iter().map(|&x| (i32::from(x) + 32768) as u16).collect();
-                (Cow::Owned(bytemuck::cast_slice(&shifted).to_vec()), affine(65535.0, 32768.0))
+                (
+                    Cow::Owned(bytemuck::cast_slice(&shifted).to_vec()),
+                    affine(65535.0, 32768.0),
+                )
             }
             (TexelFormat::R32Float, VoxelData::F32(v)) => {
                 if v.iter().all(|x| x.is_finite()) {
@@ -97,9 +107,18 @@ impl<'a> Texels<'a> {
                 } else {
                     let clean: Vec<f32> = v
                         .iter()
-                        .map(|&x| if x.is_nan() { lo as f32 } else { x.clamp(lo as f32, hi as f32) })
+                        .map(|&x| {
+                            if x.is_nan() {
+                                lo as f32
+                            } else {
+                                x.clamp(lo as f32, hi as f32)
+                            }
+                        })
                         .collect();
-                    (Cow::Owned(bytemuck::cast_slice(&clean).to_vec()), affine(1.0, 0.0))
+                    (
+                        Cow::Owned(bytemuck::cast_slice(&clean).to_vec()),
+                        affine(1.0, 0.0),
+                    )
                 }
             }
             (_, data) => {
@@ -139,9 +158,15 @@ impl<'a> Texels<'a> {
         let b = &self.bytes;
         match self.format {
             TexelFormat::R8Unorm => f32::from(b[index]) / 255.0,
-            TexelFormat::R16Unorm => f32::from(u16::from_le_bytes([b[2 * index], b[2 * index + 1]])) / 65535.0,
-            TexelFormat::R16Float => half::f16::from_le_bytes([b[2 * index], b[2 * index + 1]]).to_f32(),
-            TexelFormat::R32Float => f32::from_le_bytes(b[4 * index..4 * index + 4].try_into().expect("4 bytes")),
+            TexelFormat::R16Unorm => {
+                f32::from(u16::from_le_bytes([b[2 * index], b[2 * index + 1]])) / 65535.0
+            }
+            TexelFormat::R16Float => {
+                half::f16::from_le_bytes([b[2 * index], b[2 * index + 1]]).to_f32()
+            }
+            TexelFormat::R32Float => {
+                f32::from_le_bytes(b[4 * index..4 * index + 4].try_into().expect("4 bytes"))
+            }
         }
     }
 }
@@ -157,8 +182,14 @@ mod tests {
 
     #[test]
     fn every_format_maps_the_range_to_unit() {
-        let caps = TexelCaps { norm16: true, float32_filterable: true };
-        let none = TexelCaps { norm16: false, float32_filterable: false };
+        let caps = TexelCaps {
+            norm16: true,
+            float32_filterable: true,
+        };
+        let none = TexelCaps {
+            norm16: false,
+            float32_filterable: false,
+        };
         let vols = [
             Volume::new([3, 1, 1], VoxelData::U8(vec![10, 60, 110])).unwrap(),
             Volume::new([3, 1, 1], VoxelData::U16(vec![10, 60, 110])).unwrap(),
@@ -171,7 +202,11 @@ mod tests {
                 let t = Texels::encode(v, f);
                 for (i, want) in [0.0, 0.5, 1.0].into_iter().enumerate() {
                     let got = normalised(&t, [10.0, 110.0], i);
-                    assert!((got - want).abs() < 2e-3, "{:?} {f:?}: {got} vs {want}", v.voxel_type());
+                    assert!(
+                        (got - want).abs() < 2e-3,
+                        "{:?} {f:?}: {got} vs {want}",
+                        v.voxel_type()
+                    );
                 }
             }
         }
@@ -179,7 +214,11 @@ mod tests {
 
     #[test]
     fn non_finite_floats_are_clamped() {
-        let v = Volume::new([4, 1, 1], VoxelData::F32(vec![f32::NAN, f32::INFINITY, 0.0, 2.0])).unwrap();
+        let v = Volume::new(
+            [4, 1, 1],
+            VoxelData::F32(vec![f32::NAN, f32::INFINITY, 0.0, 2.0]),
+        )
+        .unwrap();
         for format in [TexelFormat::R32Float, TexelFormat::R16Float] {
             let t = Texels::encode(&v, format);
             let got: Vec<f32> = (0..4).map(|i| normalised(&t, [0.0, 2.0], i)).collect();

@@ -52,7 +52,14 @@ pub enum Preset {
 }
 
 impl Preset {
-    pub const ALL: [Preset; 6] = [Self::CtBone, Self::CtSkinBone, Self::CtSoftTissue, Self::MrBrain, Self::Generic, Self::GreyRamp];
+    pub const ALL: [Preset; 6] = [
+        Self::CtBone,
+        Self::CtSkinBone,
+        Self::CtSoftTissue,
+        Self::MrBrain,
+        Self::Generic,
+        Self::GreyRamp,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -66,10 +73,13 @@ impl Preset {
     }
 
     pub fn from_name(name: &str) -> Result<Self, SceneError> {
-        Self::ALL.into_iter().find(|p| p.name() == name).ok_or_else(|| SceneError::UnknownPreset {
-            name: name.into(),
-            known: Self::ALL.map(Self::name).join(", "),
-        })
+        Self::ALL
+            .into_iter()
+            .find(|p| p.name() == name)
+            .ok_or_else(|| SceneError::UnknownPreset {
+                name: name.into(),
+                known: Self::ALL.map(Self::name).join(", "),
+            })
     }
 
     /// The preset's control points, over normalised values. The CT presets are
@@ -152,14 +162,19 @@ impl TransferFunction {
             return err("needs at least one control point".into());
         }
         if !(self.opacity_unit_voxels > 0.0 && self.opacity_unit_voxels.is_finite()) {
-            return err(format!("opacity_unit_voxels {} must be positive", self.opacity_unit_voxels));
+            return err(format!(
+                "opacity_unit_voxels {} must be positive",
+                self.opacity_unit_voxels
+            ));
         }
         for (i, p) in self.points.iter().enumerate() {
             if p.iter().any(|c| !c.is_finite()) {
                 return err(format!("point {i} is not finite"));
             }
             if p[1..4].iter().any(|&c| c < 0.0) || !(0.0..=1.0).contains(&p[4]) {
-                return err(format!("point {i}: colour must be >= 0 and alpha in [0, 1]"));
+                return err(format!(
+                    "point {i}: colour must be >= 0 and alpha in [0, 1]"
+                ));
             }
             if i > 0 && p[0] < self.points[i - 1][0] {
                 return err(format!("points must be sorted by value (point {i})"));
@@ -172,7 +187,9 @@ impl TransferFunction {
     pub fn eval(&self, v: f32) -> [f32; 4] {
         let pts = &self.points;
         let rgba = |p: &[f32; 5]| [p[1], p[2], p[3], p[4]];
-        let Some(first) = pts.first() else { return [0.0; 4] };
+        let Some(first) = pts.first() else {
+            return [0.0; 4];
+        };
         if v <= first[0] {
             return rgba(first);
         }
@@ -215,7 +232,10 @@ mod tests {
             p.transfer_function().validate().unwrap();
             assert_eq!(Preset::from_name(p.name()).unwrap(), p);
         }
-        assert!(matches!(Preset::from_name("nope"), Err(SceneError::UnknownPreset { .. })));
+        assert!(matches!(
+            Preset::from_name("nope"),
+            Err(SceneError::UnknownPreset { .. })
+        ));
     }
 
     #[test]

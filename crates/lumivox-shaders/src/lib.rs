@@ -25,9 +25,18 @@ pub struct Kernel {
     pub entry_point: &'static str,
 }
 
-pub const RAYCAST: Kernel = Kernel { file: "raycast.wgsl", entry_point: "raycast_main" };
-pub const FETCH_CEILING: Kernel = Kernel { file: "fetch_ceiling.wgsl", entry_point: "fetch_ceiling_main" };
-pub const DISPLAY: Kernel = Kernel { file: "display.wgsl", entry_point: "display_main" };
+pub const RAYCAST: Kernel = Kernel {
+    file: "raycast.wgsl",
+    entry_point: "raycast_main",
+};
+pub const FETCH_CEILING: Kernel = Kernel {
+    file: "fetch_ceiling.wgsl",
+    entry_point: "fetch_ceiling_main",
+};
+pub const DISPLAY: Kernel = Kernel {
+    file: "display.wgsl",
+    entry_point: "display_main",
+};
 
 /// Every kernel the renderer builds pipelines for.
 pub const KERNELS: &[Kernel] = &[RAYCAST, FETCH_CEILING, DISPLAY];
@@ -52,9 +61,20 @@ pub fn files() -> &'static [(&'static str, &'static str)] {
 
 /// The raw text of one shader file.
 pub fn source(path: &str) -> Result<&'static str, ShaderError> {
-    files::FILES.iter().find(|(p, _)| *p == path).map(|(_, s)| *s).ok_or_else(|| {
-        ShaderError::MissingFile(path.into(), files::FILES.iter().map(|(p, _)| *p).collect::<Vec<_>>().join(", "))
-    })
+    files::FILES
+        .iter()
+        .find(|(p, _)| *p == path)
+        .map(|(_, s)| *s)
+        .ok_or_else(|| {
+            ShaderError::MissingFile(
+                path.into(),
+                files::FILES
+                    .iter()
+                    .map(|(p, _)| *p)
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            )
+        })
 }
 
 /// The entry file with every `#import` resolved.
@@ -65,7 +85,11 @@ pub fn compose(entry: &str) -> Result<String, ShaderError> {
     Ok(out)
 }
 
-fn compose_into(path: &str, seen: &mut HashSet<String>, out: &mut String) -> Result<(), ShaderError> {
+fn compose_into(
+    path: &str,
+    seen: &mut HashSet<String>,
+    out: &mut String,
+) -> Result<(), ShaderError> {
     if !seen.insert(path.to_owned()) {
         return Ok(());
     }
@@ -77,7 +101,10 @@ fn compose_into(path: &str, seen: &mut HashSet<String>, out: &mut String) -> Res
                     .trim()
                     .strip_prefix('"')
                     .and_then(|r| r.strip_suffix('"'))
-                    .ok_or_else(|| ShaderError::BadImport { file: path.into(), line: n + 1 })?;
+                    .ok_or_else(|| ShaderError::BadImport {
+                        file: path.into(),
+                        line: n + 1,
+                    })?;
                 compose_into(target, seen, out)?;
             }
             None => {
@@ -100,19 +127,21 @@ pub fn parse(file: &str, wgsl: &str) -> Result<naga::Module, ShaderError> {
 /// The shader capabilities the kernels use beyond core WebGPU. The renderer only
 /// opens adapters that grant them (`unpack2x16float` needs f16-in-f32 support:
 /// wgpu's `DownlevelFlags::SHADER_F16_IN_F32`, present on Vulkan, Metal and DX12).
-pub const REQUIRED_CAPABILITIES: naga::valid::Capabilities = naga::valid::Capabilities::SHADER_FLOAT16_IN_FLOAT32;
+pub const REQUIRED_CAPABILITIES: naga::valid::Capabilities =
+    naga::valid::Capabilities::SHADER_FLOAT16_IN_FLOAT32;
 
 /// Composes, parses and validates an entry file with [`REQUIRED_CAPABILITIES`],
 /// exactly what the renderer requests.
 pub fn validate(entry: &str) -> Result<(naga::Module, naga::valid::ModuleInfo), ShaderError> {
     let wgsl = compose(entry)?;
     let module = parse(entry, &wgsl)?;
-    let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), REQUIRED_CAPABILITIES)
-        .validate(&module)
-        .map_err(|e| ShaderError::Validation {
-            file: entry.into(),
-            message: e.emit_to_string(&wgsl),
-        })?;
+    let info =
+        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), REQUIRED_CAPABILITIES)
+            .validate(&module)
+            .map_err(|e| ShaderError::Validation {
+                file: entry.into(),
+                message: e.emit_to_string(&wgsl),
+            })?;
     Ok((module, info))
 }
 
@@ -139,6 +168,9 @@ mod tests {
 
     #[test]
     fn missing_files_are_reported() {
-        assert!(matches!(compose("nope.wgsl"), Err(ShaderError::MissingFile(..))));
+        assert!(matches!(
+            compose("nope.wgsl"),
+            Err(ShaderError::MissingFile(..))
+        ));
     }
 }

@@ -2,12 +2,19 @@
 //! workgroup size match the Rust constants, and every host uniform struct matches
 //! its WGSL twin member by member.
 
-use lumivox_shaders::{files, validate, KERNELS, WORKGROUP_SIZE};
+use lumivox_shaders::{KERNELS, WORKGROUP_SIZE, files, validate};
 
 #[test]
 fn every_entry_file_validates() {
-    let entries: Vec<&str> = files().iter().map(|(p, _)| *p).filter(|p| !p.starts_with("common/")).collect();
-    assert!(entries.len() >= 3, "expected the kernel files, found {entries:?}");
+    let entries: Vec<&str> = files()
+        .iter()
+        .map(|(p, _)| *p)
+        .filter(|p| !p.starts_with("common/"))
+        .collect();
+    assert!(
+        entries.len() >= 3,
+        "expected the kernel files, found {entries:?}"
+    );
     for entry in entries {
         if let Err(e) = validate(entry) {
             panic!("{e}");
@@ -19,7 +26,10 @@ fn every_entry_file_validates() {
 fn every_common_file_is_imported_somewhere() {
     let all: String = files().iter().map(|(_, s)| *s).collect();
     for (path, _) in files().iter().filter(|(p, _)| p.starts_with("common/")) {
-        assert!(all.contains(&format!("#import \"{path}\"")), "{path} is never imported");
+        assert!(
+            all.contains(&format!("#import \"{path}\"")),
+            "{path} is never imported"
+        );
     }
 }
 
@@ -33,7 +43,12 @@ fn kernels_have_their_entry_points_and_workgroup_size() {
             .find(|e| e.name == k.entry_point)
             .unwrap_or_else(|| panic!("{} has no entry point {}", k.file, k.entry_point));
         assert_eq!(ep.stage, naga::ShaderStage::Compute);
-        assert_eq!(ep.workgroup_size, [WORKGROUP_SIZE, WORKGROUP_SIZE, 1], "{}", k.file);
+        assert_eq!(
+            ep.workgroup_size,
+            [WORKGROUP_SIZE, WORKGROUP_SIZE, 1],
+            "{}",
+            k.file
+        );
     }
 }
 
@@ -47,7 +62,10 @@ fn wgsl_layout(module: &naga::Module, name: &str) -> (Vec<(String, u32)>, u32) {
         .1;
     match &ty.inner {
         naga::TypeInner::Struct { members, span } => (
-            members.iter().map(|m| (m.name.clone().unwrap_or_default(), m.offset)).collect(),
+            members
+                .iter()
+                .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                .collect(),
             *span,
         ),
         other => panic!("{name} is not a struct: {other:?}"),
@@ -69,9 +87,25 @@ fn raycast_uniforms_match_wgsl() {
     let (module, _) = validate("raycast.wgsl").unwrap();
     let wgsl = wgsl_layout(&module, "RaycastUniforms");
     let host = host_layout!(RaycastUniforms {
-        tex_from_scene, eye, orthographic, forward, near, right, half_width, up, half_height,
-        volume_dims, step_len_voxels, background, image_size, frame_index, jitter,
-        value_scale, value_offset, ert_threshold, _pad0,
+        tex_from_scene,
+        eye,
+        orthographic,
+        forward,
+        near,
+        right,
+        half_width,
+        up,
+        half_height,
+        volume_dims,
+        step_len_voxels,
+        background,
+        image_size,
+        frame_index,
+        jitter,
+        value_scale,
+        value_offset,
+        ert_threshold,
+        _pad0,
     });
     assert_eq!(host, wgsl);
 }
@@ -79,9 +113,15 @@ fn raycast_uniforms_match_wgsl() {
 #[test]
 fn tf_table_length_matches_the_host() {
     let (module, _) = validate("raycast.wgsl").unwrap();
-    let (_, c) = module.constants.iter().find(|(_, c)| c.name.as_deref() == Some("TF_TABLE_LEN")).expect("TF_TABLE_LEN in WGSL");
+    let (_, c) = module
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some("TF_TABLE_LEN"))
+        .expect("TF_TABLE_LEN in WGSL");
     match module.global_expressions[c.init] {
-        naga::Expression::Literal(naga::Literal::U32(n)) => assert_eq!(n as usize, lumivox_scene::TF_TABLE_LEN),
+        naga::Expression::Literal(naga::Literal::U32(n)) => {
+            assert_eq!(n as usize, lumivox_scene::TF_TABLE_LEN)
+        }
         ref other => panic!("TF_TABLE_LEN is not a u32 literal: {other:?}"),
     }
 }

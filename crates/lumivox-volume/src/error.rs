@@ -12,7 +12,9 @@ pub enum VolumeError {
         #[source]
         source: std::io::Error,
     },
-    #[error("{path}: unknown volume format (supported: .nii, .nii.gz, .raw/.raw.gz with a .json sidecar, .json sidecar)")]
+    #[error(
+        "{path}: unknown volume format (supported: .nii, .nii.gz, .raw/.raw.gz with a .json sidecar, .json sidecar)"
+    )]
     UnknownFormat { path: PathBuf },
     #[error("{path}: invalid header: {reason}")]
     InvalidHeader { path: PathBuf, reason: String },
@@ -24,8 +26,14 @@ pub enum VolumeError {
         expected: u64,
         found: u64,
     },
-    #[error("{path}: the header claims {claimed} bytes of voxels, more than the file can hold ({limit} bytes at most)")]
-    ImplausibleSize { path: PathBuf, claimed: u64, limit: u64 },
+    #[error(
+        "{path}: the header claims {claimed} bytes of voxels, more than the file can hold ({limit} bytes at most)"
+    )]
+    ImplausibleSize {
+        path: PathBuf,
+        claimed: u64,
+        limit: u64,
+    },
     #[error("{path}: missing sidecar: looked for {tried}")]
     MissingSidecar { path: PathBuf, tried: String },
     #[error("invalid dimensions {dims:?}: {reason}")]

@@ -21,6 +21,6 @@ pub mod synthetic;
 mod volume;
 
 pub use error::VolumeError;
-pub use load::{load, load_bytes, RawSidecar};
+pub use load::{RawSidecar, load, load_bytes};
 pub use stats::{Histogram, ValueStats};
 pub use volume::{ValueRange, Volume, VoxelData, VoxelType};

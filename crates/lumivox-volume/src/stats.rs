@@ -79,7 +79,11 @@ impl ValueStats {
             }
         }
         let mean = if n > 0 { sum / n as f64 } else { 0.0 };
-        let var = if n > 0 { (sum_sq / n as f64 - mean * mean).max(0.0) } else { 0.0 };
+        let var = if n > 0 {
+            (sum_sq / n as f64 - mean * mean).max(0.0)
+        } else {
+            0.0
+        };
         let hist = Histogram::of(volume, 4096);
         let [min, max] = volume.data_range();
         Self {

@@ -129,7 +129,7 @@ pub struct Volume {
 const MAX_AXIS: u64 = 1 << 20;
 
 pub(crate) fn check_dims(dims: [u64; 3]) -> Result<[u32; 3], VolumeError> {
-    if dims.iter().any(|&d| d == 0) {
+    if dims.contains(&0) {
         return Err(VolumeError::InvalidDims {
             dims,
             reason: "every dimension must be at least 1".into(),
@@ -184,7 +184,12 @@ impl Volume {
 
     /// Sets spacing, origin (world position of voxel 0's centre) and the direction
     /// cosines (columns: the world directions of the i, j and k axes).
-    pub fn with_geometry(self, spacing: Vec3, origin: Vec3, direction: Mat3) -> Result<Self, VolumeError> {
+    pub fn with_geometry(
+        self,
+        spacing: Vec3,
+        origin: Vec3,
+        direction: Mat3,
+    ) -> Result<Self, VolumeError> {
         let linear = direction * Mat3::from_diagonal(spacing);
         let m = Mat4::from_cols(
             linear.x_axis.extend(0.0),
@@ -205,7 +210,9 @@ impl Volume {
             )));
         }
         if world_from_voxel.row(3) != glam::Vec4::W {
-            return Err(VolumeError::InvalidGeometry("world_from_voxel must be affine".into()));
+            return Err(VolumeError::InvalidGeometry(
+                "world_from_voxel must be affine".into(),
+            ));
         }
         self.world_from_voxel = world_from_voxel;
         Ok(self)
@@ -245,12 +252,20 @@ impl Volume {
     /// Unit world directions of the i, j and k axes (columns).
     pub fn direction(&self) -> Mat3 {
         let m = Mat3::from_mat4(self.world_from_voxel);
-        Mat3::from_cols(m.x_axis.normalize(), m.y_axis.normalize(), m.z_axis.normalize())
+        Mat3::from_cols(
+            m.x_axis.normalize(),
+            m.y_axis.normalize(),
+            m.z_axis.normalize(),
+        )
     }
 
     /// Physical size of the grid, `dims * spacing`.
     pub fn extent(&self) -> Vec3 {
-        Vec3::new(self.dims[0] as f32, self.dims[1] as f32, self.dims[2] as f32) * self.spacing()
+        Vec3::new(
+            self.dims[0] as f32,
+            self.dims[1] as f32,
+            self.dims[2] as f32,
+        ) * self.spacing()
     }
 
     /// Min and max of the finite data values.
@@ -275,7 +290,8 @@ impl Volume {
     #[inline]
     pub fn get(&self, i: u32, j: u32, k: u32) -> f64 {
         let [nx, ny, _] = self.dims;
-        self.data.get_f64(i as usize + nx as usize * (j as usize + ny as usize * k as usize))
+        self.data
+            .get_f64(i as usize + nx as usize * (j as usize + ny as usize * k as usize))
     }
 }
 
@@ -348,12 +364,18 @@ mod tests {
     #[test]
     fn normalisation_defaults_follow_the_type() {
         let v = Volume::new([2, 1, 1], VoxelData::I16(vec![-1000, 2000])).unwrap();
-        assert_eq!(v.normalization_range(ValueRange::Default), [-32768.0, 32767.0]);
+        assert_eq!(
+            v.normalization_range(ValueRange::Default),
+            [-32768.0, 32767.0]
+        );
         assert_eq!(v.data_range(), [-1000.0, 2000.0]);
         let f = Volume::new([3, 1, 1], VoxelData::F32(vec![0.25, f32::NAN, 4.0])).unwrap();
         assert_eq!(f.normalization_range(ValueRange::Default), [0.25, 4.0]);
         assert_eq!(f.non_finite_count(), 1);
-        assert_eq!(f.normalization_range(ValueRange::Explicit([0.0, 1.0])), [0.0, 1.0]);
+        assert_eq!(
+            f.normalization_range(ValueRange::Explicit([0.0, 1.0])),
+            [0.0, 1.0]
+        );
     }
 
     #[test]

@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use lumivox_volume::{load, RawSidecar, VoxelType};
+use lumivox_volume::{RawSidecar, VoxelType, load};
 use sha2::{Digest, Sha256};
 
 fn data_dir() -> Option<PathBuf> {
@@ -13,29 +13,53 @@ fn data_dir() -> Option<PathBuf> {
     if dir.is_dir() {
         return Some(dir);
     }
-    assert!(std::env::var_os("CI").is_none(), "CI must provide the shared datasets at {}", dir.display());
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "CI must provide the shared datasets at {}",
+        dir.display()
+    );
     eprintln!("SKIPPED: no shared datasets at {}", dir.display());
     None
 }
 
 fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 #[test]
 fn nifti_datasets_load_with_their_documented_geometry() {
     let Some(dir) = data_dir() else { return };
     let cases = [
-        ("bonsai_256x256x256_uint8.nii.gz", [256, 256, 256], [1.0, 1.0, 1.0]),
-        ("engine_256x256x128_uint8.nii.gz", [256, 256, 128], [1.0, 1.0, 1.0]),
-        ("stroke_t1_124x160x140_uint8.nii.gz", [124, 160, 140], [1.0, 1.0, 1.0]),
+        (
+            "bonsai_256x256x256_uint8.nii.gz",
+            [256, 256, 256],
+            [1.0, 1.0, 1.0],
+        ),
+        (
+            "engine_256x256x128_uint8.nii.gz",
+            [256, 256, 128],
+            [1.0, 1.0, 1.0],
+        ),
+        (
+            "stroke_t1_124x160x140_uint8.nii.gz",
+            [124, 160, 140],
+            [1.0, 1.0, 1.0],
+        ),
     ];
     for (file, dims, spacing) in cases {
         let v = load(dir.join(file)).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(v.dims(), dims, "{file}");
         assert_eq!(v.voxel_type(), VoxelType::U8, "{file}");
         let s = v.spacing();
-        assert!((s.x - spacing[0]).abs() < 1e-3 && (s.y - spacing[1]).abs() < 1e-3 && (s.z - spacing[2]).abs() < 1e-3, "{file}: spacing {s}");
+        assert!(
+            (s.x - spacing[0]).abs() < 1e-3
+                && (s.y - spacing[1]).abs() < 1e-3
+                && (s.z - spacing[2]).abs() < 1e-3,
+            "{file}: spacing {s}"
+        );
         assert!(v.data_range()[1] > v.data_range()[0], "{file} is constant");
     }
 }
@@ -44,23 +68,60 @@ fn nifti_datasets_load_with_their_documented_geometry() {
 fn raw_datasets_decode_to_their_checksums() {
     let Some(dir) = data_dir() else { return };
     let cases = [
-        ("neghip_66x66x66_uint8.raw.gz", [66, 66, 66], "u8", [1.0; 3], "a8032bb45132a1a87a0ef5989c37f7946fa42846c6016af5dddbbdb6fd3ec4cc"),
-        ("hydrogen_64x64x64_float32.raw.gz", [64, 64, 64], "f32", [1.0; 3], "789756a94c4e8b43d04f7f89455f568d2fdb8dcb2d2170b75e078edc1b56d0b2"),
-        ("lidc_chest_ct_256x256x133_uint8.raw.gz", [256, 256, 133], "u8", [1.40625, 1.40625, 2.5], "d697a46dadafc1b2e08b9c088e7e78b905c3ddfa602f397992f54cd593ec8b25"),
+        (
+            "neghip_66x66x66_uint8.raw.gz",
+            [66, 66, 66],
+            "u8",
+            [1.0; 3],
+            "a8032bb45132a1a87a0ef5989c37f7946fa42846c6016af5dddbbdb6fd3ec4cc",
+        ),
+        (
+            "hydrogen_64x64x64_float32.raw.gz",
+            [64, 64, 64],
+            "f32",
+            [1.0; 3],
+            "789756a94c4e8b43d04f7f89455f568d2fdb8dcb2d2170b75e078edc1b56d0b2",
+        ),
+        (
+            "lidc_chest_ct_256x256x133_uint8.raw.gz",
+            [256, 256, 133],
+            "u8",
+            [1.40625, 1.40625, 2.5],
+            "d697a46dadafc1b2e08b9c088e7e78b905c3ddfa602f397992f54cd593ec8b25",
+        ),
     ];
     for (file, dims, dtype, spacing, sha) in cases {
-        let sidecar = RawSidecar { file: None, dims, dtype: dtype.into(), spacing, endianness: Default::default(), origin: [0.0; 3], direction: None, header_bytes: 0 };
+        let sidecar = RawSidecar {
+            file: None,
+            dims,
+            dtype: dtype.into(),
+            spacing,
+            endianness: Default::default(),
+            origin: [0.0; 3],
+            direction: None,
+            header_bytes: 0,
+        };
         let bytes = std::fs::read(dir.join(file)).unwrap();
-        let v = sidecar.decode(&dir.join(file), &bytes).unwrap_or_else(|e| panic!("{e}"));
+        let v = sidecar
+            .decode(&dir.join(file), &bytes)
+            .unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(v.dims(), dims.map(|d| d as u32));
-        assert_eq!(sha256_hex(v.data().as_bytes()), sha, "{file}: decoded voxels differ from the README's checksum");
+        assert_eq!(
+            sha256_hex(v.data().as_bytes()),
+            sha,
+            "{file}: decoded voxels differ from the README's checksum"
+        );
     }
 }
 
 #[test]
 fn the_embedded_default_is_the_shared_chest_ct() {
     let Some(dir) = data_dir() else { return };
-    let ours = std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/lidc_chest_ct_256x256x133_uint8.raw.gz")).unwrap();
+    let ours = std::fs::read(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../assets/lidc_chest_ct_256x256x133_uint8.raw.gz"),
+    )
+    .unwrap();
     let shared = std::fs::read(dir.join("lidc_chest_ct_256x256x133_uint8.raw.gz")).unwrap();
     assert_eq!(ours, shared);
 }

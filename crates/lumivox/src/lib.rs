@@ -28,10 +28,12 @@
 pub mod assets;
 pub mod output;
 
-pub use lumivox_render::{passes, AdapterChoice, Frame, GpuContext, GpuVolume, RenderError, RenderTarget, Renderer};
+pub use lumivox_render::{
+    AdapterChoice, Frame, GpuContext, GpuVolume, RenderError, RenderTarget, Renderer, passes,
+};
 pub use lumivox_scene::{
-    gpu_data, texels, Camera, CameraBasis, DirectionalLight, Preset, Projection, RenderMode, RenderSettings, Scene, SceneError,
-    TransferFunction, TransferFunctionSource, VolumeGeometry,
+    Camera, CameraBasis, DirectionalLight, Preset, Projection, RenderMode, RenderSettings, Scene,
+    SceneError, TransferFunction, TransferFunctionSource, VolumeGeometry, gpu_data, texels,
 };
 pub use lumivox_shaders as shaders;
 pub use lumivox_volume as volume;

@@ -28,7 +28,10 @@ pub(crate) fn compute_pipeline(
             layout: Some(layout),
             module: &module,
             entry_point: Some(kernel.entry_point),
-            compilation_options: wgpu::PipelineCompilationOptions { constants, zero_initialize_workgroup_memory: false },
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants,
+                zero_initialize_workgroup_memory: false,
+            },
             cache: None,
         })
     })
@@ -36,5 +39,8 @@ pub(crate) fn compute_pipeline(
 
 /// Workgroups covering a `width × height` image with 8×8 groups.
 pub(crate) fn workgroups(width: u32, height: u32) -> (u32, u32) {
-    (width.div_ceil(lumivox_shaders::WORKGROUP_SIZE), height.div_ceil(lumivox_shaders::WORKGROUP_SIZE))
+    (
+        width.div_ceil(lumivox_shaders::WORKGROUP_SIZE),
+        height.div_ceil(lumivox_shaders::WORKGROUP_SIZE),
+    )
 }

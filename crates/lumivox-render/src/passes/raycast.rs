@@ -31,42 +31,85 @@ impl RaycastPass {
             view_dimension: dim,
             multisampled: false,
         };
-        let bind_group_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("lumivox raycast"),
-            entries: &[
-                entry(0, wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None }),
-                entry(1, texture(wgpu::TextureViewDimension::D3)),
-                entry(2, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)),
-                entry(3, wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only: true }, has_dynamic_offset: false, min_binding_size: None }),
-                entry(
-                    4,
-                    wgpu::BindingType::StorageTexture {
-                        access: wgpu::StorageTextureAccess::WriteOnly,
-                        format: wgpu::TextureFormat::Rgba32Float,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                    },
-                ),
-            ],
-        });
-        let layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("lumivox raycast"),
-            bind_group_layouts: &[Some(&bind_group_layout)],
-            immediate_size: 0,
-        });
-        Self { bind_group_layout, layout, pipelines: HashMap::new(), ceiling: None }
+        let bind_group_layout =
+            ctx.device
+                .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("lumivox raycast"),
+                    entries: &[
+                        entry(
+                            0,
+                            wgpu::BindingType::Buffer {
+                                ty: wgpu::BufferBindingType::Uniform,
+                                has_dynamic_offset: false,
+                                min_binding_size: None,
+                            },
+                        ),
+                        entry(1, texture(wgpu::TextureViewDimension::D3)),
+                        entry(
+                            2,
+                            wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                        ),
+                        entry(
+                            3,
+                            wgpu::BindingType::Buffer {
+                                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                                has_dynamic_offset: false,
+                                min_binding_size: None,
+                            },
+                        ),
+                        entry(
+                            4,
+                            wgpu::BindingType::StorageTexture {
+                                access: wgpu::StorageTextureAccess::WriteOnly,
+                                format: wgpu::TextureFormat::Rgba32Float,
+                                view_dimension: wgpu::TextureViewDimension::D2,
+                            },
+                        ),
+                    ],
+                });
+        let layout = ctx
+            .device
+            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("lumivox raycast"),
+                bind_group_layouts: &[Some(&bind_group_layout)],
+                immediate_size: 0,
+            });
+        Self {
+            bind_group_layout,
+            layout,
+            pipelines: HashMap::new(),
+            ceiling: None,
+        }
     }
 
-    fn pipeline(&mut self, ctx: &GpuContext, mode: RenderMode) -> Result<&wgpu::ComputePipeline, RenderError> {
+    fn pipeline(
+        &mut self,
+        ctx: &GpuContext,
+        mode: RenderMode,
+    ) -> Result<&wgpu::ComputePipeline, RenderError> {
         if !self.pipelines.contains_key(&mode) {
-            let p = compute_pipeline(ctx, &self.layout, lumivox_shaders::RAYCAST, &[("RENDER_MODE", f64::from(mode.shader_id()))])?;
+            let p = compute_pipeline(
+                ctx,
+                &self.layout,
+                lumivox_shaders::RAYCAST,
+                &[("RENDER_MODE", f64::from(mode.shader_id()))],
+            )?;
             self.pipelines.insert(mode, p);
         }
         Ok(&self.pipelines[&mode])
     }
 
-    fn ceiling_pipeline(&mut self, ctx: &GpuContext) -> Result<&wgpu::ComputePipeline, RenderError> {
+    fn ceiling_pipeline(
+        &mut self,
+        ctx: &GpuContext,
+    ) -> Result<&wgpu::ComputePipeline, RenderError> {
         if self.ceiling.is_none() {
-            self.ceiling = Some(compute_pipeline(ctx, &self.layout, lumivox_shaders::FETCH_CEILING, &[])?);
+            self.ceiling = Some(compute_pipeline(
+                ctx,
+                &self.layout,
+                lumivox_shaders::FETCH_CEILING,
+                &[],
+            )?);
         }
         Ok(self.ceiling.as_ref().expect("just built"))
     }
@@ -92,7 +135,10 @@ impl RaycastPass {
             RaycastKernel::Render(mode) => self.pipeline(ctx, mode)?,
             RaycastKernel::FetchCeiling => self.ceiling_pipeline(ctx)?,
         };
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("lumivox raycast"), timestamp_writes: None });
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("lumivox raycast"),
+            timestamp_writes: None,
+        });
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, bind_group, &[]);
         let (x, y) = workgroups(size.0, size.1);

@@ -6,8 +6,8 @@
 //! | raw + JSON sidecar | `.raw`, `.raw.gz`, `.json` | dims, dtype, spacing, endianness, optional origin/direction |
 //! | NIfTI-1 | `.nii`, `.nii.gz` | sform, then qform, then pixdim; scl_slope/inter; first frame of 4D |
 
-mod payload;
 pub mod nifti;
+mod payload;
 pub mod raw;
 
 use std::path::Path;
@@ -30,7 +30,9 @@ pub fn load(path: impl AsRef<Path>) -> Result<Volume, VolumeError> {
     } else if name.ends_with(".raw") || name.ends_with(".raw.gz") {
         raw::load(path)
     } else {
-        Err(VolumeError::UnknownFormat { path: path.to_owned() })
+        Err(VolumeError::UnknownFormat {
+            path: path.to_owned(),
+        })
     }
 }
 

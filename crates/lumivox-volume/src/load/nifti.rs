@@ -57,11 +57,19 @@ struct Fields<'a> {
 impl Fields<'_> {
     fn i16(&self, at: usize) -> i16 {
         let b = [self.bytes[at], self.bytes[at + 1]];
-        if self.big { i16::from_be_bytes(b) } else { i16::from_le_bytes(b) }
+        if self.big {
+            i16::from_be_bytes(b)
+        } else {
+            i16::from_le_bytes(b)
+        }
     }
     fn i32(&self, at: usize) -> i32 {
         let b: [u8; 4] = self.bytes[at..at + 4].try_into().expect("4 bytes");
-        if self.big { i32::from_be_bytes(b) } else { i32::from_le_bytes(b) }
+        if self.big {
+            i32::from_be_bytes(b)
+        } else {
+            i32::from_le_bytes(b)
+        }
     }
     fn f32(&self, at: usize) -> f32 {
         f32::from_bits(self.i32(at) as u32)
@@ -71,15 +79,29 @@ impl Fields<'_> {
 impl Header {
     fn parse(path: &Path, bytes: &[u8]) -> Result<Self, VolumeError> {
         if bytes.len() < HEADER_LEN {
-            return Err(VolumeError::header(path, format!("{} bytes, a NIfTI-1 header needs 348", bytes.len())));
+            return Err(VolumeError::header(
+                path,
+                format!("{} bytes, a NIfTI-1 header needs 348", bytes.len()),
+            ));
         }
-        let big = match (i32::from_le_bytes(bytes[0..4].try_into().expect("4")), i32::from_be_bytes(bytes[0..4].try_into().expect("4"))) {
+        let big = match (
+            i32::from_le_bytes(bytes[0..4].try_into().expect("4")),
+            i32::from_be_bytes(bytes[0..4].try_into().expect("4")),
+        ) {
             (348, _) => false,
             (_, 348) => true,
             (540, _) | (_, 540) => {
-                return Err(VolumeError::Unsupported { path: path.to_owned(), what: "NIfTI-2 header (NIfTI-1 only for now)".into() });
+                return Err(VolumeError::Unsupported {
+                    path: path.to_owned(),
+                    what: "NIfTI-2 header (NIfTI-1 only for now)".into(),
+                });
             }
-            (n, _) => return Err(VolumeError::header(path, format!("sizeof_hdr is {n}, not 348: not a NIfTI-1 file"))),
+            (n, _) => {
+                return Err(VolumeError::header(
+                    path,
+                    format!("sizeof_hdr is {n}, not 348: not a NIfTI-1 file"),
+                ));
+            }
         };
         let f = Fields { bytes, big };
         let mut dim = [0i16; 8];
@@ -114,14 +136,20 @@ impl Header {
     fn dims(&self, path: &Path) -> Result<[u64; 3], VolumeError> {
         let rank = self.dim[0];
         if !(1..=7).contains(&rank) {
-            return Err(VolumeError::header(path, format!("dim[0] = {rank}, must be 1..7")));
+            return Err(VolumeError::header(
+                path,
+                format!("dim[0] = {rank}, must be 1..7"),
+            ));
         }
         let mut dims = [1u64; 3];
         for (axis, d) in dims.iter_mut().enumerate() {
             if axis < rank as usize {
                 let n = self.dim[axis + 1];
                 if n < 1 {
-                    return Err(VolumeError::header(path, format!("dim[{}] = {n}, must be positive", axis + 1)));
+                    return Err(VolumeError::header(
+                        path,
+                        format!("dim[{}] = {n}, must be positive", axis + 1),
+                    ));
                 }
                 *d = n as u64;
             }
@@ -141,7 +169,10 @@ impl Header {
             768 => (Stored::U32, 4),
             64 => (Stored::F64, 8),
             other => {
-                return Err(VolumeError::Unsupported { path: path.to_owned(), what: format!("NIfTI datatype {other}") });
+                return Err(VolumeError::Unsupported {
+                    path: path.to_owned(),
+                    what: format!("NIfTI datatype {other}"),
+                });
             }
         })
     }
@@ -163,9 +194,21 @@ impl Header {
             let [b, c, d] = self.quatern;
             let a = (1.0 - (b * b + c * c + d * d)).max(0.0).sqrt();
             let rotation = Mat3::from_cols(
-                Vec3::new(a * a + b * b - c * c - d * d, 2.0 * (b * c + a * d), 2.0 * (b * d - a * c)),
-                Vec3::new(2.0 * (b * c - a * d), a * a + c * c - b * b - d * d, 2.0 * (c * d + a * b)),
-                Vec3::new(2.0 * (b * d + a * c), 2.0 * (c * d - a * b), a * a + d * d - c * c - b * b),
+                Vec3::new(
+                    a * a + b * b - c * c - d * d,
+                    2.0 * (b * c + a * d),
+                    2.0 * (b * d - a * c),
+                ),
+                Vec3::new(
+                    2.0 * (b * c - a * d),
+                    a * a + c * c - b * b - d * d,
+                    2.0 * (c * d + a * b),
+                ),
+                Vec3::new(
+                    2.0 * (b * d + a * c),
+                    2.0 * (c * d - a * b),
+                    a * a + d * d - c * c - b * b,
+                ),
             );
             let qfac = if self.pixdim[0] < 0.0 { -1.0 } else { 1.0 };
             let linear = rotation * Mat3::from_diagonal(spacing * Vec3::new(1.0, 1.0, qfac));
@@ -191,13 +234,19 @@ enum Stored {
 fn read(mut payload: Payload<'_>) -> Result<Volume, VolumeError> {
     let path = payload.path().to_owned();
     let head = payload.read_vec(HEADER_LEN as u64).map_err(|e| match e {
-        VolumeError::Truncated { found, .. } => VolumeError::header(&path, format!("file is {found} bytes, shorter than a NIfTI-1 header")),
+        VolumeError::Truncated { found, .. } => VolumeError::header(
+            &path,
+            format!("file is {found} bytes, shorter than a NIfTI-1 header"),
+        ),
         other => other,
     })?;
     let header = Header::parse(&path, &head)?;
     if &header.magic != b"n+1\0" {
         return Err(if &header.magic == b"ni1\0" {
-            VolumeError::Unsupported { path, what: "two-file NIfTI (.hdr/.img); use a single .nii".into() }
+            VolumeError::Unsupported {
+                path,
+                what: "two-file NIfTI (.hdr/.img); use a single .nii".into(),
+            }
         } else {
             VolumeError::header(&path, format!("magic {:?} is not \"n+1\"", header.magic))
         });
@@ -206,7 +255,10 @@ fn read(mut payload: Payload<'_>) -> Result<Volume, VolumeError> {
     let (stored, bytes_per_voxel) = header.voxel_type(&path)?;
     let offset = header.vox_offset;
     if !offset.is_finite() || offset < HEADER_LEN as f32 || offset > 1e12 {
-        return Err(VolumeError::header(&path, format!("vox_offset {offset} is invalid")));
+        return Err(VolumeError::header(
+            &path,
+            format!("vox_offset {offset} is invalid"),
+        ));
     }
     payload.skip(offset as u64 - HEADER_LEN as u64)?;
     let count = dims.iter().map(|&d| d as u64).product::<u64>();
@@ -242,17 +294,26 @@ fn apply_scaling(data: VoxelData, slope: f32, inter: f32) -> VoxelData {
         return data;
     }
     let n = data.len();
-    VoxelData::F32((0..n).map(|i| data.get_f64(i) as f32 * slope + inter).collect())
+    VoxelData::F32(
+        (0..n)
+            .map(|i| data.get_f64(i) as f32 * slope + inter)
+            .collect(),
+    )
 }
 
 /// Writes a minimal NIfTI-1 file; used by tests and by `lumivox` tools.
 pub fn encode(volume: &Volume) -> Vec<u8> {
     let mut h = vec![0u8; 352];
-    let put_i16 = |h: &mut Vec<u8>, at: usize, v: i16| h[at..at + 2].copy_from_slice(&v.to_le_bytes());
-    let put_f32 = |h: &mut Vec<u8>, at: usize, v: f32| h[at..at + 4].copy_from_slice(&v.to_le_bytes());
+    let put_i16 =
+        |h: &mut Vec<u8>, at: usize, v: i16| h[at..at + 2].copy_from_slice(&v.to_le_bytes());
+    let put_f32 =
+        |h: &mut Vec<u8>, at: usize, v: f32| h[at..at + 4].copy_from_slice(&v.to_le_bytes());
     h[0..4].copy_from_slice(&348i32.to_le_bytes());
     let [nx, ny, nz] = volume.dims();
-    for (i, d) in [3, nx as i16, ny as i16, nz as i16, 1, 1, 1, 1].into_iter().enumerate() {
+    for (i, d) in [3, nx as i16, ny as i16, nz as i16, 1, 1, 1, 1]
+        .into_iter()
+        .enumerate()
+    {
         put_i16(&mut h, 40 + 2 * i, d);
     }
     let (code, bits) = match volume.voxel_type() {
@@ -289,7 +350,11 @@ mod tests {
         let data: Vec<i16> = (0..60).map(|i| i * 7 - 100).collect();
         Volume::new([3, 4, 5], VoxelData::I16(data))
             .unwrap()
-            .with_geometry(Vec3::new(0.5, 0.75, 2.0), Vec3::new(-90.0, 120.0, -60.0), Mat3::from_rotation_y(0.2))
+            .with_geometry(
+                Vec3::new(0.5, 0.75, 2.0),
+                Vec3::new(-90.0, 120.0, -60.0),
+                Mat3::from_rotation_y(0.2),
+            )
             .unwrap()
     }
 
@@ -300,7 +365,10 @@ mod tests {
         let back = parse(Path::new("t.nii"), &bytes).unwrap();
         assert_eq!(back.dims(), [3, 4, 5]);
         assert_eq!(back.data(), v.data());
-        assert!(back.world_from_voxel().abs_diff_eq(v.world_from_voxel(), 1e-5));
+        assert!(
+            back.world_from_voxel()
+                .abs_diff_eq(v.world_from_voxel(), 1e-5)
+        );
     }
 
     #[test]
@@ -313,9 +381,18 @@ mod tests {
         bytes[268..272].copy_from_slice(&10f32.to_le_bytes());
         let v = parse(Path::new("q.nii"), &bytes).unwrap();
         let m = v.world_from_voxel();
-        assert!(m.x_axis.abs_diff_eq(Vec4::new(-0.5, 0.0, 0.0, 0.0), 1e-6), "{m}");
-        assert!(m.y_axis.abs_diff_eq(Vec4::new(0.0, -0.75, 0.0, 0.0), 1e-6), "{m}");
-        assert!(m.z_axis.abs_diff_eq(Vec4::new(0.0, 0.0, 2.0, 0.0), 1e-6), "{m}");
+        assert!(
+            m.x_axis.abs_diff_eq(Vec4::new(-0.5, 0.0, 0.0, 0.0), 1e-6),
+            "{m}"
+        );
+        assert!(
+            m.y_axis.abs_diff_eq(Vec4::new(0.0, -0.75, 0.0, 0.0), 1e-6),
+            "{m}"
+        );
+        assert!(
+            m.z_axis.abs_diff_eq(Vec4::new(0.0, 0.0, 2.0, 0.0), 1e-6),
+            "{m}"
+        );
         assert_eq!(m.w_axis.x, 10.0);
     }
 
@@ -333,19 +410,31 @@ mod tests {
     fn garbage_gives_errors_not_panics() {
         let good = encode(&sample());
         for cut in [0, 10, 347, 352, 400] {
-            assert!(parse(Path::new("cut.nii"), &good[..cut]).is_err(), "cut at {cut}");
+            assert!(
+                parse(Path::new("cut.nii"), &good[..cut]).is_err(),
+                "cut at {cut}"
+            );
         }
         let mut huge = good.clone();
         for i in 1..4 {
             huge[40 + 2 * i..42 + 2 * i].copy_from_slice(&32767i16.to_le_bytes());
         }
-        assert!(matches!(parse(Path::new("huge.nii"), &huge), Err(VolumeError::Truncated { .. })));
+        assert!(matches!(
+            parse(Path::new("huge.nii"), &huge),
+            Err(VolumeError::Truncated { .. })
+        ));
         let mut bad = good.clone();
         bad[70..72].copy_from_slice(&1536i16.to_le_bytes());
-        assert!(matches!(parse(Path::new("bad.nii"), &bad), Err(VolumeError::Unsupported { .. })));
+        assert!(matches!(
+            parse(Path::new("bad.nii"), &bad),
+            Err(VolumeError::Unsupported { .. })
+        ));
         let mut neg = good;
         neg[42..44].copy_from_slice(&(-3i16).to_le_bytes());
-        assert!(matches!(parse(Path::new("neg.nii"), &neg), Err(VolumeError::InvalidHeader { .. })));
+        assert!(matches!(
+            parse(Path::new("neg.nii"), &neg),
+            Err(VolumeError::InvalidHeader { .. })
+        ));
     }
 
     proptest::proptest! {

@@ -98,11 +98,12 @@ impl<'a> Payload<'a> {
             limit: usize::MAX as u64,
         })?;
         let mut out = Vec::new();
-        out.try_reserve_exact(cap).map_err(|_| VolumeError::ImplausibleSize {
-            path: self.path.clone(),
-            claimed: n,
-            limit: self.bound,
-        })?;
+        out.try_reserve_exact(cap)
+            .map_err(|_| VolumeError::ImplausibleSize {
+                path: self.path.clone(),
+                claimed: n,
+                limit: self.bound,
+            })?;
         let got = (&mut self.reader)
             .take(n)
             .read_to_end(&mut out)

@@ -76,15 +76,28 @@ pub(crate) fn decode_voxels(bytes: &[u8], ty: VoxelType, big_endian: bool) -> Vo
     }
     match ty {
         VoxelType::U8 => VoxelData::U8(bytes.to_vec()),
-        VoxelType::U16 => VoxelData::U16(words::<2>(bytes, big_endian).map(u16::from_le_bytes).collect()),
-        VoxelType::I16 => VoxelData::I16(words::<2>(bytes, big_endian).map(i16::from_le_bytes).collect()),
-        VoxelType::F32 => VoxelData::F32(words::<4>(bytes, big_endian).map(f32::from_le_bytes).collect()),
+        VoxelType::U16 => VoxelData::U16(
+            words::<2>(bytes, big_endian)
+                .map(u16::from_le_bytes)
+                .collect(),
+        ),
+        VoxelType::I16 => VoxelData::I16(
+            words::<2>(bytes, big_endian)
+                .map(i16::from_le_bytes)
+                .collect(),
+        ),
+        VoxelType::F32 => VoxelData::F32(
+            words::<4>(bytes, big_endian)
+                .map(f32::from_le_bytes)
+                .collect(),
+        ),
     }
 }
 
 impl RawSidecar {
     pub fn from_json(path: &Path, text: &str) -> Result<Self, VolumeError> {
-        serde_json::from_str(text).map_err(|e| VolumeError::header(path, format!("sidecar JSON: {e}")))
+        serde_json::from_str(text)
+            .map_err(|e| VolumeError::header(path, format!("sidecar JSON: {e}")))
     }
 
     fn voxel_type(&self, path: &Path) -> Result<VoxelType, VolumeError> {
@@ -112,7 +125,11 @@ impl RawSidecar {
             Some(rows) => Mat3::from_cols_array_2d(&rows).transpose(),
             None => Mat3::IDENTITY,
         };
-        Volume::new(dims, data)?.with_geometry(Vec3::from(self.spacing), Vec3::from(self.origin), direction)
+        Volume::new(dims, data)?.with_geometry(
+            Vec3::from(self.spacing),
+            Vec3::from(self.origin),
+            direction,
+        )
     }
 }
 
@@ -120,7 +137,10 @@ impl RawSidecar {
 pub fn load_sidecar(path: &Path) -> Result<Volume, VolumeError> {
     let text = std::fs::read_to_string(path).map_err(|e| VolumeError::io(path, e))?;
     let sidecar = RawSidecar::from_json(path, &text)?;
-    let file = sidecar.file.clone().ok_or_else(|| VolumeError::header(path, "sidecar has no \"file\" entry"))?;
+    let file = sidecar
+        .file
+        .clone()
+        .ok_or_else(|| VolumeError::header(path, "sidecar has no \"file\" entry"))?;
     let data_path = path.parent().unwrap_or(Path::new(".")).join(file);
     sidecar.read(Payload::open(&data_path)?)
 }
@@ -128,16 +148,27 @@ pub fn load_sidecar(path: &Path) -> Result<Volume, VolumeError> {
 /// Loads a raw file, finding its sidecar next to it.
 pub fn load(path: &Path) -> Result<Volume, VolumeError> {
     let candidates = sidecar_candidates(path);
-    let found = candidates.iter().find(|p| p.is_file()).ok_or_else(|| VolumeError::MissingSidecar {
-        path: path.to_owned(),
-        tried: candidates.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "),
-    })?;
+    let found =
+        candidates
+            .iter()
+            .find(|p| p.is_file())
+            .ok_or_else(|| VolumeError::MissingSidecar {
+                path: path.to_owned(),
+                tried: candidates
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })?;
     let text = std::fs::read_to_string(found).map_err(|e| VolumeError::io(found, e))?;
     RawSidecar::from_json(found, &text)?.read(Payload::open(path)?)
 }
 
 fn sidecar_candidates(path: &Path) -> Vec<PathBuf> {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let mut out = vec![path.with_file_name(format!("{name}.json"))];
     for suffix in [".raw.gz", ".raw", ".gz"] {
         if let Some(stem) = name.strip_suffix(suffix) {
@@ -183,14 +214,27 @@ mod tests {
         }
         let mut big = s.clone();
         big.endianness = Endianness::Big;
-        assert_eq!(big.decode(path, &be).unwrap().data(), &VoxelData::U16(values));
+        assert_eq!(
+            big.decode(path, &be).unwrap().data(),
+            &VoxelData::U16(values)
+        );
     }
 
     #[test]
     fn short_data_is_truncated_not_a_panic() {
         let s = sidecar([4, 4, 4], "f32");
         let err = s.decode(Path::new("short.raw"), &[0u8; 100]).unwrap_err();
-        assert!(matches!(err, VolumeError::Truncated { expected: 256, found: 100, .. }), "{err}");
+        assert!(
+            matches!(
+                err,
+                VolumeError::Truncated {
+                    expected: 256,
+                    found: 100,
+                    ..
+                }
+            ),
+            "{err}"
+        );
     }
 
     #[test]
@@ -208,11 +252,20 @@ mod tests {
     #[test]
     fn bad_sidecars_are_typed_errors() {
         let p = Path::new("x.json");
-        assert!(matches!(RawSidecar::from_json(p, "{"), Err(VolumeError::InvalidHeader { .. })));
+        assert!(matches!(
+            RawSidecar::from_json(p, "{"),
+            Err(VolumeError::InvalidHeader { .. })
+        ));
         let s = sidecar([1, 1, 1], "complex128");
-        assert!(matches!(s.decode(p, &[0; 16]), Err(VolumeError::Unsupported { .. })));
+        assert!(matches!(
+            s.decode(p, &[0; 16]),
+            Err(VolumeError::Unsupported { .. })
+        ));
         let s = sidecar([0, 1, 1], "u8");
-        assert!(matches!(s.decode(p, &[0; 16]), Err(VolumeError::InvalidDims { .. })));
+        assert!(matches!(
+            s.decode(p, &[0; 16]),
+            Err(VolumeError::InvalidDims { .. })
+        ));
     }
 
     #[test]
@@ -220,11 +273,18 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("lumivox-raw-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::write(dir.join("cube.raw"), [7u8; 8]).unwrap();
-        std::fs::write(dir.join("cube.json"), r#"{"dims":[2,2,2],"dtype":"u8","file":"cube.raw"}"#).unwrap();
+        std::fs::write(
+            dir.join("cube.json"),
+            r#"{"dims":[2,2,2],"dtype":"u8","file":"cube.raw"}"#,
+        )
+        .unwrap();
         let a = crate::load(dir.join("cube.raw")).unwrap();
         let b = crate::load(dir.join("cube.json")).unwrap();
         assert_eq!(a.data(), b.data());
-        assert!(matches!(crate::load(dir.join("missing.raw")), Err(VolumeError::MissingSidecar { .. })));
+        assert!(matches!(
+            crate::load(dir.join("missing.raw")),
+            Err(VolumeError::MissingSidecar { .. })
+        ));
         std::fs::remove_dir_all(dir).ok();
     }
 }
