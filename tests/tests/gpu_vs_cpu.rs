@@ -172,3 +172,59 @@ fn early_termination_matches_and_changes_the_image_little() {
         "ERT at 0.95 should change pixels by at most the remaining 5%: {d}"
     );
 }
+
+#[test]
+fn display_and_fetch_ceiling_kernels_match_their_twins() {
+    use lumivox::texels::{TexelFormat, Texels};
+    use lumivox::{GpuVolume, RenderTarget, Renderer};
+    let ctx = lumivox_tests::gpu();
+    let case = Case {
+        volume: blobs(32),
+        tf: Preset::Generic.transfer_function(),
+        camera: Camera::framing_unit_volume(),
+        settings: RenderSettings {
+            jitter: false,
+            ..Default::default()
+        },
+        size: [40, 36],
+    };
+    // Display: every byte within one step of the CPU's sRGB encoding.
+    let frame = case.gpu();
+    for (lin, px) in frame.linear.iter().zip(frame.display.chunks_exact(4)) {
+        let want = lumivox_reference::display::display_main(*lin);
+        for c in 0..4 {
+            assert!(
+                want[c].abs_diff(px[c]) <= 1,
+                "display {lin:?}: GPU {px:?}, CPU {want:?}"
+            );
+        }
+    }
+    // Fetch ceiling: same rays, same fetches.
+    let gv = GpuVolume::upload(ctx, &case.volume).unwrap();
+    let mut target = RenderTarget::new(ctx, 40, 36).unwrap();
+    lumivox_tests::renderer()
+        .render_fetch_ceiling(ctx, &gv, &case.camera, &case.settings, &mut target)
+        .unwrap();
+    let gpu = target.read_linear(ctx).unwrap();
+    let texels = Texels::encode(
+        &case.volume,
+        TexelFormat::choose(&case.volume, ctx.texel_caps()),
+    );
+    let u = Renderer::uniforms(&gv, &case.camera, &case.settings, case.size).unwrap();
+    let table = Renderer::transfer_table(&case.tf, &case.settings);
+    let inputs = lumivox_reference::raycast::Inputs {
+        texels: &texels,
+        tf_table: &table,
+        u: &u,
+    };
+    let cpu: Vec<[f32; 4]> = (0..36)
+        .flat_map(|y| (0..40).map(move |x| [x, y]))
+        .map(|p| lumivox_reference::raycast::fetch_ceiling_main(&inputs, p))
+        .collect();
+    let diff = max_abs_diff(&gpu, &cpu);
+    assert!(
+        gpu.iter().any(|p| p[0] > 0.01),
+        "the ceiling kernel summed nothing"
+    );
+    assert!(diff < 1e-4, "fetch ceiling: GPU and CPU differ by {diff}");
+}

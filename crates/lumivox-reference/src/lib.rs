@@ -9,8 +9,10 @@
 //!
 //! | module | WGSL |
 //! |---|---|
-//! | [`raycast`] | `shaders/raycast.wgsl`, `common/ray.wgsl`, `common/classify.wgsl`, `common/hash.wgsl` |
+//! | [`raycast`] | `shaders/raycast.wgsl`, `common/ray.wgsl`, `common/classify.wgsl`, `common/hash.wgsl`; `fetch_ceiling.wgsl` |
+//! | [`display`] | `shaders/display.wgsl` |
 
+pub mod display;
 pub mod raycast;
 
 pub use lumivox_scene::gpu_data::RaycastUniforms;

@@ -233,6 +233,19 @@ pub fn render(inp: &Inputs<'_>, mode: RenderMode) -> Vec<[f32; 4]> {
         .collect()
 }
 
+/// One pixel of `fetch_ceiling_main`: the same fetches, summed.
+pub fn fetch_ceiling_main(inp: &Inputs<'_>, pixel: [u32; 2]) -> [f32; 4] {
+    let m = setup_march(inp.u, pixel);
+    let mut sum = 0.0;
+    for i in 0..m.full_steps {
+        sum += sample_volume(inp.texels, step_position(&m, i));
+    }
+    if m.last_fraction > 0.0 {
+        sum += sample_volume(inp.texels, last_step_position(&m));
+    }
+    [sum * 1e-3, 0.0, 0.0, 1.0]
+}
+
 /// Samples taken per frame without early termination: full steps plus the last
 /// partial one, summed over pixels. Used to turn frame times into samples/s.
 pub fn count_samples(u: &RaycastUniforms) -> u64 {
