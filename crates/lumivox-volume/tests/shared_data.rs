@@ -125,3 +125,39 @@ fn the_embedded_default_is_the_shared_chest_ct() {
     let shared = std::fs::read(dir.join("lidc_chest_ct_256x256x133_uint8.raw.gz")).unwrap();
     assert_eq!(ours, shared);
 }
+
+#[test]
+fn nrrd_flair_and_nifti_t1_of_one_subject_share_their_geometry() {
+    // Same subject, same grid: the oblique LPS NRRD, converted to RAS, must land
+    // exactly where the NIfTI's sform puts the T1. A mirrored reader would flip
+    // the sign of the first two rows.
+    let Some(dir) = data_dir() else { return };
+    let flair = load(dir.join("stroke_flair_124x160x140_uint8.nrrd")).unwrap();
+    let t1 = load(dir.join("stroke_t1_124x160x140_uint8.nii.gz")).unwrap();
+    assert_eq!(flair.dims(), [124, 160, 140]);
+    assert_eq!(flair.voxel_type(), VoxelType::U8);
+    let (a, b) = (flair.world_from_voxel(), t1.world_from_voxel());
+    assert!(
+        a.abs_diff_eq(b, 1e-3),
+        "FLAIR world_from_voxel\n{a}\ndiffers from T1\n{b}"
+    );
+    // The volume is oblique: its first axis is not a world axis.
+    let d = flair.direction();
+    assert!(d.x_axis.x < 0.999 && d.x_axis.x > 0.99, "{d}");
+    // RAS: +x is the patient's right. Voxel i grows to the right here.
+    assert!(d.x_axis.x > 0.0);
+}
+
+#[test]
+fn frog_labels_inflate_past_a_stale_compressed_size() {
+    let Some(dir) = data_dir() else { return };
+    let v = load(dir.join("frog_tissue_labels_500x470x136_uint8_mhd/frogtissue.mhd")).unwrap();
+    assert_eq!(v.dims(), [500, 470, 136]);
+    let s = v.spacing();
+    assert!((s.z - 1.5).abs() < 1e-6 && (s.x - 1.0).abs() < 1e-6, "{s}");
+    assert_eq!(
+        sha256_hex(v.data().as_bytes()),
+        "c8e8ece072131691d0f9a7718883c26d7cd1d5854372408ac5d3c954ed48c196"
+    );
+    assert_eq!(v.data_range(), [0.0, 29.0]);
+}

@@ -4,11 +4,18 @@
 //! | format | extensions | notes |
 //! |---|---|---|
 //! | raw + JSON sidecar | `.raw`, `.raw.gz`, `.json` | dims, dtype, spacing, endianness, optional origin/direction |
-//! | NIfTI-1 | `.nii`, `.nii.gz` | sform, then qform, then pixdim; scl_slope/inter; first frame of 4D |
+//! | NIfTI-1, NIfTI-2 | `.nii`, `.nii.gz` | sform, then qform, then pixdim; scl_slope/inter; a chosen frame of 4D |
+//! | NRRD | `.nrrd`, `.nhdr` | raw/gzip/ascii, attached or detached, space directions and origin |
+//! | MetaImage | `.mhd`, `.mha` | raw or zlib, `TransformMatrix`, `Offset` |
+//!
+//! World space is RAS+ for every format: LPS headers (NRRD, MetaImage) are converted.
 
+pub mod metaimage;
 pub mod nifti;
+pub mod nrrd;
 mod payload;
 pub mod raw;
+mod text_header;
 
 use std::path::Path;
 
@@ -16,33 +23,72 @@ pub use raw::RawSidecar;
 
 use crate::{Volume, VolumeError};
 
+/// The formats [`load`] knows, by file name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    RawSidecar,
+    Raw,
+    Nifti,
+    Nrrd,
+    MetaImage,
+}
+
+impl Format {
+    pub fn from_name(name: &str) -> Option<Self> {
+        let n = name.to_ascii_lowercase();
+        Some(if n.ends_with(".nii") || n.ends_with(".nii.gz") {
+            Self::Nifti
+        } else if n.ends_with(".nrrd") || n.ends_with(".nhdr") {
+            Self::Nrrd
+        } else if n.ends_with(".mhd") || n.ends_with(".mha") {
+            Self::MetaImage
+        } else if n.ends_with(".json") {
+            Self::RawSidecar
+        } else if n.ends_with(".raw") || n.ends_with(".raw.gz") {
+            Self::Raw
+        } else {
+            return None;
+        })
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::RawSidecar | Self::Raw => "raw + JSON sidecar",
+            Self::Nifti => "NIfTI",
+            Self::Nrrd => "NRRD",
+            Self::MetaImage => "MetaImage",
+        }
+    }
+}
+
 /// Loads a volume, choosing the format from the file name.
 pub fn load(path: impl AsRef<Path>) -> Result<Volume, VolumeError> {
     let path = path.as_ref();
     let name = path
         .file_name()
-        .map(|n| n.to_string_lossy().to_ascii_lowercase())
+        .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    if name.ends_with(".nii") || name.ends_with(".nii.gz") {
-        nifti::load(path)
-    } else if name.ends_with(".json") {
-        raw::load_sidecar(path)
-    } else if name.ends_with(".raw") || name.ends_with(".raw.gz") {
-        raw::load(path)
-    } else {
-        Err(VolumeError::UnknownFormat {
+    match Format::from_name(&name) {
+        Some(Format::Nifti) => nifti::load(path),
+        Some(Format::Nrrd) => nrrd::load(path),
+        Some(Format::MetaImage) => metaimage::load(path),
+        Some(Format::RawSidecar) => raw::load_sidecar(path),
+        Some(Format::Raw) => raw::load(path),
+        None => Err(VolumeError::UnknownFormat {
             path: path.to_owned(),
-        })
+        }),
     }
 }
 
-/// Decodes a volume held in memory. `name` picks the format as in [`load`] and
-/// labels errors; raw data needs its sidecar, so use [`RawSidecar::decode`] for it.
+/// Decodes a single-file volume held in memory (NIfTI, attached NRRD, `.mha`).
+/// `name` picks the format as in [`load`] and labels errors; raw data needs its
+/// sidecar, so use [`RawSidecar::decode`] for it.
 pub fn load_bytes(name: &str, bytes: &[u8]) -> Result<Volume, VolumeError> {
-    let lower = name.to_ascii_lowercase();
-    if lower.ends_with(".nii") || lower.ends_with(".nii.gz") {
-        nifti::parse(Path::new(name), bytes)
-    } else {
-        Err(VolumeError::UnknownFormat { path: name.into() })
+    let path = Path::new(name);
+    match Format::from_name(name) {
+        Some(Format::Nifti) => nifti::parse(path, bytes),
+        Some(Format::Nrrd) => nrrd::parse(path, bytes),
+        Some(Format::MetaImage) => metaimage::parse(path, bytes),
+        _ => Err(VolumeError::UnknownFormat { path: name.into() }),
     }
 }

@@ -14,7 +14,7 @@ use std::path::Path;
 
 use glam::{Mat3, Mat4, Vec3, Vec4};
 
-use super::payload::Payload;
+use super::payload::{Encoding, Payload};
 use super::raw::decode_voxels;
 use crate::volume::check_dims;
 use crate::{Volume, VolumeError, VoxelData, VoxelType};
@@ -28,7 +28,7 @@ pub fn load(path: &Path) -> Result<Volume, VolumeError> {
 
 /// Parses NIfTI-1 bytes (plain or gzip); `path` only labels errors.
 pub fn parse(path: &Path, bytes: &[u8]) -> Result<Volume, VolumeError> {
-    read(Payload::from_bytes(path, bytes))
+    read(Payload::from_bytes(path, bytes, Encoding::Auto))
 }
 
 /// The NIfTI-1 header fields lumivox uses.

@@ -7,13 +7,24 @@
 use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 
-use flate2::read::MultiGzDecoder;
+use flate2::read::{MultiGzDecoder, ZlibDecoder};
 
 use crate::VolumeError;
 
 /// Deflate can expand at most ~1032x; a bit of slack covers gzip framing.
 const MAX_DEFLATE_RATIO: u64 = 1032;
 const GZIP_SLACK: u64 = 1 << 16;
+
+/// How the voxel bytes are stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Encoding {
+    /// gzip if the data starts with its magic bytes, else raw.
+    Auto,
+    Raw,
+    Gzip,
+    /// A zlib stream (MetaImage `.zraw`), read to its end whatever size a header claims.
+    Zlib,
+}
 
 pub(crate) struct Payload<'a> {
     path: PathBuf,
@@ -29,46 +40,83 @@ fn is_gzip(head: &[u8]) -> bool {
 }
 
 impl<'a> Payload<'a> {
-    pub(crate) fn from_bytes(path: &Path, bytes: &'a [u8]) -> Self {
-        let len = bytes.len() as u64;
-        if is_gzip(bytes) {
-            Self {
-                path: path.to_owned(),
-                reader: Box::new(MultiGzDecoder::new(bytes)),
-                bound: len.saturating_mul(MAX_DEFLATE_RATIO) + GZIP_SLACK,
-                exact: false,
-            }
-        } else {
-            Self {
-                path: path.to_owned(),
-                reader: Box::new(bytes),
-                bound: len,
-                exact: true,
-            }
+    fn wrap<R: Read + 'a>(
+        path: &Path,
+        head: &[u8],
+        reader: R,
+        len: u64,
+        encoding: Encoding,
+    ) -> Self {
+        let encoding = match encoding {
+            Encoding::Auto if is_gzip(head) => Encoding::Gzip,
+            Encoding::Auto => Encoding::Raw,
+            e => e,
+        };
+        let compressed_bound = len.saturating_mul(MAX_DEFLATE_RATIO) + GZIP_SLACK;
+        let (reader, bound, exact): (Box<dyn Read + 'a>, u64, bool) = match encoding {
+            Encoding::Gzip => (
+                Box::new(MultiGzDecoder::new(BufReader::new(reader))),
+                compressed_bound,
+                false,
+            ),
+            Encoding::Zlib => (
+                Box::new(ZlibDecoder::new(BufReader::new(reader))),
+                compressed_bound,
+                false,
+            ),
+            _ => (Box::new(BufReader::new(reader)), len, true),
+        };
+        Self {
+            path: path.to_owned(),
+            reader,
+            bound,
+            exact,
         }
     }
 
+    pub(crate) fn from_bytes(path: &Path, bytes: &'a [u8], encoding: Encoding) -> Self {
+        Self::wrap(path, bytes, bytes, bytes.len() as u64, encoding)
+    }
+
+    /// Like [`Payload::from_bytes`] for bytes it owns.
+    pub(crate) fn from_owned(path: &Path, bytes: Vec<u8>, encoding: Encoding) -> Payload<'static> {
+        let len = bytes.len() as u64;
+        let head: Vec<u8> = bytes.iter().take(2).copied().collect();
+        Payload::wrap(path, &head, std::io::Cursor::new(bytes), len, encoding)
+    }
+
     pub(crate) fn open(path: &Path) -> Result<Payload<'static>, VolumeError> {
+        Payload::open_at(path, 0, Encoding::Auto)
+    }
+
+    /// Opens `path` with the voxel stream starting `offset` bytes in.
+    pub(crate) fn open_at(
+        path: &Path,
+        offset: u64,
+        encoding: Encoding,
+    ) -> Result<Payload<'static>, VolumeError> {
+        use std::io::{Seek, SeekFrom};
         let mut file = std::fs::File::open(path).map_err(|e| VolumeError::io(path, e))?;
         let len = file.metadata().map_err(|e| VolumeError::io(path, e))?.len();
+        if offset > len {
+            return Err(VolumeError::Truncated {
+                path: path.to_owned(),
+                expected: offset,
+                found: len,
+            });
+        }
+        file.seek(SeekFrom::Start(offset))
+            .map_err(|e| VolumeError::io(path, e))?;
         let mut head = [0u8; 2];
         let n = read_up_to(&mut file, &mut head).map_err(|e| VolumeError::io(path, e))?;
-        let head_reader = std::io::Cursor::new(head[..n].to_vec()).chain(file);
-        Ok(if is_gzip(&head[..n]) {
-            Payload {
-                path: path.to_owned(),
-                reader: Box::new(MultiGzDecoder::new(BufReader::new(head_reader))),
-                bound: len.saturating_mul(MAX_DEFLATE_RATIO) + GZIP_SLACK,
-                exact: false,
-            }
-        } else {
-            Payload {
-                path: path.to_owned(),
-                reader: Box::new(BufReader::new(head_reader)),
-                bound: len,
-                exact: true,
-            }
-        })
+        let reader = std::io::Cursor::new(head[..n].to_vec()).chain(file);
+        Ok(Payload::wrap(
+            path,
+            &head[..n],
+            reader,
+            len - offset,
+            encoding,
+        ))
     }
 
     pub(crate) fn path(&self) -> &Path {
@@ -116,6 +164,17 @@ impl<'a> Payload<'a> {
             });
         }
         self.bound -= n;
+        Ok(out)
+    }
+
+    /// Reads everything left, refusing to go past `limit` bytes.
+    pub(crate) fn read_to_end_bounded(&mut self, limit: u64) -> Result<Vec<u8>, VolumeError> {
+        let mut out = Vec::new();
+        let got = (&mut self.reader)
+            .take(limit.min(self.bound))
+            .read_to_end(&mut out)
+            .map_err(|e| VolumeError::io(&self.path, e))?;
+        self.bound -= got as u64;
         Ok(out)
     }
 

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use glam::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 
-use super::payload::Payload;
+use super::payload::{Encoding, Payload};
 use crate::volume::check_dims;
 use crate::{Volume, VolumeError, VoxelData, VoxelType};
 
@@ -109,7 +109,7 @@ impl RawSidecar {
 
     /// Decodes the voxels of `bytes` (plain or gzip) as this sidecar describes.
     pub fn decode(&self, path: &Path, bytes: &[u8]) -> Result<Volume, VolumeError> {
-        self.read(Payload::from_bytes(path, bytes))
+        self.read(Payload::from_bytes(path, bytes, Encoding::Auto))
     }
 
     fn read(&self, mut payload: Payload<'_>) -> Result<Volume, VolumeError> {
