@@ -119,7 +119,7 @@ fn plateau_case(mode: RenderMode) -> Case {
         settings: RenderSettings {
             mode,
             jitter: false,
-            value_range: Some([0.0, 255.0]),
+            value_range: lumivox::volume::ValueRange::Explicit([0.0, 255.0]),
             background: [0.0; 4],
             ..Default::default()
         },
@@ -165,7 +165,7 @@ fn average_of_a_linear_ramp_is_its_midpoint() {
     let settings = RenderSettings {
         mode: RenderMode::Avg,
         jitter: false,
-        value_range: Some([0.0, 63.0]),
+        value_range: lumivox::volume::ValueRange::Explicit([0.0, 63.0]),
         background: [0.0; 4],
         ..Default::default()
     };
@@ -296,7 +296,7 @@ fn volume_behind_the_camera_and_empty_volumes_show_the_background() {
         },
         camera: ortho_down_z(1.0),
         settings: RenderSettings {
-            value_range: Some([0.0, 1.0]),
+            value_range: lumivox::volume::ValueRange::Explicit([0.0, 1.0]),
             ..settings
         },
         size: [8, 8],

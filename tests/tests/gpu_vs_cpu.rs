@@ -118,9 +118,9 @@ fn jitter_steps_and_voxel_types_match_the_cpu_twin() {
     ];
     for (name, volume) in volumes {
         let range = if name == "i16" {
-            Some([-1000.0, 2000.0])
+            lumivox::volume::ValueRange::Explicit([-1000.0, 2000.0])
         } else {
-            None
+            lumivox::volume::ValueRange::Default
         };
         for (jitter, step) in [(true, 0.5), (false, 0.37), (true, 1.3)] {
             let settings = RenderSettings {

@@ -3,12 +3,15 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use lumivox::volume::{Histogram, ValueRange, ValueStats};
+use lumivox::volume::{Histogram, ValueRange, ValueStats, ValueSummary};
 
 #[derive(Debug, clap::Args)]
 pub struct InfoArgs {
     /// The volume (no argument: the embedded chest CT).
     pub volume: Option<PathBuf>,
+    /// Frame of a 4D image (0-based).
+    #[arg(long, default_value_t = 0)]
+    pub frame: u64,
 }
 
 /// Anatomical letter of the world direction an axis points to (RAS+ world).
@@ -34,7 +37,10 @@ fn axis_code(v: glam::Vec3) -> String {
 
 pub fn run(args: InfoArgs) -> Result<()> {
     let (volume, name) = match &args.volume {
-        Some(p) => (lumivox::volume::load(p)?, p.display().to_string()),
+        Some(p) => (
+            lumivox::volume::load_with(p, &lumivox::volume::LoadOptions { frame: args.frame })?,
+            p.display().to_string(),
+        ),
         None => (
             lumivox::assets::default_volume()?,
             lumivox::assets::DEFAULT_VOLUME_NAME.into(),
@@ -46,6 +52,16 @@ pub fn run(args: InfoArgs) -> Result<()> {
     let o = volume.origin();
     let d = volume.direction();
     println!("file:        {name}");
+    if let Some(format) = args
+        .volume
+        .as_ref()
+        .and_then(|p| p.file_name())
+        .and_then(|n| lumivox::volume::Format::from_name(&n.to_string_lossy()))
+    {
+        println!("format:      {}", format.name());
+    } else if args.volume.is_none() {
+        println!("format:      raw + JSON sidecar (embedded)");
+    }
     println!(
         "dims:        {nx} x {ny} x {nz}  ({} voxels)",
         volume.voxel_count()
@@ -78,6 +94,11 @@ pub fn run(args: InfoArgs) -> Result<()> {
     println!(
         "values:      mean {:.3}, std {:.3}, p1 {:.3}, median {:.3}, p99 {:.3}",
         stats.mean, stats.std_dev, stats.p01, stats.p50, stats.p99
+    );
+    let auto = ValueRange::AUTO.resolve(&ValueSummary::of(&volume));
+    println!(
+        "auto range:  {:.3} .. {:.3}  (--range auto: 0.5th to 99.5th percentile)",
+        auto[0], auto[1]
     );
     if stats.non_finite > 0 {
         println!(

@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
+use lumivox::volume::LoadOptions;
 use lumivox::{
     GpuContext, GpuVolume, RenderMode, RenderTarget, Renderer, Scene, TransferFunctionSource,
     Volume,
@@ -24,9 +25,13 @@ pub struct RenderArgs {
     /// Step length in voxels.
     #[arg(long)]
     pub step: Option<f32>,
-    /// Data values mapped to 0 and 1, e.g. -1024,3071.
-    #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
-    pub range: Option<[f64; 2]>,
+    /// Data values mapped to 0 and 1: LO,HI (e.g. -1024,3071), type, data, auto,
+    /// pLO,HI (percentiles) or a CT window (brain, lung, bone, ...).
+    #[arg(long, value_parser = lumivox::volume::ValueRange::parse, allow_hyphen_values = true)]
+    pub range: Option<lumivox::volume::ValueRange>,
+    /// Frame of a 4D image (0-based).
+    #[arg(long, default_value_t = 0)]
+    pub frame: u64,
     /// Disable ray-start jitter.
     #[arg(long)]
     pub no_jitter: bool,
@@ -48,14 +53,6 @@ fn parse_size(s: &str) -> Result<[u32; 2], String> {
     ])
 }
 
-fn parse_range(s: &str) -> Result<[f64; 2], String> {
-    let (lo, hi) = s.split_once(',').ok_or("expected LO,HI, e.g. -1024,3071")?;
-    Ok([
-        lo.trim().parse().map_err(|e| format!("lo: {e}"))?,
-        hi.trim().parse().map_err(|e| format!("hi: {e}"))?,
-    ])
-}
-
 /// A `.json` is a volume sidecar if it has "dims", else a scene.
 fn is_scene_file(path: &Path) -> Result<bool> {
     if path.extension().and_then(|e| e.to_str()) != Some("json") {
@@ -69,7 +66,7 @@ fn is_scene_file(path: &Path) -> Result<bool> {
 }
 
 /// The scene and volume the arguments describe.
-pub fn resolve(input: Option<&Path>) -> Result<(Scene, Volume, String)> {
+pub fn resolve(input: Option<&Path>, options: &LoadOptions) -> Result<(Scene, Volume, String)> {
     match input {
         None => Ok((
             lumivox::assets::default_scene()?,
@@ -82,7 +79,7 @@ pub fn resolve(input: Option<&Path>) -> Result<(Scene, Volume, String)> {
                 .volume
                 .clone()
                 .with_context(|| format!("{}: the scene has no \"volume\"", path.display()))?;
-            let volume = lumivox::volume::load(&volume_path)?;
+            let volume = lumivox::volume::load_with(&volume_path, options)?;
             Ok((scene, volume, volume_path.display().to_string()))
         }
         Some(path) => Ok((
@@ -94,7 +91,8 @@ pub fn resolve(input: Option<&Path>) -> Result<(Scene, Volume, String)> {
 }
 
 pub fn run(args: RenderArgs) -> Result<()> {
-    let (mut scene, volume, name) = resolve(args.input.as_deref())?;
+    let (mut scene, volume, name) =
+        resolve(args.input.as_deref(), &LoadOptions { frame: args.frame })?;
     if let Some(tf) = args.tf {
         scene.transfer_function = TransferFunctionSource::Named(tf);
     }
@@ -108,8 +106,8 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if let Some(step) = args.step {
         s.step_len_voxels = step;
     }
-    if args.range.is_some() {
-        s.value_range = args.range;
+    if let Some(range) = args.range {
+        s.value_range = range;
     }
     if args.no_jitter {
         s.jitter = false;

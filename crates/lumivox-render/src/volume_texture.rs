@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use lumivox_scene::VolumeGeometry;
 use lumivox_scene::texels::{TexelFormat, Texels, value_map};
-use lumivox_volume::{ValueRange, Volume};
+use lumivox_volume::{ValueRange, ValueSummary, Volume};
 
 use crate::{GpuContext, RenderError};
 
@@ -29,7 +29,8 @@ pub struct GpuVolume {
     pub geometry: VolumeGeometry,
     /// `data = texel · data_scale + data_offset`.
     data_affine: [f64; 2],
-    default_range: [f64; 2],
+    /// Resolves value ranges (percentiles included) without the CPU volume.
+    pub summary: ValueSummary,
 }
 
 pub(crate) fn wgpu_format(format: TexelFormat) -> wgpu::TextureFormat {
@@ -103,7 +104,7 @@ impl GpuVolume {
             format,
             geometry: VolumeGeometry::of(volume),
             data_affine: [texels.data_scale, texels.data_offset],
-            default_range: volume.normalization_range(ValueRange::Default),
+            summary: ValueSummary::of(volume),
         })
     }
 
@@ -113,10 +114,10 @@ impl GpuVolume {
 
     /// `[value_scale, value_offset]` for the kernels, mapping `range` to `[0, 1]`.
     pub fn value_map(&self, range: ValueRange) -> [f32; 2] {
-        let range = match range {
-            ValueRange::Explicit(r) => r,
-            ValueRange::Default => self.default_range,
-        };
-        value_map(self.data_affine[0], self.data_affine[1], range)
+        value_map(
+            self.data_affine[0],
+            self.data_affine[1],
+            range.resolve(&self.summary),
+        )
     }
 }

@@ -1,5 +1,6 @@
 //! Per-frame render settings.
 
+use lumivox_volume::ValueRange;
 use serde::{Deserialize, Serialize};
 
 use crate::SceneError;
@@ -71,9 +72,10 @@ pub struct RenderSettings {
     pub background: [f32; 4],
     /// Seeds the jitter sequence (vary it to accumulate frames).
     pub frame_index: u32,
-    /// Data values mapped to normalised 0 and 1; `None`: the voxel type's range
-    /// (data min/max for float volumes).
-    pub value_range: Option<[f64; 2]>,
+    /// Data values mapped to normalised 0 and 1: `[lo, hi]`, `"type"` (the default:
+    /// the voxel type's range, data min/max for floats), `"data"`, `"auto"`
+    /// (0.5–99.5th percentile), `"pLO,HI"`, or a CT window such as `"lung"`.
+    pub value_range: ValueRange,
 }
 
 impl Default for RenderSettings {
@@ -85,7 +87,7 @@ impl Default for RenderSettings {
             jitter: true,
             background: [0.0, 0.0, 0.0, 1.0],
             frame_index: 0,
-            value_range: None,
+            value_range: ValueRange::Default,
         }
     }
 }
@@ -107,7 +109,7 @@ impl RenderSettings {
         if self.background.iter().any(|c| !c.is_finite()) {
             return Err(SceneError::Settings("background must be finite".into()));
         }
-        if let Some([lo, hi]) = self.value_range
+        if let ValueRange::Explicit([lo, hi]) = self.value_range
             && !(lo.is_finite() && hi.is_finite() && hi > lo)
         {
             return Err(SceneError::Settings(format!(
@@ -117,10 +119,7 @@ impl RenderSettings {
         Ok(())
     }
 
-    pub fn value_range(&self) -> lumivox_volume::ValueRange {
-        match self.value_range {
-            Some(r) => lumivox_volume::ValueRange::Explicit(r),
-            None => lumivox_volume::ValueRange::Default,
-        }
+    pub fn value_range(&self) -> ValueRange {
+        self.value_range
     }
 }

@@ -8,7 +8,7 @@
 //!
 //! Scalars reach the renderer *normalised*: `s = (v - lo) / (hi - lo)` over a chosen
 //! [`ValueRange`]. By default that is the voxel type's range for integers and the
-//! data's min/max for floats.
+//! data's min/max for floats; percentiles (`auto`) and CT windows in HU are there too.
 //!
 //! Loaders ([`load`]) check every size a header claims against the file before they
 //! allocate, and return a typed [`VolumeError`] naming the file, never a panic.
@@ -16,11 +16,13 @@
 
 mod error;
 pub mod load;
+mod range;
 mod stats;
 pub mod synthetic;
 mod volume;
 
 pub use error::VolumeError;
-pub use load::{RawSidecar, load, load_bytes};
+pub use load::{Format, LoadOptions, RawSidecar, load, load_bytes, load_with};
+pub use range::{CtWindow, ValueRange, ValueSummary};
 pub use stats::{Histogram, ValueStats};
-pub use volume::{ValueRange, Volume, VoxelData, VoxelType};
+pub use volume::{Volume, VoxelData, VoxelType};

@@ -3,7 +3,7 @@
 use glam::{Mat3, Mat4, Vec3};
 use serde::{Deserialize, Serialize};
 
-use crate::VolumeError;
+use crate::{ValueRange, ValueSummary, VolumeError};
 
 /// The element type of the stored voxels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -102,16 +102,6 @@ impl VoxelData {
             Self::F32(v) => bytemuck::cast_slice(v),
         }
     }
-}
-
-/// Which data values map to the normalised scalar range [0, 1].
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub enum ValueRange {
-    /// The type's range for integer voxels, the data's min/max for floats.
-    #[default]
-    Default,
-    /// Explicit `[lo, hi]` in data units (e.g. HU for CT).
-    Explicit([f64; 2]),
 }
 
 /// A regular 3D grid of scalars with its place in world space.
@@ -278,11 +268,15 @@ impl Volume {
         self.non_finite
     }
 
-    /// The data values that map to normalised 0 and 1.
+    /// The data values that map to normalised 0 and 1 (percentile ranges scan the
+    /// data; keep a [`ValueSummary`] to resolve many ranges).
     pub fn normalization_range(&self, range: ValueRange) -> [f64; 2] {
         match range {
-            ValueRange::Explicit(r) => r,
             ValueRange::Default => self.voxel_type().integer_range().unwrap_or(self.data_range),
+            ValueRange::Data => self.data_range,
+            ValueRange::Explicit(r) => r,
+            ValueRange::Window(w) => w.range(),
+            ValueRange::Percentiles(_) => range.resolve(&ValueSummary::of(self)),
         }
     }
 

@@ -61,15 +61,39 @@ impl Format {
     }
 }
 
+/// Choices a file may need: which frame of a 4D image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct LoadOptions {
+    /// Frame of a 4D (or higher) image, 0-based; other formats must leave it 0.
+    pub frame: u64,
+}
+
 /// Loads a volume, choosing the format from the file name.
 pub fn load(path: impl AsRef<Path>) -> Result<Volume, VolumeError> {
+    load_with(path, &LoadOptions::default())
+}
+
+/// [`load`] with options.
+pub fn load_with(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Volume, VolumeError> {
     let path = path.as_ref();
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    match Format::from_name(&name) {
-        Some(Format::Nifti) => nifti::load(path),
+    let format = Format::from_name(&name);
+    if options.frame != 0 && format != Some(Format::Nifti) {
+        return Err(VolumeError::Unsupported {
+            path: path.to_owned(),
+            what: "frame selection (only 4D NIfTI has frames)".into(),
+        });
+    }
+    match format {
+        Some(Format::Nifti) => nifti::load_with(
+            path,
+            nifti::NiftiOptions {
+                frame: options.frame,
+            },
+        ),
         Some(Format::Nrrd) => nrrd::load(path),
         Some(Format::MetaImage) => metaimage::load(path),
         Some(Format::RawSidecar) => raw::load_sidecar(path),
