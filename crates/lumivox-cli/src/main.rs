@@ -1,6 +1,7 @@
 //! `lumivox`: render volumes to PNG/EXR, inspect them, and benchmark the kernels.
 
 mod bench;
+mod convert;
 mod info;
 mod render;
 
@@ -25,6 +26,8 @@ enum Command {
     Info(info::InfoArgs),
     /// Measure kernel throughput; prints one JSON object per case.
     Bench(bench::BenchArgs),
+    /// Re-write a volume as raw + JSON sidecar, NRRD or NIfTI.
+    Convert(convert::ConvertArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -32,5 +35,6 @@ fn main() -> anyhow::Result<()> {
         Command::Render(args) => render::run(args),
         Command::Info(args) => info::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Convert(args) => convert::run(args),
     }
 }

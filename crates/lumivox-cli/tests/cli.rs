@@ -123,3 +123,27 @@ fn bad_input_is_a_message_not_a_panic() {
     }
     std::fs::remove_dir_all(dir).ok();
 }
+
+#[test]
+fn convert_writes_every_format_and_info_reads_it_back() {
+    let dir = temp_dir("convert");
+    let chest = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets/lidc_chest_ct_256x256x133_uint8.json");
+    for out in ["chest.nrrd", "chest.nii.gz", "copy.json"] {
+        let o = lumivox(&["convert", chest.to_str().unwrap(), out], &dir);
+        assert!(
+            o.status.success(),
+            "{out}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let info = lumivox(&["info", out], &dir);
+        let text = String::from_utf8_lossy(&info.stdout);
+        assert!(
+            text.contains("256 x 256 x 133") && text.contains("orientation: LAI"),
+            "{out}:\n{text}"
+        );
+    }
+    let o = lumivox(&["convert", chest.to_str().unwrap(), "x.vtk"], &dir);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("output format"));
+    std::fs::remove_dir_all(dir).ok();
+}

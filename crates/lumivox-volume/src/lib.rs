@@ -20,9 +20,11 @@ mod range;
 mod stats;
 pub mod synthetic;
 mod volume;
+pub mod write;
 
 pub use error::VolumeError;
 pub use load::{Format, LoadOptions, RawSidecar, load, load_bytes, load_with};
 pub use range::{CtWindow, ValueRange, ValueSummary};
 pub use stats::{Histogram, ValueStats};
 pub use volume::{Volume, VoxelData, VoxelType};
+pub use write::save;

@@ -1,0 +1,31 @@
+//! `lumivox convert IN OUT`: re-write a volume as raw + JSON sidecar (`.json`,
+//! `.raw`, `.raw.gz`), NRRD (`.nrrd`) or NIfTI (`.nii`, `.nii.gz`), keeping the voxel
+//! type, the values and the geometry.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use lumivox::volume::{LoadOptions, load_with, save};
+
+#[derive(Debug, clap::Args)]
+pub struct ConvertArgs {
+    pub input: PathBuf,
+    pub output: PathBuf,
+    /// Frame of a 4D input (0-based).
+    #[arg(long, default_value_t = 0)]
+    pub frame: u64,
+}
+
+pub fn run(args: ConvertArgs) -> Result<()> {
+    let volume = load_with(&args.input, &LoadOptions { frame: args.frame })?;
+    let written = save(&volume, &args.output)?;
+    let [x, y, z] = volume.dims();
+    for path in written {
+        println!(
+            "wrote {} ({x}x{y}x{z} {})",
+            path.display(),
+            volume.voxel_type().name()
+        );
+    }
+    Ok(())
+}
