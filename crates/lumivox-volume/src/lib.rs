@@ -15,6 +15,7 @@
 //! This crate has no GPU code.
 
 mod error;
+pub mod fuzzing;
 pub mod load;
 mod range;
 mod stats;

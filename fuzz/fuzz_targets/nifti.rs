@@ -1,0 +1,3 @@
+#![no_main]
+//! Fuzzes the nifti parser; see lumivox_volume::fuzzing.
+libfuzzer_sys::fuzz_target!(|data: &[u8]| lumivox_volume::fuzzing::nifti(data));
