@@ -8,7 +8,13 @@ use std::path::Path;
 use crate::RawSidecar;
 
 /// The parsers under fuzzing, by target name.
-pub const TARGETS: &[(&str, fn(&[u8]))] = &[("nifti", nifti), ("nrrd", nrrd), ("metaimage", metaimage), ("raw_sidecar", raw_sidecar)];
+pub const TARGETS: &[(&str, fn(&[u8]))] = &[
+    ("nifti", nifti),
+    ("nrrd", nrrd),
+    ("metaimage", metaimage),
+    ("raw_sidecar", raw_sidecar),
+    ("vti", vti),
+];
 
 pub fn nifti(bytes: &[u8]) {
     let _ = crate::load::nifti::parse(Path::new("fuzz.nii"), bytes);
@@ -22,10 +28,16 @@ pub fn metaimage(bytes: &[u8]) {
     let _ = crate::load::metaimage::parse(Path::new("fuzz.mha"), bytes);
 }
 
+pub fn vti(bytes: &[u8]) {
+    let _ = crate::load::vti::parse(Path::new("fuzz.vti"), bytes);
+}
+
 /// A sidecar JSON, a NUL byte, then the data it describes.
 pub fn raw_sidecar(bytes: &[u8]) {
     let split = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());
-    let Ok(text) = std::str::from_utf8(&bytes[..split]) else { return };
+    let Ok(text) = std::str::from_utf8(&bytes[..split]) else {
+        return;
+    };
     let path = Path::new("fuzz.json");
     if let Ok(sidecar) = RawSidecar::from_json(path, text) {
         let _ = sidecar.decode(path, bytes.get(split + 1..).unwrap_or_default());

@@ -7,6 +7,7 @@
 //! | NIfTI-1, NIfTI-2 | `.nii`, `.nii.gz` | sform, then qform, then pixdim; scl_slope/inter; a chosen frame of 4D |
 //! | NRRD | `.nrrd`, `.nhdr` | raw/gzip/ascii, attached or detached, space directions and origin |
 //! | MetaImage | `.mhd`, `.mha` | raw or zlib, `TransformMatrix`, `Offset` |
+//! | VTK XML ImageData | `.vti` | ascii, base64, appended raw; zlib blocks; origin, spacing, direction |
 //!
 //! World space is RAS+ for every format: LPS headers (NRRD, MetaImage) are converted.
 
@@ -16,6 +17,7 @@ pub mod nrrd;
 mod payload;
 pub mod raw;
 mod text_header;
+pub mod vti;
 
 use std::path::Path;
 
@@ -31,6 +33,7 @@ pub enum Format {
     Nifti,
     Nrrd,
     MetaImage,
+    Vti,
 }
 
 impl Format {
@@ -42,6 +45,8 @@ impl Format {
             Self::Nrrd
         } else if n.ends_with(".mhd") || n.ends_with(".mha") {
             Self::MetaImage
+        } else if n.ends_with(".vti") {
+            Self::Vti
         } else if n.ends_with(".json") {
             Self::RawSidecar
         } else if n.ends_with(".raw") || n.ends_with(".raw.gz") {
@@ -57,6 +62,7 @@ impl Format {
             Self::Nifti => "NIfTI",
             Self::Nrrd => "NRRD",
             Self::MetaImage => "MetaImage",
+            Self::Vti => "VTK XML ImageData",
         }
     }
 }
@@ -96,6 +102,7 @@ pub fn load_with(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Volume
         ),
         Some(Format::Nrrd) => nrrd::load(path),
         Some(Format::MetaImage) => metaimage::load(path),
+        Some(Format::Vti) => vti::load(path),
         Some(Format::RawSidecar) => raw::load_sidecar(path),
         Some(Format::Raw) => raw::load(path),
         None => Err(VolumeError::UnknownFormat {
@@ -113,6 +120,7 @@ pub fn load_bytes(name: &str, bytes: &[u8]) -> Result<Volume, VolumeError> {
         Some(Format::Nifti) => nifti::parse(path, bytes),
         Some(Format::Nrrd) => nrrd::parse(path, bytes),
         Some(Format::MetaImage) => metaimage::parse(path, bytes),
+        Some(Format::Vti) => vti::parse(path, bytes),
         _ => Err(VolumeError::UnknownFormat { path: name.into() }),
     }
 }
