@@ -5,19 +5,18 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use lumivox::volume::{LoadOptions, load_with, save};
+use lumivox::volume::{load_with, save};
 
 #[derive(Debug, clap::Args)]
 pub struct ConvertArgs {
     pub input: PathBuf,
     pub output: PathBuf,
-    /// Frame of a 4D input (0-based).
-    #[arg(long, default_value_t = 0)]
-    pub frame: u64,
+    #[command(flatten)]
+    pub load: crate::load_args::LoadArgs,
 }
 
 pub fn run(args: ConvertArgs) -> Result<()> {
-    let volume = load_with(&args.input, &LoadOptions { frame: args.frame })?;
+    let volume = load_with(&args.input, &args.load.options())?;
     let written = save(&volume, &args.output)?;
     let [x, y, z] = volume.dims();
     for path in written {

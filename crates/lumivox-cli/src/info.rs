@@ -9,9 +9,8 @@ use lumivox::volume::{Histogram, ValueRange, ValueStats, ValueSummary};
 pub struct InfoArgs {
     /// The volume (no argument: the embedded chest CT).
     pub volume: Option<PathBuf>,
-    /// Frame of a 4D image (0-based).
-    #[arg(long, default_value_t = 0)]
-    pub frame: u64,
+    #[command(flatten)]
+    pub load: crate::load_args::LoadArgs,
 }
 
 /// Anatomical letter of the world direction an axis points to (RAS+ world).
@@ -38,7 +37,7 @@ fn axis_code(v: glam::Vec3) -> String {
 pub fn run(args: InfoArgs) -> Result<()> {
     let (volume, name) = match &args.volume {
         Some(p) => (
-            lumivox::volume::load_with(p, &lumivox::volume::LoadOptions { frame: args.frame })?,
+            lumivox::volume::load_with(p, &args.load.options())?,
             p.display().to_string(),
         ),
         None => (
@@ -59,6 +58,8 @@ pub fn run(args: InfoArgs) -> Result<()> {
         .and_then(|n| lumivox::volume::Format::from_name(&n.to_string_lossy()))
     {
         println!("format:      {}", format.name());
+    } else if args.volume.as_ref().is_some_and(|p| p.is_dir()) {
+        println!("format:      DICOM series (folder)");
     } else if args.volume.is_none() {
         println!("format:      raw + JSON sidecar (embedded)");
     }

@@ -3,6 +3,7 @@
 mod bench;
 mod convert;
 mod info;
+mod load_args;
 mod render;
 
 use clap::{Parser, Subcommand};

@@ -12,7 +12,7 @@ use lumivox::{
 
 #[derive(Debug, clap::Args)]
 pub struct RenderArgs {
-    /// A scene file (.json with a "volume" entry) or a volume (.nii, .nii.gz, .raw(.gz), sidecar .json).
+    /// A scene file (.json with a "volume" entry) or a volume: .nii(.gz), .nrrd, .nhdr, .mhd, .mha, .vti, .dcm, a DICOM folder, .raw(.gz) or a sidecar .json.
     pub input: Option<PathBuf>,
     /// Transfer function: a preset (ct-bone, ct-skin-bone, ct-soft-tissue, mr-brain, generic, grey-ramp) or a TF .json file.
     #[arg(long)]
@@ -29,9 +29,8 @@ pub struct RenderArgs {
     /// pLO,HI (percentiles) or a CT window (brain, lung, bone, ...).
     #[arg(long, value_parser = lumivox::volume::ValueRange::parse, allow_hyphen_values = true)]
     pub range: Option<lumivox::volume::ValueRange>,
-    /// Frame of a 4D image (0-based).
-    #[arg(long, default_value_t = 0)]
-    pub frame: u64,
+    #[command(flatten)]
+    pub load: crate::load_args::LoadArgs,
     /// Disable ray-start jitter.
     #[arg(long)]
     pub no_jitter: bool,
@@ -91,8 +90,7 @@ pub fn resolve(input: Option<&Path>, options: &LoadOptions) -> Result<(Scene, Vo
 }
 
 pub fn run(args: RenderArgs) -> Result<()> {
-    let (mut scene, volume, name) =
-        resolve(args.input.as_deref(), &LoadOptions { frame: args.frame })?;
+    let (mut scene, volume, name) = resolve(args.input.as_deref(), &args.load.options())?;
     if let Some(tf) = args.tf {
         scene.transfer_function = TransferFunctionSource::Named(tf);
     }

@@ -13,7 +13,7 @@ pub enum VolumeError {
         source: std::io::Error,
     },
     #[error(
-        "{path}: unknown volume format (supported: .nii, .nii.gz, .raw/.raw.gz with a .json sidecar, .json sidecar)"
+        "{path}: unknown volume format (supported: .nii(.gz), .nrrd, .nhdr, .mhd, .mha, .vti, .dcm or a DICOM folder, .raw(.gz) with a .json sidecar)"
     )]
     UnknownFormat { path: PathBuf },
     #[error("{path}: invalid header: {reason}")]
@@ -44,6 +44,12 @@ pub enum VolumeError {
         expected: usize,
         found: usize,
     },
+    #[error(
+        "{path}: slice spacing is not uniform (gaps from {min:.4} to {max:.4} mm); resample the series or load its parts separately"
+    )]
+    NonUniformSpacing { path: PathBuf, min: f64, max: f64 },
+    #[error("{path}: several DICOM series; choose one with --series UID|#N|DESCRIPTION: {series}")]
+    AmbiguousSeries { path: PathBuf, series: String },
     #[error("invalid geometry: {0}")]
     InvalidGeometry(String),
 }

@@ -161,3 +161,37 @@ fn frog_labels_inflate_past_a_stale_compressed_size() {
     );
     assert_eq!(v.data_range(), [0.0, 29.0]);
 }
+
+#[test]
+fn dicom_ct_series_is_ordered_by_position() {
+    let Some(dir) = data_dir() else { return };
+    let v = load(dir.join("ct_head_quarter_64x64x93_int16_dicom")).unwrap();
+    assert_eq!(v.dims(), [64, 64, 93]);
+    assert_eq!(v.voxel_type(), VoxelType::I16);
+    let s = v.spacing();
+    assert!(
+        (s.x - 3.2).abs() < 1e-4 && (s.y - 3.2).abs() < 1e-4 && (s.z - 1.5).abs() < 1e-4,
+        "{s}"
+    );
+    // ImagePositionPatient z runs 0..138 in 1.5 mm steps (file names do not sort that way).
+    let m = v.world_from_voxel();
+    assert!(
+        m.w_axis.z.abs() < 1e-4 && (m.z_axis.z - 1.5).abs() < 1e-4,
+        "{m}"
+    );
+    assert_eq!(v.data_range(), [0.0, 3926.0]);
+    assert_eq!(v.data().len() * 2, 64 * 64 * 93 * 2);
+}
+
+#[test]
+fn enhanced_multiframe_mr_reads_its_functional_groups() {
+    let Some(dir) = data_dir() else { return };
+    let v = load(dir.join("mr_phantom_enhanced_multiframe_64x64x6_uint16.dcm")).unwrap();
+    assert_eq!(v.dims(), [64, 64, 6]);
+    assert_eq!(v.voxel_type(), VoxelType::U16);
+    let s = v.spacing();
+    assert!(
+        (s.x - 3.375).abs() < 1e-4 && (s.y - 3.375).abs() < 1e-4 && (s.z - 2.4).abs() < 1e-3,
+        "{s}"
+    );
+}

@@ -7,10 +7,13 @@
 //! | NIfTI-1, NIfTI-2 | `.nii`, `.nii.gz` | sform, then qform, then pixdim; scl_slope/inter; a chosen frame of 4D |
 //! | NRRD | `.nrrd`, `.nhdr` | raw/gzip/ascii, attached or detached, space directions and origin |
 //! | MetaImage | `.mhd`, `.mha` | raw or zlib, `TransformMatrix`, `Offset` |
+//! | DICOM (feature `dicom`) | a folder, `.dcm` | series ordered by position on the normal, rescale to HU, tilt, several series, enhanced multi-frame |
 //! | VTK XML ImageData | `.vti` | ascii, base64, appended raw; zlib blocks; origin, spacing, direction |
 //!
 //! World space is RAS+ for every format: LPS headers (NRRD, MetaImage) are converted.
 
+#[cfg(feature = "dicom")]
+pub mod dicom;
 pub mod metaimage;
 pub mod nifti;
 pub mod nrrd;
@@ -34,6 +37,7 @@ pub enum Format {
     Nrrd,
     MetaImage,
     Vti,
+    Dicom,
 }
 
 impl Format {
@@ -45,6 +49,8 @@ impl Format {
             Self::Nrrd
         } else if n.ends_with(".mhd") || n.ends_with(".mha") {
             Self::MetaImage
+        } else if n.ends_with(".dcm") || n.ends_with(".dicom") {
+            Self::Dicom
         } else if n.ends_with(".vti") {
             Self::Vti
         } else if n.ends_with(".json") {
@@ -63,15 +69,18 @@ impl Format {
             Self::Nrrd => "NRRD",
             Self::MetaImage => "MetaImage",
             Self::Vti => "VTK XML ImageData",
+            Self::Dicom => "DICOM",
         }
     }
 }
 
 /// Choices a file may need: which frame of a 4D image.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct LoadOptions {
     /// Frame of a 4D (or higher) image, 0-based; other formats must leave it 0.
     pub frame: u64,
+    /// Which DICOM series of a folder: UID, `#N` (1-based) or a description substring.
+    pub series: Option<String>,
 }
 
 /// Loads a volume, choosing the format from the file name.
@@ -82,11 +91,14 @@ pub fn load(path: impl AsRef<Path>) -> Result<Volume, VolumeError> {
 /// [`load`] with options.
 pub fn load_with(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Volume, VolumeError> {
     let path = path.as_ref();
+    if path.is_dir() {
+        return load_dicom_dir(path, options);
+    }
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let format = Format::from_name(&name);
+    let format = Format::from_name(&name).or_else(|| sniff(path));
     if options.frame != 0 && format != Some(Format::Nifti) {
         return Err(VolumeError::Unsupported {
             path: path.to_owned(),
@@ -103,6 +115,7 @@ pub fn load_with(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Volume
         Some(Format::Nrrd) => nrrd::load(path),
         Some(Format::MetaImage) => metaimage::load(path),
         Some(Format::Vti) => vti::load(path),
+        Some(Format::Dicom) => load_dicom_file(path),
         Some(Format::RawSidecar) => raw::load_sidecar(path),
         Some(Format::Raw) => raw::load(path),
         None => Err(VolumeError::UnknownFormat {
@@ -123,4 +136,46 @@ pub fn load_bytes(name: &str, bytes: &[u8]) -> Result<Volume, VolumeError> {
         Some(Format::Vti) => vti::parse(path, bytes),
         _ => Err(VolumeError::UnknownFormat { path: name.into() }),
     }
+}
+
+/// Recognises formats by content when the name does not tell (DICOM files often
+/// have no extension).
+fn sniff(path: &Path) -> Option<Format> {
+    #[cfg(feature = "dicom")]
+    if dicom::is_dicom_file(path) {
+        return Some(Format::Dicom);
+    }
+    let _ = path;
+    None
+}
+
+#[cfg(feature = "dicom")]
+fn load_dicom_dir(path: &Path, options: &LoadOptions) -> Result<Volume, VolumeError> {
+    dicom::load_dir(
+        path,
+        &dicom::DicomOptions {
+            series: options.series.clone(),
+        },
+    )
+}
+
+#[cfg(feature = "dicom")]
+fn load_dicom_file(path: &Path) -> Result<Volume, VolumeError> {
+    dicom::load_file(path)
+}
+
+#[cfg(not(feature = "dicom"))]
+fn load_dicom_dir(path: &Path, _: &LoadOptions) -> Result<Volume, VolumeError> {
+    Err(VolumeError::Unsupported {
+        path: path.to_owned(),
+        what: "DICOM folders (build with the `dicom` feature)".into(),
+    })
+}
+
+#[cfg(not(feature = "dicom"))]
+fn load_dicom_file(path: &Path) -> Result<Volume, VolumeError> {
+    Err(VolumeError::Unsupported {
+        path: path.to_owned(),
+        what: "DICOM (build with the `dicom` feature)".into(),
+    })
 }
