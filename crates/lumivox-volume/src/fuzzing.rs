@@ -7,8 +7,11 @@ use std::path::Path;
 
 use crate::RawSidecar;
 
+/// A fuzz entry point: feeds bytes to one parser.
+pub type Target = fn(&[u8]);
+
 /// The parsers under fuzzing, by target name.
-pub const TARGETS: &[(&str, fn(&[u8]))] = &[
+pub const TARGETS: &[(&str, Target)] = &[
     ("nifti", nifti),
     ("nrrd", nrrd),
     ("metaimage", metaimage),
