@@ -35,6 +35,10 @@ pub fn vti(bytes: &[u8]) {
     let _ = crate::load::vti::parse(Path::new("fuzz.vti"), bytes);
 }
 
+pub fn nanovdb(bytes: &[u8]) {
+    let _ = crate::load::nanovdb::parse(Path::new("fuzz.nvdb"), bytes);
+}
+
 /// A sidecar JSON, a NUL byte, then the data it describes.
 pub fn raw_sidecar(bytes: &[u8]) {
     let split = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());

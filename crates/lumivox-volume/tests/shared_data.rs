@@ -195,3 +195,23 @@ fn enhanced_multiframe_mr_reads_its_functional_groups() {
         "{s}"
     );
 }
+
+#[test]
+fn nanovdb_smoke_inflates_from_blosc_and_densifies() {
+    let Some(dir) = data_dir() else { return };
+    let v = load(dir.join("smoke_sparse_float32_blosc.nvdb")).unwrap();
+    // Index bbox (1,2,1)-(111,223,112).
+    assert_eq!(v.dims(), [111, 222, 112]);
+    assert_eq!(v.origin(), glam::Vec3::new(1.0, 2.0, 1.0));
+    assert_eq!(v.voxel_type(), VoxelType::F32);
+    let [lo, hi] = v.data_range();
+    assert!(lo >= 0.0 && (hi - 5.71).abs() < 0.01, "range {lo}..{hi}");
+    // 1,049,275 active voxels; a few of them may hold exactly 0.
+    let nonzero = (0..v.voxel_count())
+        .filter(|&i| v.data().get_f64(i) != 0.0)
+        .count();
+    assert!(
+        (1_000_000..=1_049_275).contains(&nonzero),
+        "{nonzero} non-zero voxels"
+    );
+}

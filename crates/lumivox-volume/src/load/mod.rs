@@ -8,13 +8,16 @@
 //! | NRRD | `.nrrd`, `.nhdr` | raw/gzip/ascii, attached or detached, space directions and origin |
 //! | MetaImage | `.mhd`, `.mha` | raw or zlib, `TransformMatrix`, `Offset` |
 //! | DICOM (feature `dicom`) | a folder, `.dcm` | series ordered by position on the normal, rescale to HU, tilt, several series, enhanced multi-frame |
+//! | NanoVDB | `.nvdb` | one float grid, uncompressed or Blosc/LZ4, densified over its active voxels |
 //! | VTK XML ImageData | `.vti` | ascii, base64, appended raw; zlib blocks; origin, spacing, direction |
 //!
 //! World space is RAS+ for every format: LPS headers (NRRD, MetaImage) are converted.
 
+mod blosc;
 #[cfg(feature = "dicom")]
 pub mod dicom;
 pub mod metaimage;
+pub mod nanovdb;
 pub mod nifti;
 pub mod nrrd;
 mod payload;
@@ -38,6 +41,7 @@ pub enum Format {
     MetaImage,
     Vti,
     Dicom,
+    NanoVdb,
 }
 
 impl Format {
@@ -51,6 +55,8 @@ impl Format {
             Self::MetaImage
         } else if n.ends_with(".dcm") || n.ends_with(".dicom") {
             Self::Dicom
+        } else if n.ends_with(".nvdb") {
+            Self::NanoVdb
         } else if n.ends_with(".vti") {
             Self::Vti
         } else if n.ends_with(".json") {
@@ -70,6 +76,7 @@ impl Format {
             Self::MetaImage => "MetaImage",
             Self::Vti => "VTK XML ImageData",
             Self::Dicom => "DICOM",
+            Self::NanoVdb => "NanoVDB",
         }
     }
 }
@@ -115,6 +122,7 @@ pub fn load_with(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Volume
         Some(Format::Nrrd) => nrrd::load(path),
         Some(Format::MetaImage) => metaimage::load(path),
         Some(Format::Vti) => vti::load(path),
+        Some(Format::NanoVdb) => nanovdb::load(path),
         Some(Format::Dicom) => load_dicom_file(path),
         Some(Format::RawSidecar) => raw::load_sidecar(path),
         Some(Format::Raw) => raw::load(path),
@@ -134,6 +142,7 @@ pub fn load_bytes(name: &str, bytes: &[u8]) -> Result<Volume, VolumeError> {
         Some(Format::Nrrd) => nrrd::parse(path, bytes),
         Some(Format::MetaImage) => metaimage::parse(path, bytes),
         Some(Format::Vti) => vti::parse(path, bytes),
+        Some(Format::NanoVdb) => nanovdb::parse(path, bytes),
         _ => Err(VolumeError::UnknownFormat { path: name.into() }),
     }
 }
