@@ -10,6 +10,40 @@ pub struct LoadArgs {
     /// DICOM series of a folder: SeriesInstanceUID, #N (1-based) or a description substring.
     #[arg(long)]
     pub series: Option<String>,
+    /// Resolution level of an OME-Zarr image (0: full resolution).
+    #[arg(long, default_value_t = 0)]
+    pub level: usize,
+    /// Sub-region of a Zarr image in voxels: X0:X1,Y0:Y1,Z0:Z1 (half-open).
+    #[arg(long, value_parser = parse_region)]
+    pub region: Option<Region>,
+}
+
+/// `[x, y, z]` voxel ranges.
+pub type Region = [std::ops::Range<u64>; 3];
+
+fn parse_region(text: &str) -> Result<Region, String> {
+    let parts: Vec<&str> = text.split(',').collect();
+    let [x, y, z] = parts.as_slice() else {
+        return Err("expected X0:X1,Y0:Y1,Z0:Z1".into());
+    };
+    let range = |p: &str| -> Result<std::ops::Range<u64>, String> {
+        let (a, b) = p
+            .split_once(':')
+            .ok_or_else(|| format!("{p:?}: expected START:END"))?;
+        let (a, b): (u64, u64) = (
+            a.trim()
+                .parse()
+                .map_err(|_| format!("{a:?} is not a number"))?,
+            b.trim()
+                .parse()
+                .map_err(|_| format!("{b:?} is not a number"))?,
+        );
+        if b <= a {
+            return Err(format!("{p:?}: END must exceed START"));
+        }
+        Ok(a..b)
+    };
+    Ok([range(x)?, range(y)?, range(z)?])
 }
 
 impl LoadArgs {
@@ -17,6 +51,8 @@ impl LoadArgs {
         LoadOptions {
             frame: self.frame,
             series: self.series.clone(),
+            level: self.level,
+            region: self.region.clone(),
         }
     }
 }

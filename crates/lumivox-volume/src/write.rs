@@ -5,6 +5,7 @@
 //! | `.json`, `.raw`, `.raw.gz` | `NAME.raw` or `NAME.raw.gz` plus the sidecar `NAME.json` |
 //! | `.nrrd` | attached header, gzip data, RAS space directions and origin |
 //! | `.nii`, `.nii.gz` | NIfTI-1 with the sform set |
+//! | `.zarr` | OME-Zarr (Zarr v3), one level, gzip 64³ chunks; axis-aligned volumes only |
 //!
 //! Every writer keeps the voxel type, the values and `world_from_voxel`, so a
 //! volume read back is the volume written (property-tested).
@@ -34,6 +35,11 @@ pub fn save(volume: &Volume, path: impl AsRef<Path>) -> Result<Vec<PathBuf>, Vol
         .file_name()
         .map(|n| n.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
+    #[cfg(feature = "zarr")]
+    if name.ends_with(".zarr") {
+        crate::load::zarr::save(volume, path)?;
+        return Ok(vec![path.to_owned()]);
+    }
     if name.ends_with(".nrrd") {
         write_file(path, &crate::load::nrrd::encode(volume))?;
         Ok(vec![path.to_owned()])
@@ -48,7 +54,7 @@ pub fn save(volume: &Volume, path: impl AsRef<Path>) -> Result<Vec<PathBuf>, Vol
     } else {
         Err(VolumeError::Unsupported {
             path: path.to_owned(),
-            what: "output format (use .json/.raw/.raw.gz, .nrrd, .nii or .nii.gz)".into(),
+            what: "output format (use .json/.raw/.raw.gz, .nrrd, .nii, .nii.gz or .zarr)".into(),
         })
     }
 }

@@ -9,6 +9,7 @@
 //! | MetaImage | `.mhd`, `.mha` | raw or zlib, `TransformMatrix`, `Offset` |
 //! | DICOM (feature `dicom`) | a folder, `.dcm` | series ordered by position on the normal, rescale to HU, tilt, several series, enhanced multi-frame |
 //! | NanoVDB | `.nvdb` | one float grid, uncompressed or Blosc/LZ4, densified over its active voxels |
+//! | Zarr v2/v3, OME-Zarr (feature `zarr`) | a folder (`.zarr`) | one level, a sub-region, scale/translation |
 //! | VTK XML ImageData | `.vti` | ascii, base64, appended raw; zlib blocks; origin, spacing, direction |
 //!
 //! World space is RAS+ for every format: LPS headers (NRRD, MetaImage) are converted.
@@ -24,6 +25,8 @@ mod payload;
 pub mod raw;
 mod text_header;
 pub mod vti;
+#[cfg(feature = "zarr")]
+pub mod zarr;
 
 use std::path::Path;
 
@@ -42,6 +45,7 @@ pub enum Format {
     Vti,
     Dicom,
     NanoVdb,
+    Zarr,
 }
 
 impl Format {
@@ -55,6 +59,8 @@ impl Format {
             Self::MetaImage
         } else if n.ends_with(".dcm") || n.ends_with(".dicom") {
             Self::Dicom
+        } else if n.ends_with(".zarr") || n.ends_with(".ome.zarr") {
+            Self::Zarr
         } else if n.ends_with(".nvdb") {
             Self::NanoVdb
         } else if n.ends_with(".vti") {
@@ -77,6 +83,7 @@ impl Format {
             Self::Vti => "VTK XML ImageData",
             Self::Dicom => "DICOM",
             Self::NanoVdb => "NanoVDB",
+            Self::Zarr => "Zarr / OME-Zarr",
         }
     }
 }
@@ -88,6 +95,10 @@ pub struct LoadOptions {
     pub frame: u64,
     /// Which DICOM series of a folder: UID, `#N` (1-based) or a description substring.
     pub series: Option<String>,
+    /// Resolution level of a multiscale (OME-Zarr) image; 0 is the finest.
+    pub level: usize,
+    /// Voxel ranges `[x, y, z]` to read of a chunked (Zarr) image; `None`: all.
+    pub region: Option<[std::ops::Range<u64>; 3]>,
 }
 
 /// Loads a volume, choosing the format from the file name.
@@ -98,6 +109,22 @@ pub fn load(path: impl AsRef<Path>) -> Result<Volume, VolumeError> {
 /// [`load`] with options.
 pub fn load_with(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Volume, VolumeError> {
     let path = path.as_ref();
+    #[cfg(feature = "zarr")]
+    if zarr::is_zarr(path) {
+        let z = zarr::ZarrOptions {
+            level: options.level,
+            region: options.region.clone(),
+            time: options.frame,
+            channel: 0,
+        };
+        return zarr::load(path, &z);
+    }
+    if options.level != 0 || options.region.is_some() {
+        return Err(VolumeError::Unsupported {
+            path: path.to_owned(),
+            what: "levels and regions (Zarr only)".into(),
+        });
+    }
     if path.is_dir() {
         return load_dicom_dir(path, options);
     }
@@ -106,7 +133,7 @@ pub fn load_with(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Volume
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let format = Format::from_name(&name).or_else(|| sniff(path));
-    if options.frame != 0 && format != Some(Format::Nifti) {
+    if options.frame != 0 && format != Some(Format::Nifti) && format != Some(Format::Zarr) {
         return Err(VolumeError::Unsupported {
             path: path.to_owned(),
             what: "frame selection (only 4D NIfTI has frames)".into(),
@@ -124,6 +151,10 @@ pub fn load_with(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Volume
         Some(Format::Vti) => vti::load(path),
         Some(Format::NanoVdb) => nanovdb::load(path),
         Some(Format::Dicom) => load_dicom_file(path),
+        Some(Format::Zarr) => Err(VolumeError::header(
+            path,
+            "no zarr.json, .zarray or .zgroup: not a Zarr hierarchy (or built without the `zarr` feature)",
+        )),
         Some(Format::RawSidecar) => raw::load_sidecar(path),
         Some(Format::Raw) => raw::load(path),
         None => Err(VolumeError::UnknownFormat {
