@@ -68,6 +68,26 @@ pub fn run(args: InfoArgs) -> Result<()> {
         volume.voxel_count()
     );
     println!("type:        {}", volume.voxel_type().name());
+    if volume.components() > 1 || volume.kind() != lumivox::volume::VolumeKind::Scalar {
+        println!(
+            "kind:        {} ({} component(s) per voxel)",
+            volume.kind().name(),
+            volume.components()
+        );
+    }
+    if volume.kind() == lumivox::volume::VolumeKind::Labels {
+        let mut seen = std::collections::BTreeSet::new();
+        for i in 0..volume.voxel_count() {
+            seen.insert(volume.data().get_f64(i) as i64);
+        }
+        let list: Vec<String> = seen.iter().take(40).map(i64::to_string).collect();
+        println!(
+            "labels:      {} distinct: {}{}",
+            seen.len(),
+            list.join(" "),
+            if seen.len() > 40 { " …" } else { "" }
+        );
+    }
     println!("spacing:     {} x {} x {}", sp.x, sp.y, sp.z);
     println!("extent:      {:.2} x {:.2} x {:.2}", ex.x, ex.y, ex.z);
     println!("origin:      ({}, {}, {})", o.x, o.y, o.z);

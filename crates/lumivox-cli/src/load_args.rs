@@ -16,6 +16,17 @@ pub struct LoadArgs {
     /// Sub-region of a Zarr image in voxels: X0:X1,Y0:Y1,Z0:Z1 (half-open).
     #[arg(long, value_parser = parse_region)]
     pub region: Option<Region>,
+    /// What the values mean when the file cannot say: scalar, labels or color.
+    #[arg(long, value_parser = parse_kind)]
+    pub kind: Option<lumivox::volume::VolumeKind>,
+}
+
+fn parse_kind(text: &str) -> Result<lumivox::volume::VolumeKind, String> {
+    use lumivox::volume::VolumeKind;
+    [VolumeKind::Scalar, VolumeKind::Labels, VolumeKind::Color]
+        .into_iter()
+        .find(|k| k.name() == text)
+        .ok_or_else(|| format!("unknown kind {text:?} (scalar, labels, color)"))
 }
 
 /// `[x, y, z]` voxel ranges.
@@ -53,6 +64,7 @@ impl LoadArgs {
             series: self.series.clone(),
             level: self.level,
             region: self.region.clone(),
+            kind: self.kind,
         }
     }
 }

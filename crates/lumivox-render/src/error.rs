@@ -19,6 +19,8 @@ pub enum RenderError {
          downsample it or crop it (bricking for larger volumes is planned)"
     )]
     VolumeTooLarge { dims: [u32; 3], max: u32 },
+    #[error("{0}")]
+    UnsupportedVolume(String),
     #[error("{what} needs {bytes} bytes, more than this GPU's {limit}-byte limit")]
     OverLimit {
         what: &'static str,

@@ -44,6 +44,14 @@ pub(crate) fn wgpu_format(format: TexelFormat) -> wgpu::TextureFormat {
 
 impl GpuVolume {
     pub fn upload(ctx: &GpuContext, volume: &Volume) -> Result<Self, RenderError> {
+        if volume.components() != 1 {
+            return Err(RenderError::UnsupportedVolume(format!(
+                "this volume has {} components per voxel ({}); rendering colour and multi-channel volumes is not built yet: \
+                 `lumivox convert` to NRRD keeps it, or load one channel",
+                volume.components(),
+                volume.kind().name()
+            )));
+        }
         let dims = volume.dims();
         let max = ctx.device.limits().max_texture_dimension_3d;
         if dims.iter().any(|&d| d > max) {

@@ -27,5 +27,5 @@ pub use error::VolumeError;
 pub use load::{Format, LoadOptions, RawSidecar, load, load_bytes, load_with};
 pub use range::{CtWindow, ValueRange, ValueSummary};
 pub use stats::{Histogram, ValueStats};
-pub use volume::{Volume, VoxelData, VoxelType};
+pub use volume::{Volume, VolumeKind, VoxelData, VoxelType};
 pub use write::save;

@@ -104,11 +104,41 @@ impl VoxelData {
     }
 }
 
-/// A regular 3D grid of scalars with its place in world space.
+/// What the values of a volume mean.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VolumeKind {
+    /// Measurements (CT numbers, MR intensities, densities); with several
+    /// components, independent channels.
+    #[default]
+    Scalar,
+    /// A segmentation: integer labels, to be shown with a colour per label and
+    /// never interpolated.
+    Labels,
+    /// RGB or RGBA colour per voxel (3 or 4 components).
+    Color,
+}
+
+impl VolumeKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Scalar => "scalar",
+            Self::Labels => "labels",
+            Self::Color => "color",
+        }
+    }
+}
+
+/// A regular 3D grid of values with its place in world space.
+///
+/// Voxels hold `components` values each (1 for scalars and labels, 3 or 4 for
+/// colour), interleaved: component `c` of voxel `v` is element `v · components + c`.
 #[derive(Debug, Clone)]
 pub struct Volume {
     dims: [u32; 3],
     data: VoxelData,
+    components: u8,
+    kind: VolumeKind,
     world_from_voxel: Mat4,
     data_range: [f64; 2],
     non_finite: usize,
@@ -145,10 +175,25 @@ pub(crate) fn check_dims(dims: [u64; 3]) -> Result<[u32; 3], VolumeError> {
 }
 
 impl Volume {
-    /// A volume with unit spacing, its first voxel centre at the origin.
+    /// A scalar volume with unit spacing, its first voxel centre at the origin.
     pub fn new(dims: [u32; 3], data: VoxelData) -> Result<Self, VolumeError> {
+        Self::with_components(dims, 1, data)
+    }
+
+    /// A volume of `components` interleaved values per voxel (1 to 4).
+    pub fn with_components(
+        dims: [u32; 3],
+        components: u8,
+        data: VoxelData,
+    ) -> Result<Self, VolumeError> {
         let dims = check_dims(dims.map(u64::from))?;
-        let expected = dims.iter().map(|&d| d as usize).product::<usize>();
+        if !(1..=4).contains(&components) {
+            return Err(VolumeError::InvalidDims {
+                dims: dims.map(u64::from),
+                reason: format!("{components} components per voxel (1 to 4)"),
+            });
+        }
+        let expected = dims.iter().map(|&d| d as usize).product::<usize>() * components as usize;
         if data.len() != expected {
             return Err(VolumeError::DataLength {
                 dims,
@@ -157,9 +202,16 @@ impl Volume {
             });
         }
         let (data_range, non_finite) = scan_range(&data);
+        let kind = if components >= 3 && data_kind_hint(&data) {
+            VolumeKind::Color
+        } else {
+            VolumeKind::Scalar
+        };
         Ok(Self {
             dims,
             data,
+            components,
+            kind,
             world_from_voxel: Mat4::IDENTITY,
             data_range,
             non_finite,
@@ -213,7 +265,35 @@ impl Volume {
     }
 
     pub fn voxel_count(&self) -> usize {
-        self.data.len()
+        self.data.len() / self.components as usize
+    }
+
+    pub fn components(&self) -> u8 {
+        self.components
+    }
+
+    pub fn kind(&self) -> VolumeKind {
+        self.kind
+    }
+
+    /// Declares what the values mean: labels need one integer component, colour
+    /// three or four components.
+    pub fn with_kind(mut self, kind: VolumeKind) -> Result<Self, VolumeError> {
+        let ok = match kind {
+            VolumeKind::Scalar => true,
+            VolumeKind::Labels => self.components == 1 && self.voxel_type() != VoxelType::F32,
+            VolumeKind::Color => matches!(self.components, 3 | 4),
+        };
+        if !ok {
+            return Err(VolumeError::InvalidGeometry(format!(
+                "a {} volume with {} component(s) cannot be {}",
+                self.voxel_type().name(),
+                self.components,
+                kind.name()
+            )));
+        }
+        self.kind = kind;
+        Ok(self)
     }
 
     pub fn voxel_type(&self) -> VoxelType {
@@ -280,13 +360,25 @@ impl Volume {
         }
     }
 
-    /// Value of voxel (i, j, k) in data units.
+    /// Value of voxel (i, j, k) in data units (its first component).
     #[inline]
     pub fn get(&self, i: u32, j: u32, k: u32) -> f64 {
-        let [nx, ny, _] = self.dims;
-        self.data
-            .get_f64(i as usize + nx as usize * (j as usize + ny as usize * k as usize))
+        self.get_component(i, j, k, 0)
     }
+
+    /// Component `c` of voxel (i, j, k).
+    #[inline]
+    pub fn get_component(&self, i: u32, j: u32, k: u32, c: u8) -> f64 {
+        let [nx, ny, _] = self.dims;
+        let voxel = i as usize + nx as usize * (j as usize + ny as usize * k as usize);
+        self.data
+            .get_f64(voxel * self.components as usize + c as usize)
+    }
+}
+
+/// 8-bit data with 3 or 4 components is taken as colour unless a loader says otherwise.
+fn data_kind_hint(data: &VoxelData) -> bool {
+    matches!(data, VoxelData::U8(_))
 }
 
 fn scan_range(data: &VoxelData) -> ([f64; 2], usize) {
@@ -370,6 +462,27 @@ mod tests {
             f.normalization_range(ValueRange::Explicit([0.0, 1.0])),
             [0.0, 1.0]
         );
+    }
+
+    #[test]
+    fn components_and_kinds() {
+        let rgb =
+            Volume::with_components([2, 1, 1], 3, VoxelData::U8(vec![1, 2, 3, 4, 5, 6])).unwrap();
+        assert_eq!((rgb.voxel_count(), rgb.kind()), (2, VolumeKind::Color));
+        assert_eq!(rgb.get_component(1, 0, 0, 2), 6.0);
+        assert!(Volume::with_components([2, 1, 1], 3, VoxelData::U8(vec![0; 5])).is_err());
+        let labels = Volume::new([2, 1, 1], VoxelData::U8(vec![0, 7]))
+            .unwrap()
+            .with_kind(VolumeKind::Labels)
+            .unwrap();
+        assert_eq!(labels.kind(), VolumeKind::Labels);
+        assert!(
+            Volume::new([1, 1, 1], VoxelData::F32(vec![0.5]))
+                .unwrap()
+                .with_kind(VolumeKind::Labels)
+                .is_err()
+        );
+        assert!(rgb.with_kind(VolumeKind::Labels).is_err());
     }
 
     #[test]

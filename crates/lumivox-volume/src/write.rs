@@ -43,6 +43,15 @@ pub fn save(volume: &Volume, path: impl AsRef<Path>) -> Result<Vec<PathBuf>, Vol
     if name.ends_with(".nrrd") {
         write_file(path, &crate::load::nrrd::encode(volume))?;
         Ok(vec![path.to_owned()])
+    } else if (name.ends_with(".nii") || name.ends_with(".nii.gz"))
+        && volume.components() > 1
+        && !(volume.voxel_type() == crate::VoxelType::U8 && matches!(volume.components(), 3 | 4))
+    {
+        Err(VolumeError::Unsupported {
+            path: path.to_owned(),
+            what: "NIfTI output of this multi-component volume (RGB/RGBA u8 only); use .nrrd"
+                .into(),
+        })
     } else if name.ends_with(".nii") {
         write_file(path, &crate::load::nifti::encode(volume))?;
         Ok(vec![path.to_owned()])
@@ -92,6 +101,8 @@ fn save_raw(volume: &Volume, path: &Path) -> Result<Vec<PathBuf>, VolumeError> {
         origin: volume.origin().to_array(),
         direction: Some(rows),
         header_bytes: 0,
+        components: volume.components(),
+        kind: (volume.kind() != crate::VolumeKind::Scalar).then_some(volume.kind()),
     };
     let json = serde_json::to_string_pretty(&sidecar).expect("a sidecar serialises");
     write_file(&sidecar_path, json.as_bytes())?;

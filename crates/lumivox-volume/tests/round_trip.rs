@@ -66,3 +66,36 @@ proptest! {
         std::fs::remove_dir_all(&dir).ok();
     }
 }
+
+#[test]
+fn colour_and_labels_keep_their_kind_through_every_format_that_holds_them() {
+    use lumivox_volume::VolumeKind;
+    let dir = std::env::temp_dir().join(format!("lumivox-kinds-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rgb = Volume::with_components([2, 2, 1], 3, VoxelData::U8((0..12).collect())).unwrap();
+    let labels = Volume::new([2, 2, 1], VoxelData::U16(vec![0, 3, 3, 9]))
+        .unwrap()
+        .with_kind(VolumeKind::Labels)
+        .unwrap();
+    for (volume, names) in [
+        (&rgb, &["c.nrrd", "c.nii", "c.json"][..]),
+        (&labels, &["l.nii.gz", "l.json"][..]),
+    ] {
+        for name in names {
+            save(volume, dir.join(name)).unwrap();
+            let back = load(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(
+                (back.kind(), back.components()),
+                (volume.kind(), volume.components()),
+                "{name}"
+            );
+            assert_eq!(back.data(), volume.data(), "{name}");
+        }
+    }
+    let vec2 = Volume::with_components([1, 1, 1], 2, VoxelData::F32(vec![1.0, 2.0])).unwrap();
+    assert!(
+        save(&vec2, dir.join("v.nii")).is_err(),
+        "NIfTI has no interleaved vector form"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -100,6 +100,8 @@ fn raw_datasets_decode_to_their_checksums() {
             origin: [0.0; 3],
             direction: None,
             header_bytes: 0,
+            components: 1,
+            kind: None,
         };
         let bytes = std::fs::read(dir.join(file)).unwrap();
         let v = sidecar

@@ -61,8 +61,12 @@ pub(crate) fn decompress(frame: &[u8], limit: usize) -> Result<Vec<u8>, String> 
         return Ok(Vec::new());
     }
     let nblocks = nbytes.div_ceil(blocksize);
+    if HEADER + 4 * nblocks > frame.len() {
+        return Err(format!("{nblocks} block offsets do not fit in the frame"));
+    }
     let mut out = vec![0u8; nbytes];
-    let mut scratch = vec![0u8; blocksize];
+    // A block never holds more than the whole output (nbytes is already bounded).
+    let mut scratch = vec![0u8; blocksize.min(nbytes)];
     for b in 0..nblocks {
         let start = u32_at(frame, HEADER + 4 * b)? as usize;
         let bsize = blocksize.min(nbytes - b * blocksize);

@@ -4,7 +4,7 @@
 //! Read: `NDims` (2 or 3), `DimSize`, `ElementType`, `ElementSpacing`,
 //! `Offset`/`Position`/`Origin`, `TransformMatrix`/`Rotation`/`Orientation` (the axis
 //! directions, one axis after another), `ElementByteOrderMSB`/`BinaryDataByteOrderMSB`,
-//! `CompressedData`, `HeaderSize`, `ElementNumberOfChannels` (1), `ElementDataFile`.
+//! `CompressedData`, `HeaderSize`, `ElementNumberOfChannels` (1 to 4, interleaved), `ElementDataFile`.
 //!
 //! Compressed data is inflated to the end of its zlib stream: `CompressedDataSize`
 //! is not trusted (files in the wild carry stale values). World space is RAS+; the
@@ -101,12 +101,18 @@ fn read(
             what: format!("MetaImage NDims {ndims}"),
         });
     }
-    if get("ElementNumberOfChannels").is_some_and(|c| c != "1") {
-        return Err(VolumeError::Unsupported {
-            path: path.to_owned(),
-            what: "multi-channel MetaImage".into(),
-        });
-    }
+    let components: u8 = match get("ElementNumberOfChannels") {
+        None => 1,
+        Some(c) => match c.parse::<u8>() {
+            Ok(n @ 1..=4) => n,
+            _ => {
+                return Err(VolumeError::Unsupported {
+                    path: path.to_owned(),
+                    what: format!("ElementNumberOfChannels {c} (1 to 4)"),
+                });
+            }
+        },
+    };
     let sizes: Vec<u64> = numbers(path, "DimSize", require("DimSize")?)?;
     if sizes.len() != ndims {
         return Err(VolumeError::header(
@@ -184,7 +190,7 @@ fn read(
         (lps_to_ras * origin).extend(1.0),
     );
 
-    let count = dims.iter().map(|&d| u64::from(d)).product::<u64>();
+    let count = dims.iter().map(|&d| u64::from(d)).product::<u64>() * u64::from(components);
     let bytes = count * stored.bytes() as u64;
     let header_size: i64 = get("HeaderSize").map_or(Ok(0), |v| {
         v.parse()
@@ -222,7 +228,8 @@ fn read(
         }
     };
     let raw = payload.read_vec(bytes)?;
-    Volume::new(dims, stored.decode(&raw, big))?.with_world_from_voxel(world_from_voxel)
+    Volume::with_components(dims, components, stored.decode(&raw, big))?
+        .with_world_from_voxel(world_from_voxel)
 }
 
 /// Loads a `.mhd` or `.mha` file.

@@ -99,6 +99,8 @@ pub struct LoadOptions {
     pub level: usize,
     /// Voxel ranges `[x, y, z]` to read of a chunked (Zarr) image; `None`: all.
     pub region: Option<[std::ops::Range<u64>; 3]>,
+    /// What the values mean, when the file cannot say (e.g. labels in a MetaImage).
+    pub kind: Option<crate::VolumeKind>,
 }
 
 /// Loads a volume, choosing the format from the file name.
@@ -108,7 +110,14 @@ pub fn load(path: impl AsRef<Path>) -> Result<Volume, VolumeError> {
 
 /// [`load`] with options.
 pub fn load_with(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Volume, VolumeError> {
-    let path = path.as_ref();
+    let volume = load_format(path.as_ref(), options)?;
+    match options.kind {
+        Some(kind) => volume.with_kind(kind),
+        None => Ok(volume),
+    }
+}
+
+fn load_format(path: &Path, options: &LoadOptions) -> Result<Volume, VolumeError> {
     #[cfg(feature = "zarr")]
     if zarr::is_zarr(path) {
         let z = zarr::ZarrOptions {

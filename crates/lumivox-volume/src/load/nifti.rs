@@ -54,6 +54,7 @@ struct Header {
     big_endian: bool,
     dim: [i64; 8],
     datatype: i16,
+    intent_code: i32,
     pixdim: [f64; 8],
     vox_offset: f64,
     scl_slope: f64,
@@ -130,6 +131,7 @@ impl Header {
             big_endian: big,
             dim: std::array::from_fn(|i| i64::from(f.i16(40 + 2 * i))),
             datatype: f.i16(70),
+            intent_code: i32::from(f.i16(68)),
             pixdim: std::array::from_fn(|i| f.f32(76 + 4 * i)),
             vox_offset: f.f32(108),
             scl_slope: f.f32(112),
@@ -162,6 +164,7 @@ impl Header {
             big_endian: big,
             dim: std::array::from_fn(|i| f.i64(16 + 8 * i)),
             datatype: f.i16(12),
+            intent_code: f.i32(504),
             pixdim: std::array::from_fn(|i| f.f64(104 + 8 * i)),
             vox_offset: f.i64(168) as f64,
             scl_slope: f.f64(176),
@@ -202,7 +205,13 @@ impl Header {
     }
 
     /// The stored type and its size in bytes.
-    fn voxel_type(&self, path: &Path) -> Result<(Stored, usize), VolumeError> {
+    /// The stored type, the bytes per voxel and the components per voxel.
+    fn voxel_type(&self, path: &Path) -> Result<(Stored, usize, u8), VolumeError> {
+        match self.datatype {
+            128 => return Ok((Stored::Native(VoxelType::U8), 3, 3)),
+            2304 => return Ok((Stored::Native(VoxelType::U8), 4, 4)),
+            _ => {}
+        }
         let stored = match self.datatype {
             2 => Stored::Native(VoxelType::U8),
             4 => Stored::Native(VoxelType::I16),
@@ -212,12 +221,6 @@ impl Header {
             8 => Stored::I32,
             768 => Stored::U32,
             64 => Stored::F64,
-            128 | 2304 => {
-                return Err(VolumeError::Unsupported {
-                    path: path.to_owned(),
-                    what: "RGB NIfTI (multi-component volumes come later)".into(),
-                });
-            }
             other => {
                 return Err(VolumeError::Unsupported {
                     path: path.to_owned(),
@@ -225,7 +228,7 @@ impl Header {
                 });
             }
         };
-        Ok((stored, stored.bytes()))
+        Ok((stored, stored.bytes(), 1))
     }
 
     fn world_from_voxel(&self) -> Mat4 {
@@ -313,7 +316,7 @@ fn read(mut payload: Payload<'_>, options: NiftiOptions) -> Result<Volume, Volum
             format!("frame {} requested, the file has {frames}", options.frame),
         ));
     }
-    let (stored, bytes_per_voxel) = header.voxel_type(&path)?;
+    let (stored, bytes_per_voxel, components) = header.voxel_type(&path)?;
     let offset = header.vox_offset;
     if !offset.is_finite() || offset < header_len as f64 || offset > 1e15 {
         return Err(VolumeError::header(
@@ -338,8 +341,20 @@ fn read(mut payload: Payload<'_>, options: NiftiOptions) -> Result<Volume, Volum
         header.scl_slope,
         header.scl_inter,
     );
-    Volume::new(dims, data)?.with_world_from_voxel(header.world_from_voxel())
+    let volume = Volume::with_components(dims, components, data)?;
+    let volume = if header.intent_code == INTENT_LABEL
+        && components == 1
+        && volume.voxel_type() != VoxelType::F32
+    {
+        volume.with_kind(crate::VolumeKind::Labels)?
+    } else {
+        volume
+    };
+    volume.with_world_from_voxel(header.world_from_voxel())
 }
+
+/// NIFTI_INTENT_LABEL: the values are indices into a set of labels.
+const INTENT_LABEL: i32 = 1002;
 
 /// `v · slope + inter`, unless the scaling is absent (slope 0 or non-finite) or the identity.
 fn apply_scaling(data: VoxelData, slope: f64, inter: f64) -> VoxelData {
@@ -355,7 +370,9 @@ fn apply_scaling(data: VoxelData, slope: f64, inter: f64) -> VoxelData {
     )
 }
 
-/// Writes a minimal NIfTI-1 file; used by tests and by `lumivox` tools.
+/// Writes a minimal NIfTI-1 file. Colour (3 or 4 u8 components) becomes RGB24 or
+/// RGBA32; labels carry NIFTI_INTENT_LABEL. Other multi-component volumes have no
+/// interleaved NIfTI form: [`crate::save`] refuses them.
 pub fn encode(volume: &Volume) -> Vec<u8> {
     let mut h = vec![0u8; 352];
     let put_i16 =
@@ -370,13 +387,18 @@ pub fn encode(volume: &Volume) -> Vec<u8> {
     {
         put_i16(&mut h, 40 + 2 * i, d);
     }
-    let (code, bits) = match volume.voxel_type() {
-        VoxelType::U8 => (2, 8),
-        VoxelType::I16 => (4, 16),
-        VoxelType::U16 => (512, 16),
-        VoxelType::F32 => (16, 32),
+    let (code, bits) = match (volume.voxel_type(), volume.components()) {
+        (VoxelType::U8, 3) => (128, 24),
+        (VoxelType::U8, 4) => (2304, 32),
+        (VoxelType::U8, _) => (2, 8),
+        (VoxelType::I16, _) => (4, 16),
+        (VoxelType::U16, _) => (512, 16),
+        (VoxelType::F32, _) => (16, 32),
     };
     put_i16(&mut h, 70, code);
+    if volume.kind() == crate::VolumeKind::Labels {
+        put_i16(&mut h, 68, INTENT_LABEL as i16);
+    }
     put_i16(&mut h, 72, bits);
     let s = volume.spacing();
     for (i, v) in [1.0, s.x, s.y, s.z].into_iter().enumerate() {

@@ -1,7 +1,8 @@
 //! NRRD (`.nrrd` attached, `.nhdr` + data file detached), after the NRRD0001–0005
 //! format definition (teem.sourceforge.net/nrrd/format.html).
 //!
-//! Read: `type`, `dimension` (2 or 3), `sizes`, `endian`, `encoding` (raw, gzip,
+//! Read: `type`, `dimension` (2 or 3, or 4 with a leading component axis such as
+//! `RGB-color`), `sizes`, `kinds`, `endian`, `encoding` (raw, gzip,
 //! ascii), `space` with `space directions` and `space origin` (oblique ones too),
 //! or `spacings` without a space, `byte skip`, and `data file` for detached data.
 //! The header ends at the first empty line.
@@ -208,13 +209,7 @@ fn read(
     let dimension: usize = require("dimension")?
         .parse()
         .map_err(|_| VolumeError::header(path, "dimension is not a number"))?;
-    if !(2..=3).contains(&dimension) {
-        return Err(VolumeError::Unsupported {
-            path: path.to_owned(),
-            what: format!("NRRD dimension {dimension} (2 or 3 only for now)"),
-        });
-    }
-    let sizes: Vec<u64> = numbers(path, "sizes", require("sizes")?)?;
+    let mut sizes: Vec<u64> = numbers(path, "sizes", require("sizes")?)?;
     if sizes.len() != dimension {
         return Err(VolumeError::header(
             path,
@@ -223,6 +218,52 @@ fn read(
                 sizes.len()
             ),
         ));
+    }
+    // A leading non-spatial axis of at most 4 samples holds the components of a voxel
+    // (RGB colour, vectors): kinds such as `RGB-color` or `vector`, or `none` as its
+    // space direction.
+    let kinds: Vec<&str> = get("kinds")
+        .map(|k| k.split_whitespace().collect())
+        .unwrap_or_default();
+    let first_kind = kinds.first().copied().unwrap_or("");
+    let component_kinds = [
+        "RGB-color",
+        "RGBA-color",
+        "3-color",
+        "4-color",
+        "vector",
+        "covariant-vector",
+        "normal",
+        "2-vector",
+        "3-vector",
+        "4-vector",
+        "list",
+        "point",
+        "quaternion",
+    ];
+    let first_direction_none =
+        get("space directions").is_some_and(|d| d.trim_start().starts_with("none"));
+    let (components, color) =
+        if dimension == 4 && (component_kinds.contains(&first_kind) || first_direction_none) {
+            let c = sizes.remove(0);
+            if !(1..=4).contains(&c) {
+                return Err(VolumeError::Unsupported {
+                    path: path.to_owned(),
+                    what: format!("{c} components per voxel (1 to 4)"),
+                });
+            }
+            (c as u8, first_kind.ends_with("-color"))
+        } else {
+            (1, false)
+        };
+    let dimension = sizes.len();
+    if !(2..=3).contains(&dimension) {
+        return Err(VolumeError::Unsupported {
+            path: path.to_owned(),
+            what: format!(
+                "NRRD dimension {dimension} (2 or 3 spatial axes, plus an optional component axis)"
+            ),
+        });
     }
     let mut dims = [1u64; 3];
     dims[..dimension].copy_from_slice(&sizes);
@@ -262,7 +303,10 @@ fn read(
     let flip = to_ras(path, get("space"))?;
     let mut linear = [Vec3::X, Vec3::Y, Vec3::Z];
     if let Some(dirs) = get("space directions") {
-        let dirs = parse_vectors(path, "space directions", dirs)?;
+        let mut dirs = parse_vectors(path, "space directions", dirs)?;
+        if components > 1 && dirs.first().is_some_and(Option::is_none) {
+            dirs.remove(0);
+        }
         if dirs.len() != dimension || dirs.iter().any(Option::is_none) {
             return Err(VolumeError::header(
                 path,
@@ -281,7 +325,12 @@ fn read(
             .map(|t| t.parse().unwrap_or(1.0))
             .map(|v: f32| if v.is_finite() && v > 0.0 { v } else { 1.0 })
             .collect();
-        for (axis, v) in s.into_iter().take(3).enumerate() {
+        for (axis, v) in s
+            .into_iter()
+            .skip(usize::from(components > 1))
+            .take(3)
+            .enumerate()
+        {
             linear[axis] *= v;
         }
     }
@@ -297,7 +346,7 @@ fn read(
     );
 
     // Data.
-    let count = dims.iter().map(|&d| u64::from(d)).product::<u64>();
+    let count = dims.iter().map(|&d| u64::from(d)).product::<u64>() * u64::from(components);
     let data = match get("data file").or(get("datafile")) {
         Some(file) if file.contains('%') || file.starts_with("LIST") => {
             return Err(VolumeError::Unsupported {
@@ -321,7 +370,13 @@ fn read(
             read_voxels(&mut p, stored, count, byte_skip, big, ascii)?
         }
     };
-    Volume::new(dims, data)?.with_world_from_voxel(world_from_voxel)
+    let volume = Volume::with_components(dims, components, data)?;
+    let volume = if color {
+        volume.with_kind(crate::VolumeKind::Color)?
+    } else {
+        volume
+    };
+    volume.with_world_from_voxel(world_from_voxel)
 }
 
 fn read_voxels(
@@ -407,6 +462,7 @@ pub fn encode(volume: &Volume) -> Vec<u8> {
     use std::fmt::Write as _;
     use std::io::Write as _;
     let [nx, ny, nz] = volume.dims();
+    let c = volume.components();
     let ty = match volume.voxel_type() {
         VoxelType::U8 => "uint8",
         VoxelType::U16 => "uint16",
@@ -416,12 +472,30 @@ pub fn encode(volume: &Volume) -> Vec<u8> {
     let m = volume.world_from_voxel();
     let v = |c: glam::Vec4| format!("({},{},{})", c.x, c.y, c.z);
     let mut h = String::from("NRRD0004\n# written by lumivox\n");
+    // Components lead as their own axis, as NRRD stores interleaved samples.
+    let (dimension, sizes, directions, kinds) = if c > 1 {
+        let kind = match (volume.kind(), c) {
+            (crate::VolumeKind::Color, 3) => "RGB-color",
+            (crate::VolumeKind::Color, _) => "RGBA-color",
+            _ => "vector",
+        };
+        (
+            4,
+            format!("{c} {nx} {ny} {nz}"),
+            format!("none {} {} {}", v(m.x_axis), v(m.y_axis), v(m.z_axis)),
+            format!("{kind} domain domain domain"),
+        )
+    } else {
+        (
+            3,
+            format!("{nx} {ny} {nz}"),
+            format!("{} {} {}", v(m.x_axis), v(m.y_axis), v(m.z_axis)),
+            "domain domain domain".to_owned(),
+        )
+    };
     let _ = write!(
         h,
-        "type: {ty}\ndimension: 3\nspace: right-anterior-superior\nsizes: {nx} {ny} {nz}\nspace directions: {} {} {}\nkinds: domain domain domain\nendian: little\nencoding: gzip\nspace origin: {}\n\n",
-        v(m.x_axis),
-        v(m.y_axis),
-        v(m.z_axis),
+        "type: {ty}\ndimension: {dimension}\nspace: right-anterior-superior\nsizes: {sizes}\nspace directions: {directions}\nkinds: {kinds}\nendian: little\nencoding: gzip\nspace origin: {}\n\n",
         v(m.w_axis)
     );
     let mut out = h.into_bytes();
@@ -472,6 +546,23 @@ mod tests {
         assert_eq!(m.x_axis.truncate(), Vec3::new(-1.0, 0.0, 0.0));
         assert_eq!(m.y_axis.truncate(), Vec3::new(0.0, -2.0, 0.0));
         assert_eq!(m.w_axis.truncate(), Vec3::new(-5.0, -6.0, 7.0));
+    }
+
+    #[test]
+    fn rgb_color_axis_becomes_components() {
+        let mut bytes = b"NRRD0004\ntype: uchar\ndimension: 4\nspace: RAS\nsizes: 3 2 1 1\nspace directions: none (1,0,0) (0,1,0) (0,0,1)\nkinds: RGB-color domain domain domain\nencoding: raw\n\n".to_vec();
+        bytes.extend_from_slice(&[255, 0, 0, 0, 0, 255]);
+        let v = parse(Path::new("rgb.nrrd"), &bytes).unwrap();
+        assert_eq!(
+            (v.dims(), v.components(), v.kind()),
+            ([2, 1, 1], 3, crate::VolumeKind::Color)
+        );
+        assert_eq!(v.get_component(1, 0, 0, 2), 255.0);
+        let back = parse(Path::new("rgb2.nrrd"), &encode(&v)).unwrap();
+        assert_eq!(
+            (back.data(), back.kind()),
+            (v.data(), crate::VolumeKind::Color)
+        );
     }
 
     #[test]

@@ -47,6 +47,21 @@ pub struct RawSidecar {
     /// Bytes to skip before the voxels (of the decompressed stream).
     #[serde(default)]
     pub header_bytes: u64,
+    /// Interleaved values per voxel (3 or 4 for colour).
+    #[serde(default = "one_component", skip_serializing_if = "is_one")]
+    pub components: u8,
+    /// `scalar`, `labels` or `color`; default: colour for 8-bit data with 3 or 4
+    /// components, else scalar.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kind: Option<crate::VolumeKind>,
+}
+
+fn one_component() -> u8 {
+    1
+}
+
+fn is_one(c: &u8) -> bool {
+    *c == 1
 }
 
 fn unit_spacing() -> [f32; 3] {
@@ -116,7 +131,13 @@ impl RawSidecar {
         let path = payload.path().to_owned();
         let ty = self.voxel_type(&path)?;
         let dims = check_dims(self.dims)?;
-        let count = dims.iter().map(|&d| d as u64).product::<u64>();
+        if !(1..=4).contains(&self.components) {
+            return Err(VolumeError::header(
+                &path,
+                format!("components {} (1 to 4)", self.components),
+            ));
+        }
+        let count = dims.iter().map(|&d| d as u64).product::<u64>() * u64::from(self.components);
         let bytes = count * ty.size_bytes() as u64;
         payload.skip(self.header_bytes)?;
         let raw = payload.read_vec(bytes)?;
@@ -125,11 +146,12 @@ impl RawSidecar {
             Some(rows) => Mat3::from_cols_array_2d(&rows).transpose(),
             None => Mat3::IDENTITY,
         };
-        Volume::new(dims, data)?.with_geometry(
-            Vec3::from(self.spacing),
-            Vec3::from(self.origin),
-            direction,
-        )
+        let volume = Volume::with_components(dims, self.components, data)?;
+        let volume = match self.kind {
+            Some(kind) => volume.with_kind(kind)?,
+            None => volume,
+        };
+        volume.with_geometry(Vec3::from(self.spacing), Vec3::from(self.origin), direction)
     }
 }
 
@@ -194,6 +216,8 @@ mod tests {
             origin: [0.0; 3],
             direction: None,
             header_bytes: 0,
+            components: 1,
+            kind: None,
         }
     }
 

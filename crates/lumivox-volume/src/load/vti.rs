@@ -1,8 +1,8 @@
 //! VTK XML ImageData (`.vti`), after VTK's "VTK File Formats" document.
 //!
 //! Read: `WholeExtent`, `Origin`, `Spacing`, `Direction` (row-major); the active
-//! point scalars (`PointData Scalars=…`, else the first point array) with one
-//! component, in `ascii`, `binary` (base64) or `appended` (raw or base64) format,
+//! point scalars (`PointData Scalars=…`, else the first point array) with 1 to 4
+//! interleaved components, in `ascii`, `binary` (base64) or `appended` (raw or base64) format,
 //! uncompressed or `vtkZLibDataCompressor`, with UInt32 or UInt64 headers and
 //! either byte order.
 //!
@@ -403,17 +403,18 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<Volume, VolumeError> {
         ));
     }
     let dims = check_dims(dims.map(|d| d as u64))?;
-    if doc.array.components != 1 {
+    if !(1..=4).contains(&doc.array.components) {
         return Err(VolumeError::Unsupported {
             path: path.to_owned(),
             what: format!(
-                "{}-component array {:?} (one component only for now)",
+                "{}-component array {:?} (1 to 4)",
                 doc.array.components, doc.array.name
             ),
         });
     }
+    let components = doc.array.components as u8;
     let stored = doc.array.stored.expect("set with the array");
-    let count = dims.iter().map(|&d| u64::from(d)).product::<u64>();
+    let count = dims.iter().map(|&d| u64::from(d)).product::<u64>() * u64::from(components);
     let expected = count * stored.bytes() as u64;
     let raw = match doc.array.format.as_str() {
         "ascii" => {
@@ -501,7 +502,7 @@ fn finish(
         linear.z_axis.extend(0.0),
         first.extend(1.0),
     );
-    Volume::new(dims, data)?.with_world_from_voxel(m)
+    Volume::with_components(dims, doc.array.components as u8, data)?.with_world_from_voxel(m)
 }
 
 #[cfg(test)]

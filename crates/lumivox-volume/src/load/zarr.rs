@@ -309,6 +309,12 @@ pub fn load(path: &Path, options: &ZarrOptions) -> Result<Volume, VolumeError> {
 /// 64³ chunks. Oblique or rotated volumes are refused: OME-Zarr 0.5 has only
 /// scale and translation.
 pub fn save(volume: &Volume, path: &Path) -> Result<(), VolumeError> {
+    if volume.components() > 1 {
+        return Err(VolumeError::Unsupported {
+            path: path.to_owned(),
+            what: "writing multi-component volumes to OME-Zarr".into(),
+        });
+    }
     let m = volume.world_from_voxel();
     let s = volume.spacing();
     if (m.x_axis.truncate() - Vec3::X * s.x).length() > 1e-4
