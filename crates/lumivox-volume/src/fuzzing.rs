@@ -17,6 +17,9 @@ pub const TARGETS: &[(&str, Target)] = &[
     ("metaimage", metaimage),
     ("raw_sidecar", raw_sidecar),
     ("vti", vti),
+    ("nanovdb", nanovdb),
+    #[cfg(feature = "dicom")]
+    ("dicom", dicom),
 ];
 
 pub fn nifti(bytes: &[u8]) {
@@ -37,6 +40,11 @@ pub fn vti(bytes: &[u8]) {
 
 pub fn nanovdb(bytes: &[u8]) {
     let _ = crate::load::nanovdb::parse(Path::new("fuzz.nvdb"), bytes);
+}
+
+#[cfg(feature = "dicom")]
+pub fn dicom(bytes: &[u8]) {
+    let _ = crate::load::dicom::parse(Path::new("fuzz.dcm"), bytes);
 }
 
 /// A sidecar JSON, a NUL byte, then the data it describes.

@@ -207,8 +207,28 @@ fn pixel_spacing(path: &Path, obj: &InMemDicomObject) -> Result<[f64; 2], Volume
 /// The planes of one file: one for a classic image, one per frame for multi-frame.
 fn planes_of_file(path: &Path) -> Result<(Vec<Plane>, String, String), VolumeError> {
     let file = dicom_object::open_file(path).map_err(|e| dicom_err(path, e))?;
-    let obj: &InMemDicomObject = &file;
-    let block = pixel_block(path, &file)?;
+    planes_of_object(path, &file)
+}
+
+/// Parses one DICOM Part 10 file held in memory (preamble and `DICM` included).
+pub fn parse(path: &Path, bytes: &[u8]) -> Result<Volume, VolumeError> {
+    if bytes.len() < 132 || &bytes[128..132] != b"DICM" {
+        return Err(dicom_err(
+            path,
+            "no DICM marker after the 128-byte preamble",
+        ));
+    }
+    let file = dicom_object::from_reader(&bytes[128..]).map_err(|e| dicom_err(path, e))?;
+    let (planes, _, _) = planes_of_object(path, &file)?;
+    assemble(path, planes)
+}
+
+fn planes_of_object(
+    path: &Path,
+    file: &dicom_object::DefaultDicomObject,
+) -> Result<(Vec<Plane>, String, String), VolumeError> {
+    let obj: &InMemDicomObject = file;
+    let block = pixel_block(path, file)?;
     let series_uid = text(obj, tags::SERIES_INSTANCE_UID);
     let description = text(obj, tags::SERIES_DESCRIPTION);
     let frame_bytes = block.rows as usize * block.cols as usize * (block.bits as usize / 8);
