@@ -99,3 +99,31 @@ fn colour_and_labels_keep_their_kind_through_every_format_that_holds_them() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+fn axis_aligned_strategy() -> impl Strategy<Value = Volume> {
+    (
+        volume_strategy(),
+        (0.1f32..4.0, 0.1f32..4.0, 0.1f32..4.0),
+        (-500.0f32..500.0, -500.0f32..500.0, -500.0f32..500.0),
+    )
+        .prop_map(|(v, (sx, sy, sz), (ox, oy, oz))| {
+            v.with_geometry(Vec3::new(sx, sy, sz), Vec3::new(ox, oy, oz), Mat3::IDENTITY)
+                .unwrap()
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// OME-Zarr holds scale and translation only, so it round-trips axis-aligned volumes.
+    #[test]
+    fn ome_zarr_round_trips_axis_aligned_volumes(volume in axis_aligned_strategy()) {
+        let dir = std::env::temp_dir().join(format!("lumivox-zarr-rt-{}.zarr", std::process::id()));
+        std::fs::remove_dir_all(&dir).ok();
+        save(&volume, &dir).unwrap();
+        let back = load(&dir).unwrap();
+        prop_assert_eq!(back.data(), volume.data());
+        prop_assert!(back.world_from_voxel().abs_diff_eq(volume.world_from_voxel(), 1e-3));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
