@@ -41,6 +41,20 @@ impl Stored {
         }
     }
 
+    /// Voxels from numbers parsed out of text (ASCII encodings), in the type kept.
+    pub(crate) fn from_values(self, values: &[f64]) -> VoxelData {
+        match self {
+            Self::Native(VoxelType::U8) => VoxelData::U8(values.iter().map(|&v| v as u8).collect()),
+            Self::Native(VoxelType::U16) => {
+                VoxelData::U16(values.iter().map(|&v| v as u16).collect())
+            }
+            Self::Native(VoxelType::I16) | Self::I8 => {
+                VoxelData::I16(values.iter().map(|&v| v as i16).collect())
+            }
+            _ => VoxelData::F32(values.iter().map(|&v| v as f32).collect()),
+        }
+    }
+
     /// Decodes stored bytes into voxels, widening where needed.
     pub(crate) fn decode(self, raw: &[u8], big_endian: bool) -> VoxelData {
         let word = |c: &[u8]| -> [u8; 8] {
@@ -417,16 +431,7 @@ fn read_ascii(p: &mut Payload<'_>, stored: Stored, count: u64) -> Result<VoxelDa
             found: values.len() as u64,
         });
     }
-    Ok(match stored {
-        Stored::Native(VoxelType::U8) => VoxelData::U8(values.iter().map(|&v| v as u8).collect()),
-        Stored::Native(VoxelType::U16) => {
-            VoxelData::U16(values.iter().map(|&v| v as u16).collect())
-        }
-        Stored::Native(VoxelType::I16) | Stored::I8 => {
-            VoxelData::I16(values.iter().map(|&v| v as i16).collect())
-        }
-        _ => VoxelData::F32(values.iter().map(|&v| v as f32).collect()),
-    })
+    Ok(stored.from_values(&values))
 }
 
 /// Loads a `.nrrd` or `.nhdr` file.

@@ -434,19 +434,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<Volume, VolumeError> {
                     found: values.len() as u64,
                 });
             }
-            let data = crate::VoxelData::F32(values.iter().map(|&v| v as f32).collect());
-            let data = match stored {
-                Stored::Native(VoxelType::U8) => {
-                    crate::VoxelData::U8(values.iter().map(|&v| v as u8).collect())
-                }
-                Stored::Native(VoxelType::I16) | Stored::I8 => {
-                    crate::VoxelData::I16(values.iter().map(|&v| v as i16).collect())
-                }
-                Stored::Native(VoxelType::U16) => {
-                    crate::VoxelData::U16(values.iter().map(|&v| v as u16).collect())
-                }
-                _ => data,
-            };
+            let data = stored.from_values(&values);
             return finish(path, &doc, dims, data);
         }
         "binary" => inline_binary(path, &doc, &doc.array.inline, expected)?,
