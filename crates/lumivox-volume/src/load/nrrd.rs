@@ -42,7 +42,7 @@ impl Stored {
     }
 
     /// Voxels from numbers parsed out of text (ASCII encodings), in the type kept.
-    pub(crate) fn from_values(self, values: &[f64]) -> VoxelData {
+    pub(crate) fn decode_values(self, values: &[f64]) -> VoxelData {
         match self {
             Self::Native(VoxelType::U8) => VoxelData::U8(values.iter().map(|&v| v as u8).collect()),
             Self::Native(VoxelType::U16) => {
@@ -431,7 +431,7 @@ fn read_ascii(p: &mut Payload<'_>, stored: Stored, count: u64) -> Result<VoxelDa
             found: values.len() as u64,
         });
     }
-    Ok(stored.from_values(&values))
+    Ok(stored.decode_values(&values))
 }
 
 /// Loads a `.nrrd` or `.nhdr` file.

@@ -434,7 +434,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<Volume, VolumeError> {
                     found: values.len() as u64,
                 });
             }
-            let data = stored.from_values(&values);
+            let data = stored.decode_values(&values);
             return finish(path, &doc, dims, data);
         }
         "binary" => inline_binary(path, &doc, &doc.array.inline, expected)?,
