@@ -19,15 +19,18 @@ struct BakeKey {
     corrected_for_step: Option<f32>,
 }
 
+/// The step a table is corrected for: `Some(step)` when the mode composites.
+fn correction(settings: &RenderSettings) -> Option<f32> {
+    settings
+        .mode
+        .composites()
+        .then_some(settings.step_len_voxels)
+}
+
 impl BakeKey {
-    fn new(tf: &TransferFunction, settings: &RenderSettings) -> Self {
-        Self {
-            tf: tf.clone(),
-            corrected_for_step: settings
-                .mode
-                .composites()
-                .then_some(settings.step_len_voxels),
-        }
+    /// Compares without cloning, so an unchanged frame allocates nothing.
+    fn matches(&self, tf: &TransferFunction, settings: &RenderSettings) -> bool {
+        self.tf == *tf && self.corrected_for_step == correction(settings)
     }
 }
 
@@ -76,7 +79,7 @@ impl TransferTable {
     /// rounded to f16 (the CPU reference interpolates these same numbers).
     pub fn table_for(tf: &TransferFunction, settings: &RenderSettings) -> Vec<[f32; 4]> {
         let round = |c: f32| half::f16::from_f32(c).to_f32();
-        tf.bake(BakeKey::new(tf, settings).corrected_for_step)
+        tf.bake(correction(settings))
             .into_iter()
             .map(|e| e.map(round))
             .collect()
@@ -84,14 +87,16 @@ impl TransferTable {
 
     /// Uploads a new table if the TF or the opacity correction changed.
     pub fn update(&mut self, ctx: &GpuContext, tf: &TransferFunction, settings: &RenderSettings) {
-        let key = BakeKey::new(tf, settings);
-        if self.baked.as_ref() == Some(&key) {
+        if self.baked.as_ref().is_some_and(|k| k.matches(tf, settings)) {
             return;
         }
         let packed = packed_pairs(&Self::table_for(tf, settings));
         ctx.queue
             .write_buffer(&self.buffer, 0, bytemuck::cast_slice(&packed));
-        self.baked = Some(key);
+        self.baked = Some(BakeKey {
+            tf: tf.clone(),
+            corrected_for_step: correction(settings),
+        });
     }
 }
 
