@@ -27,6 +27,8 @@ mod text_header;
 pub mod vti;
 #[cfg(feature = "zarr")]
 pub mod zarr;
+#[cfg(feature = "zarr-remote")]
+pub mod zarr_remote;
 
 use std::path::Path;
 
@@ -118,15 +120,12 @@ pub fn load_with(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Volume
 }
 
 fn load_format(path: &Path, options: &LoadOptions) -> Result<Volume, VolumeError> {
+    if let Some(url) = path.to_str().filter(|p| is_url(p)) {
+        return load_url(url, options);
+    }
     #[cfg(feature = "zarr")]
     if zarr::is_zarr(path) {
-        let z = zarr::ZarrOptions {
-            level: options.level,
-            region: options.region.clone(),
-            time: options.frame,
-            channel: 0,
-        };
-        return zarr::load(path, &z);
+        return zarr::load(path, &zarr_options(options));
     }
     if options.level != 0 || options.region.is_some() {
         return Err(VolumeError::Unsupported {
@@ -170,6 +169,41 @@ fn load_format(path: &Path, options: &LoadOptions) -> Result<Volume, VolumeError
             path: path.to_owned(),
         }),
     }
+}
+
+/// Whether `name` is a URL (`scheme://…`) rather than a local path.
+pub fn is_url(name: &str) -> bool {
+    name.split_once("://").is_some_and(|(scheme, _)| {
+        !scheme.is_empty()
+            && scheme
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '+' | '-' | '.'))
+    })
+}
+
+#[cfg(feature = "zarr-remote")]
+fn load_url(url: &str, options: &LoadOptions) -> Result<Volume, VolumeError> {
+    zarr_remote::load_url(url, &zarr_options(options))
+}
+
+/// The Zarr reader's share of the load options: the frame is the time index.
+#[cfg(feature = "zarr")]
+fn zarr_options(options: &LoadOptions) -> zarr::ZarrOptions {
+    zarr::ZarrOptions {
+        level: options.level,
+        region: options.region.clone(),
+        time: options.frame,
+        channel: 0,
+    }
+}
+
+#[cfg(not(feature = "zarr-remote"))]
+fn load_url(url: &str, _: &LoadOptions) -> Result<Volume, VolumeError> {
+    Err(VolumeError::Unsupported {
+        path: url.into(),
+        what: "URLs (only Zarr hierarchies can be read from a URL, with the `zarr-remote` feature)"
+            .into(),
+    })
 }
 
 /// Decodes a single-file volume held in memory (NIfTI, attached NRRD, `.mha`).
@@ -227,4 +261,20 @@ fn load_dicom_file(path: &Path) -> Result<Volume, VolumeError> {
         path: path.to_owned(),
         what: "DICOM (build with the `dicom` feature)".into(),
     })
+}
+
+#[cfg(test)]
+mod url_tests {
+    use super::is_url;
+
+    #[test]
+    fn urls_are_told_from_paths() {
+        assert!(is_url("s3://bucket/image.zarr"));
+        assert!(is_url("https://host/data/image.ome.zarr"));
+        assert!(is_url("gs://b/x"));
+        assert!(!is_url("/data/image.zarr"));
+        assert!(!is_url("relative/dir.zarr"));
+        assert!(!is_url("C:\\data\\x.zarr"));
+        assert!(!is_url("://nothing"));
+    }
 }

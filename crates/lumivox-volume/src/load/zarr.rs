@@ -23,6 +23,7 @@ use serde_json::{Value, json};
 use zarrs::array::{Array, ArrayBuilder, ArraySubset};
 use zarrs::filesystem::FilesystemStore;
 use zarrs::group::{Group, GroupBuilder};
+use zarrs::storage::ReadableStorage;
 
 use crate::volume::check_dims;
 use crate::{Volume, VolumeError, VoxelData, VoxelType};
@@ -84,11 +85,7 @@ fn transforms(list: Option<&Value>, scale: &mut [f64; 3], translation: &mut [f64
     }
 }
 
-fn find_level(
-    path: &Path,
-    store: &Arc<FilesystemStore>,
-    level: usize,
-) -> Result<Level, VolumeError> {
+fn find_level(path: &Path, store: &ReadableStorage, level: usize) -> Result<Level, VolumeError> {
     if Array::open(store.clone(), "/").is_ok() {
         if level != 0 {
             return Err(err(
@@ -169,8 +166,18 @@ fn find_level(
     })
 }
 
+/// Reads a Zarr hierarchy from a local folder.
 pub fn load(path: &Path, options: &ZarrOptions) -> Result<Volume, VolumeError> {
-    let store = Arc::new(FilesystemStore::new(path).map_err(|e| err(path, e))?);
+    let store: ReadableStorage = Arc::new(FilesystemStore::new(path).map_err(|e| err(path, e))?);
+    load_from_store(path, store, options)
+}
+
+/// Reads a Zarr hierarchy rooted at `store`; `path` names it in errors.
+pub(crate) fn load_from_store(
+    path: &Path,
+    store: ReadableStorage,
+    options: &ZarrOptions,
+) -> Result<Volume, VolumeError> {
     let level = find_level(path, &store, options.level)?;
     let array = Array::open(store, &level.array_path).map_err(|e| err(path, e))?;
     let shape = array.shape().to_vec();
