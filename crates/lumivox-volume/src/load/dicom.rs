@@ -206,21 +206,22 @@ fn pixel_spacing(path: &Path, obj: &InMemDicomObject) -> Result<[f64; 2], Volume
 
 /// The planes of one file: one for a classic image, one per frame for multi-frame.
 fn planes_of_file(path: &Path) -> Result<(Vec<Plane>, String, String), VolumeError> {
-    let file = dicom_object::open_file(path).map_err(|e| dicom_err(path, e))?;
-    planes_of_object(path, &file)
+    let bytes = std::fs::read(path).map_err(|e| VolumeError::io(path, e))?;
+    planes_of_bytes(path, &bytes)
 }
 
 /// Parses one DICOM Part 10 file held in memory (preamble and `DICM` included).
 pub fn parse(path: &Path, bytes: &[u8]) -> Result<Volume, VolumeError> {
-    if bytes.len() < 132 || &bytes[128..132] != b"DICM" {
-        return Err(dicom_err(
-            path,
-            "no DICM marker after the 128-byte preamble",
-        ));
-    }
-    let file = dicom_object::from_reader(&bytes[128..]).map_err(|e| dicom_err(path, e))?;
-    let (planes, _, _) = planes_of_object(path, &file)?;
+    let (planes, _, _) = planes_of_bytes(path, bytes)?;
     assemble(path, planes)
+}
+
+/// Every element length is checked against the bytes present
+/// ([`super::dicom_lengths`]) before dicom-rs, which trusts them, reads the file.
+fn planes_of_bytes(path: &Path, bytes: &[u8]) -> Result<(Vec<Plane>, String, String), VolumeError> {
+    super::dicom_lengths::check(path, bytes)?;
+    let file = dicom_object::from_reader(&bytes[128..]).map_err(|e| dicom_err(path, e))?;
+    planes_of_object(path, &file)
 }
 
 fn planes_of_object(

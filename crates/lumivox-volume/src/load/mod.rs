@@ -17,6 +17,8 @@
 mod blosc;
 #[cfg(feature = "dicom")]
 pub mod dicom;
+#[cfg(feature = "dicom")]
+mod dicom_lengths;
 pub mod metaimage;
 pub mod nanovdb;
 pub mod nifti;

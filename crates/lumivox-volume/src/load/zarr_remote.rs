@@ -94,11 +94,11 @@ mod tests {
             let thread = std::thread::spawn(move || {
                 for request in s.incoming_requests() {
                     let key = request.url().trim_start_matches('/').to_owned();
-                    l.lock().unwrap().push(format!("{} {key}", request.method()));
+                    l.lock()
+                        .unwrap()
+                        .push(format!("{} {key}", request.method()));
                     let Ok(bytes) = std::fs::read(root.join(&key)) else {
-                        request
-                            .respond(tiny_http::Response::empty(404))
-                            .ok();
+                        request.respond(tiny_http::Response::empty(404)).ok();
                         continue;
                     };
                     let range = request
@@ -157,24 +157,33 @@ mod tests {
         // 130 x 70 x 20 voxels in 64³ chunks: 3 x 2 x 1 chunks.
         let dims = [130u32, 70, 20];
         let n = dims.iter().map(|&d| d as usize).product::<usize>();
-        let volume = Volume::new(dims, VoxelData::U16((0..n).map(|i| (i % 65521) as u16).collect()))
-            .unwrap()
-            .with_geometry(
-                glam::Vec3::new(0.5, 0.75, 2.0),
-                glam::Vec3::new(-10.0, 4.0, 30.0),
-                glam::Mat3::IDENTITY,
-            )
-            .unwrap();
+        let volume = Volume::new(
+            dims,
+            VoxelData::U16((0..n).map(|i| (i % 65521) as u16).collect()),
+        )
+        .unwrap()
+        .with_geometry(
+            glam::Vec3::new(0.5, 0.75, 2.0),
+            glam::Vec3::new(-10.0, 4.0, 30.0),
+            glam::Mat3::IDENTITY,
+        )
+        .unwrap();
         super::super::zarr::save(&volume, &root.join("image.ome.zarr")).unwrap();
         let server = FileServer::serve(root.clone());
 
         let url = server.url("image.ome.zarr");
         let whole = load_url(&url, &ZarrOptions::default()).unwrap();
         assert_eq!(whole.data(), volume.data());
-        assert!(whole.world_from_voxel().abs_diff_eq(volume.world_from_voxel(), 1e-5));
-        let chunk_gets = |log: &[String]| log.iter()
+        assert!(
+            whole
+                .world_from_voxel()
+                .abs_diff_eq(volume.world_from_voxel(), 1e-5)
+        );
+        let chunk_gets = |log: &[String]| {
+            log.iter()
                 .filter(|r| r.starts_with("GET ") && r.contains("/0/c/"))
-                .count();
+                .count()
+        };
         let log = server.requests();
         assert_eq!(chunk_gets(&log), 6, "{log:?}");
 
