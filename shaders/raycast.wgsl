@@ -4,13 +4,15 @@
 // Ray-Casting"):
 //     C ← C + (1 − A) · a_i · c_i,   A ← A + (1 − A) · a_i
 // with a_i from a table already corrected for the step length, and stops early once
-// A ≥ ert_threshold ("Early ray termination"). The projection modes reduce the
+// A ≥ ert_threshold ("Early ray termination"); it jumps over bricks the TF leaves
+// empty (common/bricks.wgsl). The projection modes reduce the
 // scalar along the ray (max, min, length-weighted mean) and classify the result.
 // Finally the background shows through: out = C + (1 − A) · background.
 
 #import "common/raycast_bindings.wgsl"
 #import "common/ray.wgsl"
 #import "common/classify.wgsl"
+#import "common/bricks.wgsl"
 
 // 0 DVR, 1 MIP, 2 MinIP, 3 average (RenderMode::shader_id); fixed per pipeline.
 override RENDER_MODE: u32 = 0u;
@@ -21,11 +23,17 @@ fn composite(acc: vec4<f32>, color: vec3<f32>, alpha: f32) -> vec4<f32> {
 
 fn march_dvr(m: RayMarch) -> vec4<f32> {
     var acc = vec4<f32>(0.0);
-    // Early ray termination is part of the loop condition: the loop already ends
-    // per lane, and a separate exit path per sample would cost more.
-    for (var i = 0u; i < m.full_steps && acc.a < u.ert_threshold; i++) {
-        let src = classify(normalised_scalar(step_position(m, i)));
-        acc = composite(acc, src.rgb, src.a);
+    // Early ray termination is part of the loop conditions: the loops already end
+    // per lane, and a separate exit path per sample would cost more. An empty run
+    // starts at its own end, so it is skipped without a branch.
+    var i = 0u;
+    while i < m.full_steps && acc.a < u.ert_threshold {
+        let run = brick_run(m, i);
+        i = select(run.end, i, run.occupied);
+        for (; i < run.end && acc.a < u.ert_threshold; i++) {
+            let src = classify(normalised_scalar(step_position(m, i)));
+            acc = composite(acc, src.rgb, src.a);
+        }
     }
     if m.last_fraction > 0.0 && acc.a < u.ert_threshold {
         let src = classify(normalised_scalar(last_step_position(m)));

@@ -1,6 +1,7 @@
 // Ray setup for single-pass ray casting: camera ray, procedural ray–box
-// intersection (tutorial, "Procedural Ray Setup/Term."; Röttger et al. 2003) and the
-// division of the inside segment into sampling steps.
+// intersection (tutorial, "Procedural Ray Setup/Term."; Röttger et al. 2003), clipping
+// by the crop box and up to six planes, and the division of the kept segment into
+// sampling steps.
 //
 // The segment [t_start, t_exit] inside the texture cube is L voxels long (measured in
 // voxel index space). It is cut into floor(L / Δ) full steps of Δ = step_len_voxels and
@@ -39,13 +40,13 @@ fn camera_ray(pixel: vec2<u32>) -> CameraRay {
     return ray;
 }
 
-// Entry and exit parameters of `o + t d` through the unit cube (slab method).
+// Entry and exit parameters of `o + t d` through the box [lo, hi] (slab method).
 // Zero direction components are nudged so that parallel rays get ±huge, not NaN.
-fn intersect_unit_box(o: vec3<f32>, d: vec3<f32>) -> vec2<f32> {
+fn intersect_box(o: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>) -> vec2<f32> {
     let safe_d = select(d, vec3<f32>(1e-20), abs(d) < vec3<f32>(1e-20));
     let inv = 1.0 / safe_d;
-    let t_a = (vec3<f32>(0.0) - o) * inv;
-    let t_b = (vec3<f32>(1.0) - o) * inv;
+    let t_a = (lo - o) * inv;
+    let t_b = (hi - o) * inv;
     let t_min = min(t_a, t_b);
     let t_max = max(t_a, t_b);
     return vec2<f32>(max(max(t_min.x, t_min.y), t_min.z), min(min(t_max.x, t_max.y), t_max.z));
@@ -64,12 +65,33 @@ struct RayMarch {
 // Far more steps than any texture allows; guards against runaway loops.
 const MAX_STEPS: f32 = 1048576.0;
 
+// The part of the ray kept by the clip planes: each plane p keeps p · (x, 1) ≥ 0,
+// i.e. s0 + t·rate ≥ 0 along the ray, which bounds t from one side.
+fn clip_segment(origin: vec3<f32>, dir: vec3<f32>, segment: vec2<f32>) -> vec2<f32> {
+    var t = segment;
+    for (var k = 0u; k < u.clip_count; k++) {
+        let p = u.clip_planes[k];
+        let s0 = dot(p.xyz, origin) + p.w;
+        let rate = dot(p.xyz, dir);
+        if rate > 0.0 {
+            t.x = max(t.x, -s0 / rate);
+        } else if rate < 0.0 {
+            t.y = min(t.y, -s0 / rate);
+        } else if s0 < 0.0 {
+            t.y = t.x;
+        }
+    }
+    return t;
+}
+
 fn setup_march(pixel: vec2<u32>) -> RayMarch {
     let ray = camera_ray(pixel);
     var m: RayMarch;
     m.origin = (u.tex_from_scene * vec4<f32>(ray.origin, 1.0)).xyz;
     m.dir = (u.tex_from_scene * vec4<f32>(ray.dir, 0.0)).xyz;
-    let hit = intersect_unit_box(m.origin, m.dir);
+    // The segment inside the crop box (the whole cube by default) and every clip
+    // plane. Steps start exactly at its entry, so jitter cannot fray a cut surface.
+    let hit = clip_segment(m.origin, m.dir, intersect_box(m.origin, m.dir, u.crop_min, u.crop_max));
     m.t_start = max(hit.x, ray.t_near);
     let voxels_per_t = length(m.dir * u.volume_dims);
     let len_voxels = max(hit.y - m.t_start, 0.0) * voxels_per_t;

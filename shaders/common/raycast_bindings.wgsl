@@ -1,13 +1,15 @@
 // Bind group 0 of the ray-casting kernels (see lumivox-render's raycast pass).
 
 #import "common/raycast_uniforms.wgsl"
+#import "common/tf_table.wgsl"
 
 @group(0) @binding(0) var<uniform> u: RaycastUniforms;
 @group(0) @binding(1) var volume_tex: texture_3d<f32>;
 @group(0) @binding(2) var linear_clamp: sampler;
 // The baked transfer function: TF_TABLE_LEN entries at v = i / (N − 1), element i
 // holding entries i and i + 1 as pack2x16float words (r|g, b|a, r'|g', b'|a').
-// Keep equal to lumivox_scene::TF_TABLE_LEN (checked by a test).
-const TF_TABLE_LEN: u32 = 1024u;
 @group(0) @binding(3) var<storage, read> tf_pairs: array<vec4<u32>, TF_TABLE_LEN>;
 @group(0) @binding(4) var output_linear: texture_storage_2d<rgba32float, write>;
+// One word per brick, x fastest: non-zero where the current TF (or isovalue) may
+// give a sample inside the brick any opacity (brick_classify.wgsl).
+@group(0) @binding(5) var<storage, read> occupancy: array<u32>;

@@ -21,5 +21,18 @@ struct RaycastUniforms {
     value_scale: f32,
     value_offset: f32,
     ert_threshold: f32,
-    _pad0: f32,
+    // 1: jump over bricks the occupancy grid marks empty (common/bricks.wgsl).
+    skip: u32,
+    // The kept part of the texture cube: the crop box, in texture space.
+    crop_min: vec3<f32>,
+    // How many of clip_planes are in use (0 to 6).
+    clip_count: u32,
+    crop_max: vec3<f32>,
+    // Voxels per brick edge.
+    brick_size: u32,
+    // Bricks along x, y, z.
+    brick_grid: vec3<u32>,
+    _pad0: u32,
+    // Half-spaces p · (x, y, z, 1) ≥ 0 that are kept, in texture space.
+    clip_planes: array<vec4<f32>, 6>,
 }

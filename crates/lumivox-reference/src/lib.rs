@@ -9,9 +9,11 @@
 //!
 //! | module | WGSL |
 //! |---|---|
-//! | [`raycast`] | `shaders/raycast.wgsl`, `common/ray.wgsl`, `common/classify.wgsl`, `common/hash.wgsl`; `fetch_ceiling.wgsl` |
+//! | [`raycast`] | `shaders/raycast.wgsl`, `common/ray.wgsl`, `common/bricks.wgsl`, `common/classify.wgsl`, `common/hash.wgsl`; `fetch_ceiling.wgsl` |
+//! | [`bricks`] | `shaders/brick_minmax.wgsl`, `shaders/brick_classify.wgsl` |
 //! | [`display`] | `shaders/display.wgsl` |
 
+pub mod bricks;
 pub mod display;
 pub mod raycast;
 

@@ -1,6 +1,6 @@
 //! Twin of `shaders/raycast.wgsl` and its imports. Keep in step with the WGSL.
 
-use glam::{Mat4, Vec2, Vec3, Vec4};
+use glam::{Mat4, UVec3, Vec2, Vec3, Vec4};
 use lumivox_scene::RenderMode;
 use lumivox_scene::gpu_data::RaycastUniforms;
 use lumivox_scene::texels::Texels;
@@ -12,6 +12,8 @@ pub struct Inputs<'a> {
     /// The baked TF table (`Renderer::transfer_table`).
     pub tf_table: &'a [[f32; 4]],
     pub u: &'a RaycastUniforms,
+    /// The brick occupancy grid (`bricks::brick_classify`); read only when `u.skip == 1`.
+    pub occupancy: &'a [u32],
 }
 
 // ---- common/hash.wgsl ----
@@ -61,11 +63,11 @@ pub fn camera_ray(u: &RaycastUniforms, pixel: [u32; 2]) -> CameraRay {
     }
 }
 
-pub fn intersect_unit_box(o: Vec3, d: Vec3) -> Vec2 {
+pub fn intersect_box(o: Vec3, d: Vec3, lo: Vec3, hi: Vec3) -> Vec2 {
     let safe_d = Vec3::select(d.abs().cmplt(Vec3::splat(1e-20)), Vec3::splat(1e-20), d);
     let inv = 1.0 / safe_d;
-    let t_a = (Vec3::ZERO - o) * inv;
-    let t_b = (Vec3::ONE - o) * inv;
+    let t_a = (lo - o) * inv;
+    let t_b = (hi - o) * inv;
     let t_min = t_a.min(t_b);
     let t_max = t_a.max(t_b);
     Vec2::new(
@@ -87,12 +89,34 @@ pub struct RayMarch {
 
 const MAX_STEPS: f32 = 1048576.0;
 
+pub fn clip_segment(u: &RaycastUniforms, origin: Vec3, dir: Vec3, segment: Vec2) -> Vec2 {
+    let mut t = segment;
+    for k in 0..u.clip_count as usize {
+        let p = Vec4::from(u.clip_planes[k]);
+        let s0 = p.truncate().dot(origin) + p.w;
+        let rate = p.truncate().dot(dir);
+        if rate > 0.0 {
+            t.x = t.x.max(-s0 / rate);
+        } else if rate < 0.0 {
+            t.y = t.y.min(-s0 / rate);
+        } else if s0 < 0.0 {
+            t.y = t.x;
+        }
+    }
+    t
+}
+
 pub fn setup_march(u: &RaycastUniforms, pixel: [u32; 2]) -> RayMarch {
     let ray = camera_ray(u, pixel);
     let tex_from_scene = Mat4::from_cols_array_2d(&u.tex_from_scene);
     let origin = (tex_from_scene * ray.origin.extend(1.0)).truncate();
     let dir = (tex_from_scene * ray.dir.extend(0.0)).truncate();
-    let hit = intersect_unit_box(origin, dir);
+    let hit = clip_segment(
+        u,
+        origin,
+        dir,
+        intersect_box(origin, dir, Vec3::from(u.crop_min), Vec3::from(u.crop_max)),
+    );
     let t_start = hit.x.max(ray.t_near);
     let voxels_per_t = (dir * Vec3::from(u.volume_dims)).length();
     let len_voxels = (hit.y - t_start).max(0.0) * voxels_per_t;
@@ -118,6 +142,36 @@ pub fn step_position(m: &RayMarch, i: u32) -> Vec3 {
 
 pub fn last_step_position(m: &RayMarch) -> Vec3 {
     m.origin + m.dir * (m.t_start + (m.full_steps as f32 + m.offset * m.last_fraction) * m.dt)
+}
+
+// ---- common/bricks.wgsl ----
+
+#[derive(Debug, Clone, Copy)]
+pub struct BrickRun {
+    pub end: u32,
+    pub occupied: bool,
+}
+
+pub fn brick_run(inp: &Inputs<'_>, m: &RayMarch, i: u32) -> BrickRun {
+    let u = inp.u;
+    let mut run = BrickRun {
+        end: m.full_steps,
+        occupied: true,
+    };
+    if u.skip == 0 {
+        return run;
+    }
+    let grid = UVec3::from(u.brick_grid);
+    let cells = Vec3::from(u.volume_dims) / u.brick_size as f32;
+    let g = step_position(m, i) * cells;
+    let cell = g.floor().max(Vec3::ZERO).as_uvec3().min(grid - 1);
+    run.occupied = inp.occupancy[(cell.x + grid.x * (cell.y + grid.y * cell.z)) as usize] != 0;
+    let lo = cell.as_vec3() / cells;
+    let hi = ((cell.as_vec3() + 1.0) / cells).min(Vec3::ONE);
+    let t_exit = intersect_box(m.origin, m.dir, lo, hi).y;
+    let k = ((t_exit - m.t_start) / m.dt - m.offset).ceil();
+    run.end = (k.clamp(0.0, MAX_STEPS) as u32).clamp(i + 1, m.full_steps);
+    run
 }
 
 // ---- texture sampling (what textureSampleLevel does with a linear clamp sampler) ----
@@ -173,9 +227,13 @@ pub fn march_dvr(inp: &Inputs<'_>, m: &RayMarch) -> Vec4 {
     let mut acc = Vec4::ZERO;
     let mut i = 0;
     while i < m.full_steps && acc.w < u.ert_threshold {
-        let src = classify(inp, normalised_scalar(inp, step_position(m, i)));
-        acc = composite(acc, src.truncate(), src.w);
-        i += 1;
+        let run = brick_run(inp, m, i);
+        i = if run.occupied { i } else { run.end };
+        while i < run.end && acc.w < u.ert_threshold {
+            let src = classify(inp, normalised_scalar(inp, step_position(m, i)));
+            acc = composite(acc, src.truncate(), src.w);
+            i += 1;
+        }
     }
     if m.last_fraction > 0.0 && acc.w < u.ert_threshold {
         let src = classify(inp, normalised_scalar(inp, last_step_position(m)));
@@ -266,11 +324,12 @@ mod tests {
 
     #[test]
     fn box_intersection_handles_parallel_and_missing_rays() {
-        let hit = intersect_unit_box(Vec3::new(0.5, 0.5, -1.0), Vec3::Z);
+        let unit = |o, d| intersect_box(o, d, Vec3::ZERO, Vec3::ONE);
+        let hit = unit(Vec3::new(0.5, 0.5, -1.0), Vec3::Z);
         assert!((hit.x - 1.0).abs() < 1e-6 && (hit.y - 2.0).abs() < 1e-6);
-        let miss = intersect_unit_box(Vec3::new(2.0, 0.5, -1.0), Vec3::Z);
+        let miss = unit(Vec3::new(2.0, 0.5, -1.0), Vec3::Z);
         assert!(miss.x > miss.y);
-        let behind = intersect_unit_box(Vec3::new(0.5, 0.5, 3.0), Vec3::Z);
+        let behind = unit(Vec3::new(0.5, 0.5, 3.0), Vec3::Z);
         assert!(behind.y < 0.0);
     }
 

@@ -2,7 +2,8 @@
 //!
 //! - [`GpuContext`] picks an adapter (a real GPU first, else the CPU; or as
 //!   `LUMIVOX_ADAPTER` says) and opens a device with the features the kernels use.
-//! - [`GpuVolume`] uploads a [`lumivox_volume::Volume`] to a filterable 3D texture.
+//! - [`GpuVolume`] uploads a [`lumivox_volume::Volume`] to a filterable 3D texture
+//!   and records its brick min–max grid ([`bricks`]) for empty-space skipping.
 //! - [`Renderer`] is long-lived: it owns the pipelines, the sampler and the baked
 //!   transfer-function table, re-baked only when the TF, mode or step changes.
 //! - [`RenderTarget`] is per image size: output textures, uniforms, readback.
@@ -10,6 +11,7 @@
 //! A frame is a small plan of passes (`passes::raycast`, `passes::display`); later
 //! techniques add passes to it rather than rewriting it.
 
+pub mod bricks;
 mod context;
 mod error;
 pub mod passes;

@@ -1,4 +1,4 @@
-//! Copies a 2D texture into CPU memory, removing the 256-byte row padding.
+//! Copies a 2D texture (removing the 256-byte row padding) or a buffer into CPU memory.
 
 use crate::{GpuContext, RenderError};
 
@@ -39,6 +39,17 @@ pub(crate) fn read_texture(
         },
     );
     ctx.queue.submit([encoder.finish()]);
+    let mapped = map_read(ctx, &buffer)?;
+    let mut out = Vec::with_capacity((row * height) as usize);
+    for y in 0..height as usize {
+        let start = y * padded as usize;
+        out.extend_from_slice(&mapped[start..start + row as usize]);
+    }
+    Ok(out)
+}
+
+/// Waits for the GPU and returns the contents of a MAP_READ buffer.
+fn map_read(ctx: &GpuContext, buffer: &wgpu::Buffer) -> Result<Vec<u8>, RenderError> {
     let slice = buffer.slice(..);
     let (tx, rx) = std::sync::mpsc::channel();
     slice.map_async(wgpu::MapMode::Read, move |r| {
@@ -48,15 +59,28 @@ pub(crate) fn read_texture(
     rx.recv()
         .map_err(|e| RenderError::Readback(e.to_string()))?
         .map_err(|e| RenderError::Readback(e.to_string()))?;
-    let mapped = slice
+    let bytes = slice
         .get_mapped_range()
-        .map_err(|e| RenderError::Readback(e.to_string()))?;
-    let mut out = Vec::with_capacity((row * height) as usize);
-    for y in 0..height as usize {
-        let start = y * padded as usize;
-        out.extend_from_slice(&mapped[start..start + row as usize]);
-    }
-    drop(mapped);
+        .map_err(|e| RenderError::Readback(e.to_string()))?
+        .to_vec();
     buffer.unmap();
-    Ok(out)
+    Ok(bytes)
+}
+
+/// Copies a COPY_SRC buffer into CPU memory.
+pub(crate) fn read_buffer(ctx: &GpuContext, source: &wgpu::Buffer) -> Result<Vec<u8>, RenderError> {
+    let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("lumivox buffer readback"),
+        size: source.size(),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = ctx
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("lumivox buffer readback"),
+        });
+    encoder.copy_buffer_to_buffer(source, 0, &buffer, 0, source.size());
+    ctx.queue.submit([encoder.finish()]);
+    map_read(ctx, &buffer)
 }

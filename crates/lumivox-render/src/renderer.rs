@@ -1,12 +1,14 @@
 //! The long-lived renderer: pipelines, sampler and the baked TF table.
 //!
 //! A frame is: validate → bake the TF table if its key changed → write uniforms →
-//! ray-cast pass → display pass → submit. Nothing is rebuilt per frame except the
+//! reclassify the volume's bricks if the TF, range or mode changed → ray-cast pass
+//! → display pass → submit. Nothing is rebuilt per frame except the
 //! uniform contents; bind groups are cached on the target by what they reference.
 
-use lumivox_scene::gpu_data::RaycastUniforms;
+use lumivox_scene::gpu_data::{BrickUniforms, ClassifyBy, RaycastUniforms};
 use lumivox_scene::{Camera, RenderSettings, TransferFunction};
 
+use crate::bricks::{BrickClassifier, ClassifyKey};
 use crate::passes::display::DisplayPass;
 use crate::passes::raycast::{RaycastKernel, RaycastPass};
 use crate::transfer_table::TransferTable;
@@ -20,6 +22,7 @@ pub struct Renderer {
     display: DisplayPass,
     sampler: wgpu::Sampler,
     tf_table: TransferTable,
+    classifier: BrickClassifier,
 }
 
 impl Renderer {
@@ -40,6 +43,7 @@ impl Renderer {
             display: DisplayPass::new(ctx)?,
             sampler,
             tf_table: TransferTable::new(ctx),
+            classifier: BrickClassifier::new(ctx)?,
         })
     }
 
@@ -65,6 +69,7 @@ impl Renderer {
         let [scale, offset] = volume.value_map(settings.value_range());
         Ok(RaycastUniforms::new(
             &volume.geometry,
+            &volume.bricks.layout,
             &basis,
             settings,
             size,
@@ -148,6 +153,32 @@ impl Renderer {
         }
         ctx.queue
             .write_buffer(&target.uniforms, 0, bytemuck::bytes_of(&uniforms));
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("lumivox frame"),
+            });
+        if uniforms.skip == 1 {
+            let classify_by = ClassifyBy::Opacity;
+            let key = ClassifyKey {
+                table_id: self.tf_table.bake_id,
+                uniforms: BrickUniforms::new(
+                    &volume.bricks.layout,
+                    classify_by,
+                    uniforms.value_scale,
+                    uniforms.value_offset,
+                    &[],
+                ),
+            };
+            self.classifier.update(
+                ctx,
+                &mut encoder,
+                volume.id,
+                &volume.bricks,
+                (self.tf_table.bake_id, &self.tf_table.opacity_prefix),
+                key,
+            );
+        }
         let key = (self.id, volume.id);
         if target.raycast_bind_group.as_ref().map(|(k, _)| *k) != Some(key) {
             let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -174,6 +205,10 @@ impl Renderer {
                         binding: 4,
                         resource: wgpu::BindingResource::TextureView(&target.linear_view),
                     },
+                    wgpu::BindGroupEntry {
+                        binding: 5,
+                        resource: volume.bricks.occupancy.as_entire_binding(),
+                    },
                 ],
             });
             target.raycast_bind_group = Some((key, bind_group));
@@ -195,19 +230,22 @@ impl Renderer {
             });
             target.display_bind_group = Some((self.id, bind_group));
         }
-        let mut encoder = ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("lumivox frame"),
-            });
         let raycast_bg = &target.raycast_bind_group.as_ref().expect("set above").1;
-        self.raycast.encode(
+        if let Err(e) = self.raycast.encode(
             ctx,
             &mut encoder,
             kernel,
             raycast_bg,
             (target.width, target.height),
-        )?;
+        ) {
+            // The classification encoded above is never submitted.
+            *volume
+                .bricks
+                .classified
+                .lock()
+                .unwrap_or_else(|e| e.into_inner()) = None;
+            return Err(e);
+        }
         if kernel != RaycastKernel::FetchCeiling {
             let display_bg = &target.display_bind_group.as_ref().expect("set above").1;
             self.display

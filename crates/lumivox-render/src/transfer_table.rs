@@ -37,6 +37,11 @@ impl BakeKey {
 #[derive(Debug)]
 pub(crate) struct TransferTable {
     pub buffer: wgpu::Buffer,
+    /// `P[k]`, `k = 0..=N`: how many entries before `k` have opacity > 0
+    /// (brick classification, `brick_classify.wgsl`).
+    pub opacity_prefix: wgpu::Buffer,
+    /// New for every bake: what a brick classification was made against.
+    pub bake_id: u64,
     baked: Option<BakeKey>,
 }
 
@@ -69,8 +74,16 @@ impl TransferTable {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let opacity_prefix = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("lumivox TF opacity prefix"),
+            size: ((TF_TABLE_LEN + 1) * std::mem::size_of::<u32>()) as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
         Self {
             buffer,
+            opacity_prefix,
+            bake_id: 0,
             baked: None,
         }
     }
@@ -90,9 +103,15 @@ impl TransferTable {
         if self.baked.as_ref().is_some_and(|k| k.matches(tf, settings)) {
             return;
         }
-        let packed = packed_pairs(&Self::table_for(tf, settings));
+        let table = Self::table_for(tf, settings);
         ctx.queue
-            .write_buffer(&self.buffer, 0, bytemuck::cast_slice(&packed));
+            .write_buffer(&self.buffer, 0, bytemuck::cast_slice(&packed_pairs(&table)));
+        ctx.queue.write_buffer(
+            &self.opacity_prefix,
+            0,
+            bytemuck::cast_slice(&lumivox_scene::bricks::opacity_prefix(&table)),
+        );
+        self.bake_id = crate::volume_texture::next_id();
         self.baked = Some(BakeKey {
             tf: tf.clone(),
             corrected_for_step: correction(settings),

@@ -6,9 +6,11 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use lumivox_scene::VolumeGeometry;
+use lumivox_scene::bricks::{BrickLayout, DEFAULT_BRICK_SIZE};
 use lumivox_scene::texels::{TexelFormat, Texels, value_map};
 use lumivox_volume::{ValueRange, ValueSummary, Volume};
 
+use crate::bricks::BrickGrid;
 use crate::{GpuContext, RenderError};
 
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
@@ -31,6 +33,8 @@ pub struct GpuVolume {
     data_affine: [f64; 2],
     /// Resolves value ranges (percentiles included) without the CPU volume.
     pub summary: ValueSummary,
+    /// Brick min–max ranges and occupancy, for empty-space skipping.
+    pub bricks: BrickGrid,
 }
 
 pub(crate) fn wgpu_format(format: TexelFormat) -> wgpu::TextureFormat {
@@ -43,7 +47,17 @@ pub(crate) fn wgpu_format(format: TexelFormat) -> wgpu::TextureFormat {
 }
 
 impl GpuVolume {
+    /// Uploads with bricks of [`DEFAULT_BRICK_SIZE`]³ voxels.
     pub fn upload(ctx: &GpuContext, volume: &Volume) -> Result<Self, RenderError> {
+        Self::upload_with_bricks(ctx, volume, DEFAULT_BRICK_SIZE)
+    }
+
+    /// Uploads, with bricks of `brick_size`³ voxels (2 or more) for skipping.
+    pub fn upload_with_bricks(
+        ctx: &GpuContext,
+        volume: &Volume,
+        brick_size: u32,
+    ) -> Result<Self, RenderError> {
         if volume.components() != 1 {
             return Err(RenderError::UnsupportedVolume(format!(
                 "this volume has {} components per voxel ({}); rendering colour and multi-channel volumes is not built yet: \
@@ -105,6 +119,7 @@ impl GpuVolume {
             z += depth;
         }
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let bricks = BrickGrid::build(ctx, &view, BrickLayout::new(dims, brick_size))?;
         Ok(Self {
             id: next_id(),
             texture,
@@ -113,6 +128,7 @@ impl GpuVolume {
             geometry: VolumeGeometry::of(volume),
             data_affine: [texels.data_scale, texels.data_offset],
             summary: ValueSummary::of(volume),
+            bricks,
         })
     }
 

@@ -56,6 +56,10 @@ impl VolumeGeometry {
     pub fn tex_from_scene(&self) -> Mat4 {
         self.scene_from_tex.inverse()
     }
+
+    pub fn world_from_tex(&self) -> Mat4 {
+        self.scene_from_world.inverse() * self.scene_from_tex
+    }
 }
 
 #[cfg(test)]

@@ -4,9 +4,10 @@
 //! tests compare every member offset and the total size against the WGSL struct.
 
 use bytemuck::{Pod, Zeroable};
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec3, Vec4};
 
-use crate::{CameraBasis, RenderSettings, VolumeGeometry};
+use crate::bricks::BrickLayout;
+use crate::{CameraBasis, MAX_CLIP_PLANES, RenderSettings, VolumeGeometry};
 
 /// `RaycastUniforms` in WGSL. Vectors of three are padded by the scalar after them.
 #[repr(C)]
@@ -32,12 +33,23 @@ pub struct RaycastUniforms {
     pub value_scale: f32,
     pub value_offset: f32,
     pub ert_threshold: f32,
-    pub _pad0: f32,
+    /// 1: skip bricks the occupancy grid marks empty.
+    pub skip: u32,
+    /// The crop box in texture space.
+    pub crop_min: [f32; 3],
+    pub clip_count: u32,
+    pub crop_max: [f32; 3],
+    pub brick_size: u32,
+    pub brick_grid: [u32; 3],
+    pub _pad0: u32,
+    /// Kept half-spaces `p · (x, y, z, 1) ≥ 0` in texture space.
+    pub clip_planes: [[f32; 4]; MAX_CLIP_PLANES],
 }
 
 impl RaycastUniforms {
     pub fn new(
         geometry: &VolumeGeometry,
+        bricks: &BrickLayout,
         camera: &CameraBasis,
         settings: &RenderSettings,
         image_size: [u32; 2],
@@ -46,6 +58,23 @@ impl RaycastUniforms {
     ) -> Self {
         let tex_from_scene: Mat4 = geometry.tex_from_scene();
         let [nx, ny, nz] = geometry.dims;
+        let n = Vec3::new(nx as f32, ny as f32, nz as f32);
+        let (crop_min, crop_max) = match settings.crop {
+            Some(c) => (
+                (Vec3::from(c.min) / n).clamp(Vec3::ZERO, Vec3::ONE),
+                (Vec3::from(c.max) / n).clamp(Vec3::ZERO, Vec3::ONE),
+            ),
+            None => (Vec3::ZERO, Vec3::ONE),
+        };
+        // A plane transforms by the transpose of the point transform's inverse:
+        // p_tex = p_world · world_from_tex.
+        let world_from_tex = geometry.world_from_tex();
+        let mut clip_planes = [[0.0; 4]; MAX_CLIP_PLANES];
+        for (out, plane) in clip_planes.iter_mut().zip(&settings.clip_planes) {
+            let p = world_from_tex.transpose() * Vec4::from(plane.equation());
+            // Scaled to a unit normal in texture space, so the sign test is well-conditioned.
+            *out = (p / p.truncate().length().max(f32::MIN_POSITIVE)).to_array();
+        }
         Self {
             tex_from_scene: tex_from_scene.to_cols_array_2d(),
             eye: camera.eye.to_array(),
@@ -65,7 +94,74 @@ impl RaycastUniforms {
             value_scale,
             value_offset,
             ert_threshold: settings.ert_threshold,
-            _pad0: 0.0,
+            skip: u32::from(settings.skip && settings.mode.composites()),
+            crop_min: crop_min.to_array(),
+            clip_count: settings.clip_planes.len().min(MAX_CLIP_PLANES) as u32,
+            crop_max: crop_max.to_array(),
+            brick_size: bricks.size,
+            brick_grid: bricks.grid,
+            _pad0: 0,
+            clip_planes,
+        }
+    }
+}
+
+/// Most isovalues a frame may have.
+pub const MAX_ISOVALUES: usize = 8;
+
+/// How `brick_classify.wgsl` decides that a brick is occupied.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ClassifyBy {
+    /// Some sample in it gets opacity > 0 from the TF table.
+    Opacity,
+    /// Some isovalue lies within its range.
+    Isovalues,
+    /// Always (skipping off, or a mode that must see every sample).
+    Everything,
+}
+
+/// `BrickUniforms` in WGSL (`shaders/common/brick_uniforms.wgsl`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct BrickUniforms {
+    pub volume_dims: [u32; 3],
+    pub brick_size: u32,
+    pub brick_grid: [u32; 3],
+    /// 0 opacity, 1 isovalues, 2 everything ([`ClassifyBy`]).
+    pub classify_by: u32,
+    pub value_scale: f32,
+    pub value_offset: f32,
+    pub iso_count: u32,
+    pub _pad0: u32,
+    pub iso_values: [[f32; 4]; 2],
+}
+
+impl BrickUniforms {
+    pub fn new(
+        bricks: &BrickLayout,
+        classify_by: ClassifyBy,
+        value_scale: f32,
+        value_offset: f32,
+        isovalues: &[f32],
+    ) -> Self {
+        let mut iso_values = [[0.0; 4]; 2];
+        for (k, v) in isovalues.iter().take(MAX_ISOVALUES).enumerate() {
+            iso_values[k / 4][k % 4] = *v;
+        }
+        Self {
+            volume_dims: bricks.dims,
+            brick_size: bricks.size,
+            brick_grid: bricks.grid,
+            classify_by: match classify_by {
+                ClassifyBy::Opacity => 0,
+                ClassifyBy::Isovalues => 1,
+                ClassifyBy::Everything => 2,
+            },
+            value_scale,
+            value_offset,
+            iso_count: isovalues.len().min(MAX_ISOVALUES) as u32,
+            _pad0: 0,
+            iso_values,
         }
     }
 }

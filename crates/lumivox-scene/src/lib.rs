@@ -4,6 +4,7 @@
 //! - [`TransferFunction`]: piecewise-linear `[v, r, g, b, a]` control points, baked
 //!   into a table with opacity correction for the step length;
 //! - [`RenderSettings`] and the JSON [`Scene`] file;
+//! - [`bricks`]: the brick grid behind empty-space skipping;
 //! - [`VolumeGeometry`]: where the volume sits in the scene's world frame;
 //! - [`texels`]: how voxels are stored in a 3D texture and mapped back to `[0, 1]`;
 //! - [`gpu_data`]: the uniform blocks, byte-identical to their WGSL twins.
@@ -11,6 +12,7 @@
 //! The GPU renderer and the CPU reference both build their frames from these types,
 //! so the two cannot drift apart in anything but the kernels themselves.
 
+pub mod bricks;
 mod camera;
 mod error;
 mod frame;
@@ -24,5 +26,5 @@ pub use camera::{Camera, CameraBasis, Projection};
 pub use error::SceneError;
 pub use frame::VolumeGeometry;
 pub use scene::{DirectionalLight, Scene, TransferFunctionSource};
-pub use settings::{RenderMode, RenderSettings};
+pub use settings::{ClipPlane, CropBox, MAX_CLIP_PLANES, RenderMode, RenderSettings};
 pub use transfer::{Preset, TF_TABLE_LEN, TransferFunction};

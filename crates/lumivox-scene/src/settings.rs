@@ -76,6 +76,42 @@ pub struct RenderSettings {
     /// the voxel type's range, data min/max for floats), `"data"`, `"auto"`
     /// (0.5–99.5th percentile), `"pLO,HI"`, or a CT window such as `"lung"`.
     pub value_range: ValueRange,
+    /// Jump over bricks whose values the TF maps to zero opacity (DVR). It does not
+    /// change the image; off is for measuring what it saves.
+    pub skip: bool,
+    /// Up to [`MAX_CLIP_PLANES`] world-space planes; each keeps the side its normal
+    /// points to.
+    pub clip_planes: Vec<ClipPlane>,
+    /// Keep only this box of voxels.
+    pub crop: Option<CropBox>,
+}
+
+/// Most clip planes a frame may have.
+pub const MAX_CLIP_PLANES: usize = 6;
+
+/// A plane through `point` (world space, mm); the half-space `normal` points into is kept.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClipPlane {
+    pub point: [f32; 3],
+    pub normal: [f32; 3],
+}
+
+impl ClipPlane {
+    /// `[n, −n·p]`: the kept side is where `plane · (x, y, z, 1) ≥ 0`.
+    pub fn equation(&self) -> [f32; 4] {
+        let n = glam::Vec3::from(self.normal);
+        [n.x, n.y, n.z, -n.dot(glam::Vec3::from(self.point))]
+    }
+}
+
+/// An axis-aligned box of voxel index space: voxels `min ..< max` per axis are kept
+/// (fractions allowed; voxel `i` spans `[i, i + 1)`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CropBox {
+    pub min: [f32; 3],
+    pub max: [f32; 3],
 }
 
 impl Default for RenderSettings {
@@ -88,6 +124,9 @@ impl Default for RenderSettings {
             background: [0.0, 0.0, 0.0, 1.0],
             frame_index: 0,
             value_range: ValueRange::Default,
+            skip: true,
+            clip_planes: Vec::new(),
+            crop: None,
         }
     }
 }
@@ -114,6 +153,27 @@ impl RenderSettings {
         {
             return Err(SceneError::Settings(format!(
                 "value_range [{lo}, {hi}] must have hi > lo"
+            )));
+        }
+        if self.clip_planes.len() > MAX_CLIP_PLANES {
+            return Err(SceneError::Settings(format!(
+                "{} clip planes; at most {MAX_CLIP_PLANES}",
+                self.clip_planes.len()
+            )));
+        }
+        for p in &self.clip_planes {
+            let n = glam::Vec3::from(p.normal);
+            if !(n.is_finite() && glam::Vec3::from(p.point).is_finite() && n.length() > 0.0) {
+                return Err(SceneError::Settings(format!(
+                    "clip plane {p:?} needs a finite point and a non-zero normal"
+                )));
+            }
+        }
+        if let Some(c) = self.crop
+            && !(0..3).all(|a| c.min[a].is_finite() && c.max[a].is_finite() && c.max[a] > c.min[a])
+        {
+            return Err(SceneError::Settings(format!(
+                "crop box {c:?} must have max > min on every axis"
             )));
         }
         Ok(())

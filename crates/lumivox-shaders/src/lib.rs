@@ -23,23 +23,49 @@ pub const WORKGROUP_SIZE: u32 = 8;
 pub struct Kernel {
     pub file: &'static str,
     pub entry_point: &'static str,
+    /// `@workgroup_size` of the entry point (checked by a test).
+    pub workgroup_size: [u32; 3],
 }
+
+const IMAGE_GROUP: [u32; 3] = [WORKGROUP_SIZE, WORKGROUP_SIZE, 1];
 
 pub const RAYCAST: Kernel = Kernel {
     file: "raycast.wgsl",
     entry_point: "raycast_main",
+    workgroup_size: IMAGE_GROUP,
 };
 pub const FETCH_CEILING: Kernel = Kernel {
     file: "fetch_ceiling.wgsl",
     entry_point: "fetch_ceiling_main",
+    workgroup_size: IMAGE_GROUP,
 };
 pub const DISPLAY: Kernel = Kernel {
     file: "display.wgsl",
     entry_point: "display_main",
+    workgroup_size: IMAGE_GROUP,
+};
+
+/// One thread per brick, 4³ bricks per group.
+pub const BRICK_MINMAX: Kernel = Kernel {
+    file: "brick_minmax.wgsl",
+    entry_point: "brick_minmax_main",
+    workgroup_size: [4, 4, 4],
+};
+/// One thread per brick (linear index), 64 per group.
+pub const BRICK_CLASSIFY: Kernel = Kernel {
+    file: "brick_classify.wgsl",
+    entry_point: "brick_classify_main",
+    workgroup_size: [64, 1, 1],
 };
 
 /// Every kernel the renderer builds pipelines for.
-pub const KERNELS: &[Kernel] = &[RAYCAST, FETCH_CEILING, DISPLAY];
+pub const KERNELS: &[Kernel] = &[
+    RAYCAST,
+    FETCH_CEILING,
+    DISPLAY,
+    BRICK_MINMAX,
+    BRICK_CLASSIFY,
+];
 
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]

@@ -5,6 +5,17 @@
 use lumivox_shaders::{KERNELS, WORKGROUP_SIZE, files, validate};
 
 #[test]
+fn image_kernels_use_the_image_workgroup() {
+    for k in [
+        lumivox_shaders::RAYCAST,
+        lumivox_shaders::FETCH_CEILING,
+        lumivox_shaders::DISPLAY,
+    ] {
+        assert_eq!(k.workgroup_size, [WORKGROUP_SIZE, WORKGROUP_SIZE, 1]);
+    }
+}
+
+#[test]
 fn every_entry_file_validates() {
     let entries: Vec<&str> = files()
         .iter()
@@ -43,12 +54,7 @@ fn kernels_have_their_entry_points_and_workgroup_size() {
             .find(|e| e.name == k.entry_point)
             .unwrap_or_else(|| panic!("{} has no entry point {}", k.file, k.entry_point));
         assert_eq!(ep.stage, naga::ShaderStage::Compute);
-        assert_eq!(
-            ep.workgroup_size,
-            [WORKGROUP_SIZE, WORKGROUP_SIZE, 1],
-            "{}",
-            k.file
-        );
+        assert_eq!(ep.workgroup_size, k.workgroup_size, "{}", k.file);
     }
 }
 
@@ -105,23 +111,53 @@ fn raycast_uniforms_match_wgsl() {
         value_scale,
         value_offset,
         ert_threshold,
+        skip,
+        crop_min,
+        clip_count,
+        crop_max,
+        brick_size,
+        brick_grid,
         _pad0,
+        clip_planes,
     });
     assert_eq!(host, wgsl);
 }
 
 #[test]
+fn brick_uniforms_match_wgsl() {
+    use lumivox_scene::gpu_data::BrickUniforms;
+    for file in ["brick_minmax.wgsl", "brick_classify.wgsl"] {
+        let (module, _) = validate(file).unwrap();
+        let wgsl = wgsl_layout(&module, "BrickUniforms");
+        let host = host_layout!(BrickUniforms {
+            volume_dims,
+            brick_size,
+            brick_grid,
+            classify_by,
+            value_scale,
+            value_offset,
+            iso_count,
+            _pad0,
+            iso_values,
+        });
+        assert_eq!(host, wgsl, "{file}");
+    }
+}
+
+#[test]
 fn tf_table_length_matches_the_host() {
-    let (module, _) = validate("raycast.wgsl").unwrap();
-    let (_, c) = module
-        .constants
-        .iter()
-        .find(|(_, c)| c.name.as_deref() == Some("TF_TABLE_LEN"))
-        .expect("TF_TABLE_LEN in WGSL");
-    match module.global_expressions[c.init] {
-        naga::Expression::Literal(naga::Literal::U32(n)) => {
-            assert_eq!(n as usize, lumivox_scene::TF_TABLE_LEN)
+    for file in ["raycast.wgsl", "brick_classify.wgsl"] {
+        let (module, _) = validate(file).unwrap();
+        let (_, c) = module
+            .constants
+            .iter()
+            .find(|(_, c)| c.name.as_deref() == Some("TF_TABLE_LEN"))
+            .expect("TF_TABLE_LEN in WGSL");
+        match module.global_expressions[c.init] {
+            naga::Expression::Literal(naga::Literal::U32(n)) => {
+                assert_eq!(n as usize, lumivox_scene::TF_TABLE_LEN)
+            }
+            ref other => panic!("TF_TABLE_LEN is not a u32 literal: {other:?}"),
         }
-        ref other => panic!("TF_TABLE_LEN is not a u32 literal: {other:?}"),
     }
 }

@@ -31,9 +31,15 @@ pub mod output;
 pub use lumivox_render::{
     AdapterChoice, Frame, GpuContext, GpuVolume, RenderError, RenderTarget, Renderer, passes,
 };
+/// The brick grid: layout and apron ([`lumivox_scene::bricks`]) and its GPU side.
+pub mod bricks {
+    pub use lumivox_render::bricks::BrickGrid;
+    pub use lumivox_scene::bricks::*;
+}
 pub use lumivox_scene::{
-    Camera, CameraBasis, DirectionalLight, Preset, Projection, RenderMode, RenderSettings, Scene,
-    SceneError, TransferFunction, TransferFunctionSource, VolumeGeometry, gpu_data, texels,
+    Camera, CameraBasis, ClipPlane, CropBox, DirectionalLight, Preset, Projection, RenderMode,
+    RenderSettings, Scene, SceneError, TransferFunction, TransferFunctionSource, VolumeGeometry,
+    gpu_data, texels,
 };
 pub use lumivox_shaders as shaders;
 pub use lumivox_volume as volume;

@@ -65,6 +65,14 @@ impl RaycastPass {
                                 view_dimension: wgpu::TextureViewDimension::D2,
                             },
                         ),
+                        entry(
+                            5,
+                            wgpu::BindingType::Buffer {
+                                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                                has_dynamic_offset: false,
+                                min_binding_size: None,
+                            },
+                        ),
                     ],
                 });
         let layout = ctx

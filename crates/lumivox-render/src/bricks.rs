@@ -1,0 +1,292 @@
+//! The brick grid on the GPU (layout and apron: `lumivox_scene::bricks`).
+//!
+//! - At upload, `brick_minmax.wgsl` records each brick's texel range (apron
+//!   included) in a storage buffer; the volume is never read for bricks again.
+//! - Before a frame whose TF, value range or isovalues differ from the last
+//!   classification of this volume, `brick_classify.wgsl` rewrites the occupancy
+//!   buffer from the ranges and the TF's opacity prefix table: O(1) per brick.
+//!
+//! The occupancy belongs to the volume, with the key it was classified for, so two
+//! renderers sharing a volume reclassify when they alternate instead of reading
+//! each other's grid.
+
+use std::sync::Mutex;
+
+use lumivox_scene::bricks::BrickLayout;
+use lumivox_scene::gpu_data::{BrickUniforms, ClassifyBy};
+
+use crate::passes::compute_pipeline;
+use crate::{GpuContext, RenderError};
+
+/// What an occupancy grid was computed for.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct ClassifyKey {
+    /// Identifies the baked TF table (a new id per bake).
+    pub table_id: u64,
+    pub uniforms: BrickUniforms,
+}
+
+/// Per-brick ranges and occupancy of one uploaded volume.
+#[derive(Debug)]
+pub struct BrickGrid {
+    pub layout: BrickLayout,
+    /// `vec2<f32>` (min, max) texel per brick.
+    pub(crate) minmax: wgpu::Buffer,
+    /// `u32` per brick: 1 occupied, 0 empty.
+    pub(crate) occupancy: wgpu::Buffer,
+    pub(crate) classified: Mutex<Option<ClassifyKey>>,
+}
+
+fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty,
+        count: None,
+    }
+}
+
+fn storage(read_only: bool) -> wgpu::BindingType {
+    wgpu::BindingType::Buffer {
+        ty: wgpu::BufferBindingType::Storage { read_only },
+        has_dynamic_offset: false,
+        min_binding_size: None,
+    }
+}
+
+const UNIFORM: wgpu::BindingType = wgpu::BindingType::Buffer {
+    ty: wgpu::BufferBindingType::Uniform,
+    has_dynamic_offset: false,
+    min_binding_size: None,
+};
+
+fn uniform_buffer(ctx: &GpuContext, uniforms: &BrickUniforms) -> wgpu::Buffer {
+    let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("lumivox brick uniforms"),
+        size: std::mem::size_of::<BrickUniforms>() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    ctx.queue
+        .write_buffer(&buffer, 0, bytemuck::bytes_of(uniforms));
+    buffer
+}
+
+impl BrickGrid {
+    /// Creates the buffers and records every brick's range from `view` (the volume).
+    pub(crate) fn build(
+        ctx: &GpuContext,
+        view: &wgpu::TextureView,
+        layout: BrickLayout,
+    ) -> Result<Self, RenderError> {
+        let count = layout.count() as u64;
+        let limit = u64::from(ctx.device.limits().max_storage_buffer_binding_size);
+        if count * 8 > limit {
+            return Err(RenderError::OverLimit {
+                what: "the brick min-max grid (choose a larger brick size)",
+                bytes: count * 8,
+                limit,
+            });
+        }
+        let buffer = |label, size, usage| {
+            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        let minmax = buffer(
+            "lumivox brick min-max",
+            count * 8,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        );
+        let occupancy = buffer(
+            "lumivox brick occupancy",
+            count * 4,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        );
+
+        let bind_group_layout =
+            ctx.device
+                .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("lumivox brick min-max"),
+                    entries: &[
+                        entry(0, UNIFORM),
+                        entry(
+                            1,
+                            wgpu::BindingType::Texture {
+                                sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                                view_dimension: wgpu::TextureViewDimension::D3,
+                                multisampled: false,
+                            },
+                        ),
+                        entry(2, storage(false)),
+                    ],
+                });
+        let pipeline_layout = ctx
+            .device
+            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("lumivox brick min-max"),
+                bind_group_layouts: &[Some(&bind_group_layout)],
+                immediate_size: 0,
+            });
+        let pipeline = compute_pipeline(ctx, &pipeline_layout, lumivox_shaders::BRICK_MINMAX, &[])?;
+        let uniforms = uniform_buffer(
+            ctx,
+            &BrickUniforms::new(&layout, ClassifyBy::Everything, 1.0, 0.0, &[]),
+        );
+        let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lumivox brick min-max"),
+            layout: &bind_group_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: uniforms.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: minmax.as_entire_binding(),
+                },
+            ],
+        });
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("lumivox brick min-max"),
+            });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("lumivox brick min-max"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &bind_group, &[]);
+            let [gx, gy, gz] = layout.grid;
+            pass.dispatch_workgroups(gx.div_ceil(4), gy.div_ceil(4), gz.div_ceil(4));
+        }
+        ctx.queue.submit([encoder.finish()]);
+        Ok(Self {
+            layout,
+            minmax,
+            occupancy,
+            classified: Mutex::new(None),
+        })
+    }
+
+    /// Reads the (min, max) texel of every brick back (for tests and tools).
+    pub fn read_minmax(&self, ctx: &GpuContext) -> Result<Vec<[f32; 2]>, RenderError> {
+        let bytes = crate::readback::read_buffer(ctx, &self.minmax)?;
+        Ok(bytemuck::cast_slice::<u8, [f32; 2]>(&bytes).to_vec())
+    }
+
+    /// Reads the occupancy of the last classification back.
+    pub fn read_occupancy(&self, ctx: &GpuContext) -> Result<Vec<u32>, RenderError> {
+        let bytes = crate::readback::read_buffer(ctx, &self.occupancy)?;
+        Ok(bytemuck::cast_slice::<u8, u32>(&bytes).to_vec())
+    }
+}
+
+/// The classification pass, owned by the renderer.
+#[derive(Debug)]
+pub(crate) struct BrickClassifier {
+    bind_group_layout: wgpu::BindGroupLayout,
+    pipeline: wgpu::ComputePipeline,
+    uniforms: wgpu::Buffer,
+    /// Keyed by (volume id, TF table buffer id).
+    bind_group: Option<((u64, u64), wgpu::BindGroup)>,
+}
+
+impl BrickClassifier {
+    pub fn new(ctx: &GpuContext) -> Result<Self, RenderError> {
+        let bind_group_layout =
+            ctx.device
+                .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("lumivox brick classify"),
+                    entries: &[
+                        entry(0, UNIFORM),
+                        entry(1, storage(true)),
+                        entry(2, storage(true)),
+                        entry(3, storage(false)),
+                    ],
+                });
+        let layout = ctx
+            .device
+            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("lumivox brick classify"),
+                bind_group_layouts: &[Some(&bind_group_layout)],
+                immediate_size: 0,
+            });
+        let pipeline = compute_pipeline(ctx, &layout, lumivox_shaders::BRICK_CLASSIFY, &[])?;
+        let uniforms = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("lumivox brick classify uniforms"),
+            size: std::mem::size_of::<BrickUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Ok(Self {
+            bind_group_layout,
+            pipeline,
+            uniforms,
+            bind_group: None,
+        })
+    }
+
+    /// Encodes a reclassification of `grid` if `key` differs from its last one.
+    /// Returns whether it did.
+    pub fn update(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        volume_id: u64,
+        grid: &BrickGrid,
+        opacity_prefix: (u64, &wgpu::Buffer),
+        key: ClassifyKey,
+    ) -> bool {
+        let mut classified = grid.classified.lock().unwrap_or_else(|e| e.into_inner());
+        if classified.as_ref() == Some(&key) {
+            return false;
+        }
+        ctx.queue
+            .write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&key.uniforms));
+        let bind_key = (volume_id, opacity_prefix.0);
+        if self.bind_group.as_ref().map(|(k, _)| *k) != Some(bind_key) {
+            let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("lumivox brick classify"),
+                layout: &self.bind_group_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: self.uniforms.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: grid.minmax.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: opacity_prefix.1.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: grid.occupancy.as_entire_binding(),
+                    },
+                ],
+            });
+            self.bind_group = Some((bind_key, bind_group));
+        }
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("lumivox brick classify"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.bind_group.as_ref().expect("set above").1, &[]);
+        pass.dispatch_workgroups((grid.layout.count() as u32).div_ceil(64), 1, 1);
+        *classified = Some(key);
+        true
+    }
+}
