@@ -13,6 +13,19 @@
 //! - `dvr_ert`: DVR with early ray termination at 0.99 (samples/s counted as if
 //!   every sample were taken: the effective rate);
 //! - `mip`: maximum intensity projection.
+//!
+//! All `basic` cases run with empty-space skipping off, so that DVR and the
+//! ceiling take the same samples.
+//!
+//! Suite `skipping`, one object per dataset (bonsai and engine from `--data`, the
+//! embedded chest CT, or `--volume`), with its preset, ERT at 0.99 as by default:
+//! - `skip_on_ms`, `skip_off_ms`, `skip_speedup`: DVR frame times, the cases
+//!   interleaved frame by frame;
+//! - `occupied_fraction`: occupied bricks / all bricks;
+//! - `sample_fraction`: samples in occupied bricks / all samples (CPU twin count,
+//!   without early termination), the speed-up skipping could give on its own;
+//! - `classify_ms`: median wall time of reclassifying the bricks after a TF change
+//!   (submit and wait), alternating between the preset and a shifted copy.
 
 use std::time::Instant;
 
@@ -40,6 +53,12 @@ pub struct BenchArgs {
     pub dims: u32,
     #[arg(long, default_value_t = 0.5)]
     pub step: f32,
+    /// Where the `skipping` suite finds bonsai and engine (missing ones are left out).
+    #[arg(long, default_value = "../shared/data")]
+    pub data: std::path::PathBuf,
+    /// Transfer-function preset for `--volume` in the `skipping` suite.
+    #[arg(long, default_value = "generic")]
+    pub tf: String,
 }
 
 struct Case {
@@ -50,9 +69,135 @@ struct Case {
 }
 
 pub fn run(args: BenchArgs) -> Result<()> {
-    if args.suite != "basic" {
-        bail!("unknown suite {:?} (available: basic)", args.suite);
+    match args.suite.as_str() {
+        "basic" => basic(&args),
+        "skipping" => skipping(&args),
+        other => bail!("unknown suite {other:?} (available: basic, skipping)"),
     }
+}
+
+/// Median of `times` (sorted in place).
+fn median(times: &mut [f64]) -> f64 {
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+fn ms(seconds: f64) -> f64 {
+    (seconds * 1e4).round() / 10.0
+}
+
+fn skipping(args: &BenchArgs) -> Result<()> {
+    let mut datasets: Vec<(String, lumivox::Volume, Preset)> = Vec::new();
+    if let Some(p) = &args.volume {
+        datasets.push((
+            p.display().to_string(),
+            lumivox::volume::load(p)?,
+            Preset::from_name(&args.tf)?,
+        ));
+    } else {
+        for (file, preset) in [
+            ("bonsai_256x256x256_uint8.nii.gz", Preset::Generic),
+            ("engine_256x256x128_uint8.nii.gz", Preset::Generic),
+        ] {
+            let path = args.data.join(file);
+            match lumivox::volume::load(&path) {
+                Ok(v) => datasets.push((file.into(), v, preset)),
+                Err(e) => eprintln!("leaving out {file}: {e}"),
+            }
+        }
+        datasets.push((
+            "lidc_chest_ct (embedded)".into(),
+            lumivox::assets::default_volume()?,
+            Preset::CtBone,
+        ));
+    }
+    let ctx = GpuContext::new()?;
+    let mut renderer = Renderer::new(&ctx)?;
+    renderer.prepare_all(&ctx)?;
+    let mut target = RenderTarget::new(&ctx, args.size, args.size)?;
+    let camera = lumivox::Scene::default().camera();
+    for (name, volume, preset) in datasets {
+        let gv = GpuVolume::upload(&ctx, &volume)?;
+        let tf = preset.transfer_function();
+        let settings = |skip| RenderSettings {
+            step_len_voxels: args.step,
+            jitter: false,
+            skip,
+            ..Default::default()
+        };
+        let (on, off) = (settings(true), settings(false));
+        let mut times = [Vec::new(), Vec::new()];
+        for round in 0..args.frames + 2 {
+            for (k, s) in [&on, &off].into_iter().enumerate() {
+                let t = Instant::now();
+                renderer.render(&ctx, &gv, &tf, &camera, s, &mut target)?;
+                ctx.wait_idle()?;
+                if round >= 2 {
+                    times[k].push(t.elapsed().as_secs_f64());
+                }
+            }
+        }
+        let [mut t_on, mut t_off] = times;
+        let (t_on, t_off) = (median(&mut t_on), median(&mut t_off));
+
+        renderer.classify_bricks(&ctx, &gv, &tf, &on)?;
+        let occupancy = gv.bricks.read_occupancy(&ctx)?;
+        let occupied = occupancy.iter().filter(|&&o| o != 0).count();
+        let uniforms = Renderer::uniforms(&gv, &camera, &on, [args.size, args.size])?;
+        let texels = lumivox::texels::Texels::encode(&volume, gv.format);
+        let table = Renderer::transfer_table(&tf, &on);
+        let inputs = lumivox_reference::raycast::Inputs {
+            texels: &texels,
+            tf_table: &table,
+            u: &uniforms,
+            occupancy: &occupancy,
+        };
+        let all = lumivox_reference::raycast::count_samples(&uniforms);
+        let taken = lumivox_reference::raycast::count_samples_skipping(&inputs);
+
+        // A TF change: the preset shifted by 0.01 in value, alternating with the preset.
+        let mut shifted = tf.clone();
+        for p in &mut shifted.points[1..] {
+            p[0] = (p[0] + 0.01).min(1.0);
+        }
+        let mut classify = Vec::new();
+        for k in 0..args.frames.max(5) {
+            let t = Instant::now();
+            let ran = renderer.classify_bricks(
+                &ctx,
+                &gv,
+                if k % 2 == 0 { &shifted } else { &tf },
+                &on,
+            )?;
+            classify.push(t.elapsed().as_secs_f64());
+            debug_assert!(ran);
+        }
+        println!(
+            "{}",
+            json!({
+                "suite": "skipping",
+                "dataset": name,
+                "preset": preset.name(),
+                "dims": volume.dims(),
+                "brick_size": gv.bricks.layout.size,
+                "bricks": occupancy.len(),
+                "occupied_fraction": (occupied as f64 / occupancy.len() as f64 * 1000.0).round() / 1000.0,
+                "sample_fraction": (taken as f64 / all as f64 * 1000.0).round() / 1000.0,
+                "skip_on_ms": ms(t_on),
+                "skip_off_ms": ms(t_off),
+                "skip_speedup": (t_off / t_on * 100.0).round() / 100.0,
+                "classify_ms": ms(median(&mut classify)),
+                "size": [args.size, args.size],
+                "frames": args.frames,
+                "step_len_voxels": args.step,
+                "adapter": ctx.adapter_summary(),
+            })
+        );
+    }
+    Ok(())
+}
+
+fn basic(args: &BenchArgs) -> Result<()> {
     let (volume, volume_name) = match &args.volume {
         Some(p) => (lumivox::volume::load(p)?, p.display().to_string()),
         None => (
@@ -102,6 +247,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
             step_len_voxels: args.step,
             ert_threshold: case.ert,
             jitter: false,
+            skip: false,
             ..Default::default()
         };
         let uniforms = Renderer::uniforms(&gpu_volume, &camera, &settings, [args.size, args.size])?;

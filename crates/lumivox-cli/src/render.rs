@@ -34,12 +34,72 @@ pub struct RenderArgs {
     /// Disable ray-start jitter.
     #[arg(long)]
     pub no_jitter: bool,
+    /// Empty-space skipping (on by default; it does not change the image).
+    #[arg(long, value_parser = parse_on_off)]
+    pub skip: Option<bool>,
+    /// A clip plane through a world point (mm), keeping the side its normal points
+    /// to: PX,PY,PZ,NX,NY,NZ. Repeat for up to 6 planes.
+    #[arg(long, value_parser = parse_clip, allow_hyphen_values = true)]
+    pub clip: Vec<lumivox::ClipPlane>,
+    /// Keep only these voxels: X0:X1,Y0:Y1,Z0:Z1 (half-open, fractions allowed).
+    #[arg(long, value_parser = parse_crop)]
+    pub crop: Option<lumivox::CropBox>,
     /// Output image: .png (8-bit sRGB) or .exr (linear float).
     #[arg(long, short, default_value = "lumivox.png")]
     pub out: PathBuf,
     /// Frames to render for timing (the first one is reported separately).
     #[arg(long, default_value_t = 3)]
     pub frames: u32,
+}
+
+fn parse_on_off(s: &str) -> Result<bool, String> {
+    match s {
+        "on" | "true" | "1" => Ok(true),
+        "off" | "false" | "0" => Ok(false),
+        _ => Err(format!("{s:?}: expected on or off")),
+    }
+}
+
+fn numbers(s: &str, separator: char, count: usize) -> Result<Vec<f32>, String> {
+    let values: Vec<f32> = s
+        .split(separator)
+        .map(|v| {
+            v.trim()
+                .parse::<f32>()
+                .map_err(|_| format!("{v:?} is not a number"))
+        })
+        .collect::<Result<_, _>>()?;
+    if values.len() != count {
+        return Err(format!("{s:?}: expected {count} numbers"));
+    }
+    Ok(values)
+}
+
+fn parse_clip(s: &str) -> Result<lumivox::ClipPlane, String> {
+    let v = numbers(s, ',', 6)?;
+    Ok(lumivox::ClipPlane {
+        point: [v[0], v[1], v[2]],
+        normal: [v[3], v[4], v[5]],
+    })
+}
+
+fn parse_crop(s: &str) -> Result<lumivox::CropBox, String> {
+    let axes: Vec<&str> = s.split(',').collect();
+    if axes.len() != 3 {
+        return Err("expected X0:X1,Y0:Y1,Z0:Z1".into());
+    }
+    let mut crop = lumivox::CropBox {
+        min: [0.0; 3],
+        max: [0.0; 3],
+    };
+    for (a, axis) in axes.iter().enumerate() {
+        let v = numbers(axis, ':', 2)?;
+        if v[1] <= v[0] {
+            return Err(format!("{axis:?}: END must exceed START"));
+        }
+        (crop.min[a], crop.max[a]) = (v[0], v[1]);
+    }
+    Ok(crop)
 }
 
 fn parse_size(s: &str) -> Result<[u32; 2], String> {
@@ -109,6 +169,15 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     if args.no_jitter {
         s.jitter = false;
+    }
+    if let Some(skip) = args.skip {
+        s.skip = skip;
+    }
+    if !args.clip.is_empty() {
+        s.clip_planes = args.clip;
+    }
+    if let Some(crop) = args.crop {
+        s.crop = Some(crop);
     }
     s.validate()?;
     let tf = scene.transfer_function()?;

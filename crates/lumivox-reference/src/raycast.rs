@@ -318,6 +318,28 @@ pub fn count_samples(u: &RaycastUniforms) -> u64 {
     total
 }
 
+/// Samples a DVR frame takes with skipping, early termination aside: the full
+/// steps of occupied runs plus the last partial step, summed over pixels.
+pub fn count_samples_skipping(inp: &Inputs<'_>) -> u64 {
+    let [w, h] = inp.u.image_size;
+    let mut total = 0u64;
+    for y in 0..h {
+        for x in 0..w {
+            let m = setup_march(inp.u, [x, y]);
+            let mut i = 0;
+            while i < m.full_steps {
+                let run = brick_run(inp, &m, i);
+                if run.occupied {
+                    total += u64::from(run.end - i);
+                }
+                i = run.end;
+            }
+            total += u64::from(m.last_fraction > 0.0);
+        }
+    }
+    total
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -135,6 +135,77 @@ impl Renderer {
         target.read_frame(ctx)
     }
 
+    /// Classifies `volume`'s bricks for `tf` and `settings` now, if they changed
+    /// since its last classification, and waits for the GPU. Frames do this by
+    /// themselves; this is for timing it and for reading the grid
+    /// ([`crate::bricks::BrickGrid::read_occupancy`]). Returns whether it ran.
+    pub fn classify_bricks(
+        &mut self,
+        ctx: &GpuContext,
+        volume: &GpuVolume,
+        tf: &TransferFunction,
+        settings: &RenderSettings,
+    ) -> Result<bool, RenderError> {
+        tf.validate()?;
+        settings.validate()?;
+        self.tf_table.update(ctx, tf, settings);
+        let [value_scale, value_offset] = volume.value_map(settings.value_range());
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("lumivox brick classification"),
+            });
+        let ran =
+            self.encode_classification_for(ctx, &mut encoder, volume, value_scale, value_offset);
+        ctx.queue.submit([encoder.finish()]);
+        ctx.wait_idle()?;
+        Ok(ran)
+    }
+
+    fn encode_classification(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        volume: &GpuVolume,
+        uniforms: &RaycastUniforms,
+    ) -> bool {
+        self.encode_classification_for(
+            ctx,
+            encoder,
+            volume,
+            uniforms.value_scale,
+            uniforms.value_offset,
+        )
+    }
+
+    fn encode_classification_for(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        volume: &GpuVolume,
+        value_scale: f32,
+        value_offset: f32,
+    ) -> bool {
+        let key = ClassifyKey {
+            table_id: self.tf_table.bake_id,
+            uniforms: BrickUniforms::new(
+                &volume.bricks.layout,
+                ClassifyBy::Opacity,
+                value_scale,
+                value_offset,
+                &[],
+            ),
+        };
+        self.classifier.update(
+            ctx,
+            encoder,
+            volume.id,
+            &volume.bricks,
+            (self.tf_table.bake_id, &self.tf_table.opacity_prefix),
+            key,
+        )
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn run(
         &mut self,
@@ -159,25 +230,7 @@ impl Renderer {
                 label: Some("lumivox frame"),
             });
         if uniforms.skip == 1 {
-            let classify_by = ClassifyBy::Opacity;
-            let key = ClassifyKey {
-                table_id: self.tf_table.bake_id,
-                uniforms: BrickUniforms::new(
-                    &volume.bricks.layout,
-                    classify_by,
-                    uniforms.value_scale,
-                    uniforms.value_offset,
-                    &[],
-                ),
-            };
-            self.classifier.update(
-                ctx,
-                &mut encoder,
-                volume.id,
-                &volume.bricks,
-                (self.tf_table.bake_id, &self.tf_table.opacity_prefix),
-                key,
-            );
+            self.encode_classification(ctx, &mut encoder, volume, &uniforms);
         }
         let key = (self.id, volume.id);
         if target.raycast_bind_group.as_ref().map(|(k, _)| *k) != Some(key) {
