@@ -10,6 +10,7 @@
 // holding entries i and i + 1 as pack2x16float words (r|g, b|a, r'|g', b'|a').
 @group(0) @binding(3) var<storage, read> tf_pairs: array<vec4<u32>, TF_TABLE_LEN>;
 @group(0) @binding(4) var output_linear: texture_storage_2d<rgba32float, write>;
-// One word per brick, x fastest: non-zero where the current TF (or isovalue) may
-// give a sample inside the brick any opacity (brick_classify.wgsl).
-@group(0) @binding(5) var<storage, read> occupancy: array<u32>;
+// One word per brick, x fastest: 0 where the current TF (or isovalue) may give a
+// sample inside the brick any opacity (brick_classify.wgsl), else the Chebyshev
+// distance in bricks to the nearest such brick (brick_distance.wgsl).
+@group(0) @binding(5) var<storage, read> brick_distance: array<u32>;

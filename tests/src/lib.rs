@@ -83,13 +83,13 @@ impl Case {
         );
         let table = Renderer::transfer_table(&self.tf, &self.settings);
         let u = Renderer::uniforms(&gv, &self.camera, &self.settings, self.size).expect("uniforms");
-        let occupancy =
-            lumivox_reference::bricks::dvr_occupancy(&texels, &gv.bricks.layout, &u, &table);
+        let (_, distance) =
+            lumivox_reference::bricks::dvr_bricks(&texels, &gv.bricks.layout, &u, &table);
         let inputs = lumivox_reference::raycast::Inputs {
             texels: &texels,
             tf_table: &table,
             u: &u,
-            occupancy: &occupancy,
+            brick_distance: &distance,
         };
         lumivox_reference::raycast::render(&inputs, self.settings.mode)
     }

@@ -216,7 +216,7 @@ fn display_and_fetch_ceiling_kernels_match_their_twins() {
         texels: &texels,
         tf_table: &table,
         u: &u,
-        occupancy: &[],
+        brick_distance: &[],
     };
     let cpu: Vec<[f32; 4]> = (0..36)
         .flat_map(|y| (0..40).map(move |x| [x, y]))

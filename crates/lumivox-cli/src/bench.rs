@@ -56,6 +56,9 @@ pub struct BenchArgs {
     /// Where the `skipping` suite finds bonsai and engine (missing ones are left out).
     #[arg(long, default_value = "../shared/data")]
     pub data: std::path::PathBuf,
+    /// Voxels per brick edge (empty-space skipping).
+    #[arg(long, default_value_t = lumivox::bricks::DEFAULT_BRICK_SIZE)]
+    pub brick_size: u32,
     /// Transfer-function preset for `--volume` in the `skipping` suite.
     #[arg(long, default_value = "generic")]
     pub tf: String,
@@ -117,7 +120,7 @@ fn skipping(args: &BenchArgs) -> Result<()> {
     let mut target = RenderTarget::new(&ctx, args.size, args.size)?;
     let camera = lumivox::Scene::default().camera();
     for (name, volume, preset) in datasets {
-        let gv = GpuVolume::upload(&ctx, &volume)?;
+        let gv = GpuVolume::upload_with_bricks(&ctx, &volume, args.brick_size)?;
         let tf = preset.transfer_function();
         let settings = |skip| RenderSettings {
             step_len_voxels: args.step,
@@ -142,6 +145,7 @@ fn skipping(args: &BenchArgs) -> Result<()> {
 
         renderer.classify_bricks(&ctx, &gv, &tf, &on)?;
         let occupancy = gv.bricks.read_occupancy(&ctx)?;
+        let distance = gv.bricks.read_distance(&ctx)?;
         let occupied = occupancy.iter().filter(|&&o| o != 0).count();
         let uniforms = Renderer::uniforms(&gv, &camera, &on, [args.size, args.size])?;
         let texels = lumivox::texels::Texels::encode(&volume, gv.format);
@@ -150,7 +154,7 @@ fn skipping(args: &BenchArgs) -> Result<()> {
             texels: &texels,
             tf_table: &table,
             u: &uniforms,
-            occupancy: &occupancy,
+            brick_distance: &distance,
         };
         let all = lumivox_reference::raycast::count_samples(&uniforms);
         let taken = lumivox_reference::raycast::count_samples_skipping(&inputs);

@@ -1,7 +1,7 @@
 //! Twins of `shaders/brick_minmax.wgsl` and `shaders/brick_classify.wgsl`.
 
 use lumivox_scene::TF_TABLE_LEN;
-use lumivox_scene::bricks::{BrickLayout, opacity_prefix};
+use lumivox_scene::bricks::{BrickLayout, MAX_BRICK_DISTANCE, opacity_prefix};
 use lumivox_scene::gpu_data::{BrickUniforms, ClassifyBy, RaycastUniforms};
 use lumivox_scene::texels::Texels;
 
@@ -62,14 +62,52 @@ pub fn brick_classify(b: &BrickUniforms, minmax: &[[f32; 2]], prefix: &[u32]) ->
         .collect()
 }
 
-/// The occupancy grid a DVR frame with uniforms `u` and TF table `table` uses:
-/// min–max, then classification by opacity, as the renderer runs them.
-pub fn dvr_occupancy(
+/// `brick_distance_main` for one axis: `source` holds occupancy flags for axis 0,
+/// the previous pass's distances otherwise.
+pub fn brick_distance_pass(layout: &BrickLayout, axis: usize, source: &[u32]) -> Vec<u32> {
+    let g = layout.grid.map(|v| v as i32);
+    let cap = MAX_BRICK_DISTANCE as i32;
+    let source_distance = |c: [i32; 3]| {
+        let v = source[layout.index(c.map(|x| x as u32))];
+        if axis == 0 {
+            if v != 0 { 0 } else { cap }
+        } else {
+            v as i32
+        }
+    };
+    (0..layout.count())
+        .map(|i| {
+            let i = i as i32;
+            let c = [i % g[0], (i / g[0]) % g[1], i / (g[0] * g[1])];
+            let lo = (c[axis] - cap).max(0);
+            let hi = (c[axis] + cap).min(g[axis] - 1);
+            let mut d = cap;
+            for k in lo..=hi {
+                let mut p = c;
+                p[axis] = k;
+                d = d.min((k - c[axis]).abs().max(source_distance(p)));
+            }
+            d as u32
+        })
+        .collect()
+}
+
+/// The three passes: occupancy flags to the capped Chebyshev distance map.
+pub fn brick_distance(layout: &BrickLayout, occupancy: &[u32]) -> Vec<u32> {
+    let x = brick_distance_pass(layout, 0, occupancy);
+    let y = brick_distance_pass(layout, 1, &x);
+    brick_distance_pass(layout, 2, &y)
+}
+
+/// The occupancy flags and the distance map a DVR frame with uniforms `u` and TF
+/// table `table` uses: min–max, classification by opacity, distance passes, as the
+/// renderer runs them.
+pub fn dvr_bricks(
     texels: &Texels<'_>,
     layout: &BrickLayout,
     u: &RaycastUniforms,
     table: &[[f32; 4]],
-) -> Vec<u32> {
+) -> (Vec<u32>, Vec<u32>) {
     let b = BrickUniforms::new(
         layout,
         ClassifyBy::Opacity,
@@ -77,5 +115,38 @@ pub fn dvr_occupancy(
         u.value_offset,
         &[],
     );
-    brick_classify(&b, &brick_minmax(texels, layout), &opacity_prefix(table))
+    let occupancy = brick_classify(&b, &brick_minmax(texels, layout), &opacity_prefix(table));
+    let distance = brick_distance(layout, &occupancy);
+    (occupancy, distance)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distance_is_the_capped_chebyshev_distance() {
+        let layout = BrickLayout::new([40 * 4, 3 * 4, 2 * 4], 4);
+        let mut occupancy = vec![0; layout.count()];
+        occupancy[layout.index([5, 1, 0])] = 1;
+        let d = brick_distance(&layout, &occupancy);
+        for z in 0..2u32 {
+            for y in 0..3u32 {
+                for x in 0..40u32 {
+                    let want = (x as i32 - 5)
+                        .abs()
+                        .max((y as i32 - 1).abs())
+                        .max(z as i32)
+                        .min(16);
+                    assert_eq!(d[layout.index([x, y, z])], want as u32, "{x} {y} {z}");
+                }
+            }
+        }
+        // Nothing occupied: the cap everywhere.
+        assert!(
+            brick_distance(&layout, &vec![0; layout.count()])
+                .iter()
+                .all(|&v| v == 16)
+        );
+    }
 }

@@ -12,8 +12,8 @@ pub struct Inputs<'a> {
     /// The baked TF table (`Renderer::transfer_table`).
     pub tf_table: &'a [[f32; 4]],
     pub u: &'a RaycastUniforms,
-    /// The brick occupancy grid (`bricks::brick_classify`); read only when `u.skip == 1`.
-    pub occupancy: &'a [u32],
+    /// The brick distance map (`bricks::brick_distance`); read only when `u.skip == 1`.
+    pub brick_distance: &'a [u32],
 }
 
 // ---- common/hash.wgsl ----
@@ -165,9 +165,11 @@ pub fn brick_run(inp: &Inputs<'_>, m: &RayMarch, i: u32) -> BrickRun {
     let cells = Vec3::from(u.volume_dims) / u.brick_size as f32;
     let g = step_position(m, i) * cells;
     let cell = g.floor().max(Vec3::ZERO).as_uvec3().min(grid - 1);
-    run.occupied = inp.occupancy[(cell.x + grid.x * (cell.y + grid.y * cell.z)) as usize] != 0;
-    let lo = cell.as_vec3() / cells;
-    let hi = ((cell.as_vec3() + 1.0) / cells).min(Vec3::ONE);
+    let d = inp.brick_distance[(cell.x + grid.x * (cell.y + grid.y * cell.z)) as usize];
+    run.occupied = d == 0;
+    let reach = (d.max(1) - 1) as f32;
+    let lo = (cell.as_vec3() - reach).max(Vec3::ZERO) / cells;
+    let hi = ((cell.as_vec3() + 1.0 + reach) / cells).min(Vec3::ONE);
     let t_exit = intersect_box(m.origin, m.dir, lo, hi).y;
     let k = ((t_exit - m.t_start) / m.dt - m.offset).ceil();
     run.end = (k.clamp(0.0, MAX_STEPS) as u32).clamp(i + 1, m.full_steps);

@@ -4,7 +4,9 @@
 //!   included) in a storage buffer; the volume is never read for bricks again.
 //! - Before a frame whose TF, value range or isovalues differ from the last
 //!   classification of this volume, `brick_classify.wgsl` rewrites the occupancy
-//!   buffer from the ranges and the TF's opacity prefix table: O(1) per brick.
+//!   buffer from the ranges and the TF's opacity prefix table (O(1) per brick), and
+//!   three passes of `brick_distance.wgsl` turn it into the distance map the rays
+//!   leap through.
 //!
 //! The occupancy belongs to the volume, with the key it was classified for, so two
 //! renderers sharing a volume reclassify when they alternate instead of reading
@@ -34,6 +36,10 @@ pub struct BrickGrid {
     pub(crate) minmax: wgpu::Buffer,
     /// `u32` per brick: 1 occupied, 0 empty.
     pub(crate) occupancy: wgpu::Buffer,
+    /// `u32` per brick: 0 occupied, else the capped distance to an occupied brick.
+    pub(crate) distance: wgpu::Buffer,
+    /// Between the distance passes.
+    scratch: wgpu::Buffer,
     pub(crate) classified: Mutex<Option<ClassifyKey>>,
 }
 
@@ -101,11 +107,10 @@ impl BrickGrid {
             count * 8,
             wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
         );
-        let occupancy = buffer(
-            "lumivox brick occupancy",
-            count * 4,
-            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-        );
+        let flags = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
+        let occupancy = buffer("lumivox brick occupancy", count * 4, flags);
+        let distance = buffer("lumivox brick distance", count * 4, flags);
+        let scratch = buffer("lumivox brick distance scratch", count * 4, flags);
 
         let bind_group_layout =
             ctx.device
@@ -174,6 +179,8 @@ impl BrickGrid {
             layout,
             minmax,
             occupancy,
+            distance,
+            scratch,
             classified: Mutex::new(None),
         })
     }
@@ -189,6 +196,12 @@ impl BrickGrid {
         let bytes = crate::readback::read_buffer(ctx, &self.occupancy)?;
         Ok(bytemuck::cast_slice::<u8, u32>(&bytes).to_vec())
     }
+
+    /// Reads the distance map of the last classification back.
+    pub fn read_distance(&self, ctx: &GpuContext) -> Result<Vec<u32>, RenderError> {
+        let bytes = crate::readback::read_buffer(ctx, &self.distance)?;
+        Ok(bytemuck::cast_slice::<u8, u32>(&bytes).to_vec())
+    }
 }
 
 /// The classification pass, owned by the renderer.
@@ -196,9 +209,12 @@ impl BrickGrid {
 pub(crate) struct BrickClassifier {
     bind_group_layout: wgpu::BindGroupLayout,
     pipeline: wgpu::ComputePipeline,
+    distance_layout: wgpu::BindGroupLayout,
+    /// One per axis.
+    distance_pipelines: [wgpu::ComputePipeline; 3],
     uniforms: wgpu::Buffer,
-    /// Keyed by (volume id, TF table buffer id).
-    bind_group: Option<((u64, u64), wgpu::BindGroup)>,
+    /// Keyed by volume id: the classification's and the three distance passes'.
+    bind_groups: Option<(u64, [wgpu::BindGroup; 4])>,
 }
 
 impl BrickClassifier {
@@ -222,6 +238,32 @@ impl BrickClassifier {
                 immediate_size: 0,
             });
         let pipeline = compute_pipeline(ctx, &layout, lumivox_shaders::BRICK_CLASSIFY, &[])?;
+        let distance_layout =
+            ctx.device
+                .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("lumivox brick distance"),
+                    entries: &[
+                        entry(0, UNIFORM),
+                        entry(1, storage(true)),
+                        entry(2, storage(false)),
+                    ],
+                });
+        let distance_pipeline_layout =
+            ctx.device
+                .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                    label: Some("lumivox brick distance"),
+                    bind_group_layouts: &[Some(&distance_layout)],
+                    immediate_size: 0,
+                });
+        let axis = |a: u32| {
+            compute_pipeline(
+                ctx,
+                &distance_pipeline_layout,
+                lumivox_shaders::BRICK_DISTANCE,
+                &[("AXIS", f64::from(a))],
+            )
+        };
+        let distance_pipelines = [axis(0)?, axis(1)?, axis(2)?];
         let uniforms = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("lumivox brick classify uniforms"),
             size: std::mem::size_of::<BrickUniforms>() as u64,
@@ -231,8 +273,10 @@ impl BrickClassifier {
         Ok(Self {
             bind_group_layout,
             pipeline,
+            distance_layout,
+            distance_pipelines,
             uniforms,
-            bind_group: None,
+            bind_groups: None,
         })
     }
 
@@ -244,7 +288,7 @@ impl BrickClassifier {
         encoder: &mut wgpu::CommandEncoder,
         volume_id: u64,
         grid: &BrickGrid,
-        opacity_prefix: (u64, &wgpu::Buffer),
+        opacity_prefix: &wgpu::Buffer,
         key: ClassifyKey,
     ) -> bool {
         let mut classified = grid.classified.lock().unwrap_or_else(|e| e.into_inner());
@@ -253,39 +297,68 @@ impl BrickClassifier {
         }
         ctx.queue
             .write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&key.uniforms));
-        let bind_key = (volume_id, opacity_prefix.0);
-        if self.bind_group.as_ref().map(|(k, _)| *k) != Some(bind_key) {
-            let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("lumivox brick classify"),
-                layout: &self.bind_group_layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: self.uniforms.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: grid.minmax.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: opacity_prefix.1.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 3,
-                        resource: grid.occupancy.as_entire_binding(),
-                    },
-                ],
-            });
-            self.bind_group = Some((bind_key, bind_group));
+        // The prefix buffer is the renderer's own and never replaced: the volume
+        // alone decides the bind groups.
+        if self.bind_groups.as_ref().map(|(k, _)| *k) != Some(volume_id) {
+            let group = |layout, label, buffers: &[&wgpu::Buffer]| {
+                let mut entries = vec![wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.uniforms.as_entire_binding(),
+                }];
+                entries.extend(
+                    buffers
+                        .iter()
+                        .enumerate()
+                        .map(|(i, b)| wgpu::BindGroupEntry {
+                            binding: i as u32 + 1,
+                            resource: b.as_entire_binding(),
+                        }),
+                );
+                ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some(label),
+                    layout,
+                    entries: &entries,
+                })
+            };
+            let l = &self.distance_layout;
+            let groups = [
+                group(
+                    &self.bind_group_layout,
+                    "lumivox brick classify",
+                    &[&grid.minmax, opacity_prefix, &grid.occupancy],
+                ),
+                group(
+                    l,
+                    "lumivox brick distance x",
+                    &[&grid.occupancy, &grid.distance],
+                ),
+                group(
+                    l,
+                    "lumivox brick distance y",
+                    &[&grid.distance, &grid.scratch],
+                ),
+                group(
+                    l,
+                    "lumivox brick distance z",
+                    &[&grid.scratch, &grid.distance],
+                ),
+            ];
+            self.bind_groups = Some((volume_id, groups));
         }
+        let groups = &self.bind_groups.as_ref().expect("set above").1;
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("lumivox brick classify"),
             timestamp_writes: None,
         });
+        let groups_x = (grid.layout.count() as u32).div_ceil(64);
         pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &self.bind_group.as_ref().expect("set above").1, &[]);
-        pass.dispatch_workgroups((grid.layout.count() as u32).div_ceil(64), 1, 1);
+        pass.set_bind_group(0, &groups[0], &[]);
+        pass.dispatch_workgroups(groups_x, 1, 1);
+        for (pipeline, group) in self.distance_pipelines.iter().zip(&groups[1..]) {
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, group, &[]);
+            pass.dispatch_workgroups(groups_x, 1, 1);
+        }
         *classified = Some(key);
         true
     }

@@ -201,7 +201,7 @@ impl Renderer {
             encoder,
             volume.id,
             &volume.bricks,
-            (self.tf_table.bake_id, &self.tf_table.opacity_prefix),
+            &self.tf_table.opacity_prefix,
             key,
         )
     }
@@ -260,7 +260,7 @@ impl Renderer {
                     },
                     wgpu::BindGroupEntry {
                         binding: 5,
-                        resource: volume.bricks.occupancy.as_entire_binding(),
+                        resource: volume.bricks.distance.as_entire_binding(),
                     },
                 ],
             });

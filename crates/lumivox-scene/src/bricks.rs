@@ -9,6 +9,10 @@
 //! takes inside the brick then lies within `[min, max]`, and a brick whose range the
 //! transfer function maps to zero opacity can be jumped over without changing a pixel.
 
+/// The brick distance map is capped here (`brick_distance.wgsl`): a ray leaps over
+/// at most a cube of `2·16 − 1` bricks at once.
+pub const MAX_BRICK_DISTANCE: u32 = 16;
+
 /// Voxels per brick edge when none is chosen.
 pub const DEFAULT_BRICK_SIZE: u32 = 8;
 

@@ -58,6 +58,13 @@ pub const BRICK_CLASSIFY: Kernel = Kernel {
     workgroup_size: [64, 1, 1],
 };
 
+/// One thread per brick, 64 per group; one pass per axis (override `AXIS`).
+pub const BRICK_DISTANCE: Kernel = Kernel {
+    file: "brick_distance.wgsl",
+    entry_point: "brick_distance_main",
+    workgroup_size: [64, 1, 1],
+};
+
 /// Every kernel the renderer builds pipelines for.
 pub const KERNELS: &[Kernel] = &[
     RAYCAST,
@@ -65,6 +72,7 @@ pub const KERNELS: &[Kernel] = &[
     DISPLAY,
     BRICK_MINMAX,
     BRICK_CLASSIFY,
+    BRICK_DISTANCE,
 ];
 
 #[derive(Debug, thiserror::Error)]

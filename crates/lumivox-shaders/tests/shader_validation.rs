@@ -126,7 +126,11 @@ fn raycast_uniforms_match_wgsl() {
 #[test]
 fn brick_uniforms_match_wgsl() {
     use lumivox_scene::gpu_data::BrickUniforms;
-    for file in ["brick_minmax.wgsl", "brick_classify.wgsl"] {
+    for file in [
+        "brick_minmax.wgsl",
+        "brick_classify.wgsl",
+        "brick_distance.wgsl",
+    ] {
         let (module, _) = validate(file).unwrap();
         let wgsl = wgsl_layout(&module, "BrickUniforms");
         let host = host_layout!(BrickUniforms {
@@ -159,5 +163,21 @@ fn tf_table_length_matches_the_host() {
             }
             ref other => panic!("TF_TABLE_LEN is not a u32 literal: {other:?}"),
         }
+    }
+}
+
+#[test]
+fn brick_distance_cap_matches_the_host() {
+    let (module, _) = validate("brick_distance.wgsl").unwrap();
+    let (_, c) = module
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some("MAX_BRICK_DISTANCE"))
+        .expect("MAX_BRICK_DISTANCE in WGSL");
+    match module.global_expressions[c.init] {
+        naga::Expression::Literal(naga::Literal::I32(n)) => {
+            assert_eq!(n as u32, lumivox_scene::bricks::MAX_BRICK_DISTANCE)
+        }
+        ref other => panic!("MAX_BRICK_DISTANCE is not an i32 literal: {other:?}"),
     }
 }

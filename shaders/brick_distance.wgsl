@@ -1,0 +1,53 @@
+// The Chebyshev distance, in bricks, from every brick to the nearest occupied one,
+// capped at MAX_BRICK_DISTANCE: the distance map that lets a ray leap over a whole
+// empty neighbourhood at once instead of one brick per step (tutorial, "Empty Space
+// Skipping"; a chessboard distance transform as in Sramek & Kaufman 2000).
+//
+// The transform is separable; three passes, one per axis (override AXIS), each
+//     d'(x) = min over |k| ≤ D of max(|k|, d(x + k e_axis)),   capped at D,
+// starting from d = 0 for occupied bricks and D for empty ones. The result is
+// exactly min(D, true distance). A brick at distance d ≥ 1 is the centre of a cube
+// of (2d − 1)³ bricks that are all empty (common/bricks.wgsl leaps over it).
+
+#import "common/brick_uniforms.wgsl"
+
+override AXIS: u32 = 0u;
+// Keep equal to lumivox_scene::bricks::MAX_BRICK_DISTANCE.
+const MAX_BRICK_DISTANCE: i32 = 16;
+
+@group(0) @binding(0) var<uniform> b: BrickUniforms;
+// Pass x reads the occupancy flags; passes y and z the previous pass's distances.
+@group(0) @binding(1) var<storage, read> source: array<u32>;
+@group(0) @binding(2) var<storage, read_write> distance: array<u32>;
+
+fn brick_index(c: vec3<i32>) -> u32 {
+    let g = vec3<i32>(b.brick_grid);
+    return u32(c.x + g.x * (c.y + g.y * c.z));
+}
+
+fn source_distance(c: vec3<i32>) -> i32 {
+    let v = source[brick_index(c)];
+    if AXIS == 0u {
+        return select(MAX_BRICK_DISTANCE, 0, v != 0u);
+    }
+    return i32(v);
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn brick_distance_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let g = b.brick_grid;
+    if gid.x >= g.x * g.y * g.z {
+        return;
+    }
+    let c = vec3<i32>(vec3<u32>(gid.x % g.x, (gid.x / g.x) % g.y, gid.x / (g.x * g.y)));
+    let n = i32(g[AXIS]);
+    let lo = max(c[AXIS] - MAX_BRICK_DISTANCE, 0);
+    let hi = min(c[AXIS] + MAX_BRICK_DISTANCE, n - 1);
+    var d = MAX_BRICK_DISTANCE;
+    for (var k = lo; k <= hi; k++) {
+        var p = c;
+        p[AXIS] = k;
+        d = min(d, max(abs(k - c[AXIS]), source_distance(p)));
+    }
+    distance[gid.x] = u32(d);
+}
