@@ -328,3 +328,98 @@ fn one_voxel_thick_volume_is_one_voxel_of_absorption() {
         );
     }
 }
+
+/// Transmittance of every pixel of the 9 × 9 image, GPU and CPU twin.
+fn all_transmittances(case: &Case) -> (Vec<f32>, Vec<f32>) {
+    let gpu = case.gpu().linear.iter().map(|p| 1.0 - p[3]).collect();
+    let cpu = case.cpu().iter().map(|p| 1.0 - p[3]).collect();
+    (gpu, cpu)
+}
+
+#[test]
+fn clip_planes_and_crop_box_cut_the_slab_exactly_and_without_jitter_noise() {
+    use lumivox::{ClipPlane, CropBox};
+    // 20 voxels deep; voxel k's centre at world z = k, so the slab spans z ∈ [−½, 19½].
+    let volume = volume_from_fn([24, 24, 20], |_, _, _| 0.5);
+    let tf = TransferFunction::constant([1.0; 3], 0.1);
+    let jittered = |clip_planes: Vec<ClipPlane>, crop: Option<CropBox>| RenderSettings {
+        jitter: true,
+        step_len_voxels: 0.7,
+        clip_planes,
+        crop,
+        ..transmittance_settings(0.7)
+    };
+    let plane_at = |z: f32, nz: f32| ClipPlane {
+        point: [0.0, 0.0, z],
+        normal: [0.0, 0.0, nz],
+    };
+    let cases = [
+        // Keep z ≤ 9.5: 10 voxels.
+        (vec![plane_at(9.5, -1.0)], None, 10.0),
+        // Keep 3.25 ≤ z ≤ 9.5, two planes facing each other: 6.25 voxels.
+        (vec![plane_at(9.5, -1.0), plane_at(3.25, 1.0)], None, 6.25),
+        // Crop voxels 5..12 in z: 7 voxels.
+        (
+            vec![],
+            Some(CropBox {
+                min: [0.0, 0.0, 5.0],
+                max: [24.0, 24.0, 12.0],
+            }),
+            7.0,
+        ),
+        // Both: the crop's 5..12 cut at z ≤ 9.5 keeps 4.5 ..< 9.5: 5 voxels.
+        (
+            vec![plane_at(9.5, -1.0)],
+            Some(CropBox {
+                min: [0.0, 0.0, 5.0],
+                max: [24.0, 24.0, 12.0],
+            }),
+            5.0,
+        ),
+    ];
+    for (planes, crop, depth) in cases {
+        let case = Case {
+            volume: volume.clone(),
+            tf: tf.clone(),
+            camera: ortho_down_z(0.5),
+            settings: jittered(planes.clone(), crop),
+            size: [9, 9],
+        };
+        let expected = 0.9f32.powf(depth);
+        let (gpu, cpu) = all_transmittances(&case);
+        for (name, t) in [("GPU", &gpu), ("CPU", &cpu)] {
+            for &v in t {
+                assert!(
+                    (v - expected).abs() < 1e-3,
+                    "{name} {planes:?} {crop:?}: T = {v}, closed form {expected} (depth {depth})"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_crop_box_leaves_the_cropped_part_empty() {
+    use lumivox::CropBox;
+    let volume = volume_from_fn([24, 24, 20], |_, _, _| 0.5);
+    let case = Case {
+        volume,
+        tf: TransferFunction::constant([1.0; 3], 0.1),
+        camera: ortho_down_z(0.8),
+        settings: RenderSettings {
+            // Only the left half in x.
+            crop: Some(CropBox {
+                min: [0.0, 0.0, 0.0],
+                max: [12.0, 24.0, 20.0],
+            }),
+            ..transmittance_settings(0.5)
+        },
+        size: [16, 16],
+    };
+    let frame = case.gpu();
+    // The volume spans the middle 0.6 of the 0.8-tall view, centred; x < 0 is kept.
+    let left = Case::pixel(&frame, 5, 8);
+    let right = Case::pixel(&frame, 10, 8);
+    assert!(left[3] > 0.8, "kept half: alpha {}", left[3]);
+    assert_eq!(right[3], 0.0, "cropped half must be empty");
+}

@@ -229,3 +229,44 @@ fn display_and_fetch_ceiling_kernels_match_their_twins() {
     );
     assert!(diff < 1e-4, "fetch ceiling: GPU and CPU differ by {diff}");
 }
+
+#[test]
+fn clipping_and_skipping_match_the_cpu_twin() {
+    use lumivox::{ClipPlane, CropBox};
+    let volume = u8_copy(&blobs(40));
+    let centre = volume.world_from_voxel().transform_point3(Vec3::new(20.0, 21.5, 17.5));
+    let settings = RenderSettings {
+        jitter: true,
+        background: [0.0; 4],
+        clip_planes: vec![
+            ClipPlane {
+                point: centre.to_array(),
+                normal: [0.3, -1.0, 0.4],
+            },
+            ClipPlane {
+                point: (centre + Vec3::new(-8.0, 0.0, 0.0)).to_array(),
+                normal: [1.0, 0.1, 0.0],
+            },
+        ],
+        crop: Some(CropBox {
+            min: [2.0, 0.0, 3.5],
+            max: [38.0, 40.0, 30.0],
+        }),
+        ..Default::default()
+    };
+    for (ci, camera) in cameras().into_iter().enumerate() {
+        for skip in [true, false] {
+            let case = Case {
+                volume: volume.clone(),
+                tf: Preset::Generic.transfer_function(),
+                camera,
+                settings: RenderSettings {
+                    skip,
+                    ..settings.clone()
+                },
+                size: [48, 40],
+            };
+            compare(&case, &format!("camera {ci}, clipped, skip {skip}"));
+        }
+    }
+}
