@@ -7,7 +7,9 @@
 //   opacity > 0: with the prefix count P[k] = #{ j < k : α_j > 0 } that is
 //       P[⌊x_hi⌋ + 2] − P[⌊x_lo⌋] > 0,
 //   widened by one entry on each side for rounding.
-// - Isovalues: occupied iff some isovalue lies in [s_lo, s_hi].
+// - Isovalues: occupied iff some isovalue lies in [s_lo, s_hi]. A crossing between
+//   two samples in different bricks lies in one of them, inside its range.
+// - Hybrid: either.
 
 #import "common/brick_uniforms.wgsl"
 #import "common/tf_table.wgsl"
@@ -50,6 +52,8 @@ fn brick_classify_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         occupied = occupied_by_tf(s_lo, s_hi);
     } else if b.classify_by == 1u {
         occupied = occupied_by_iso(s_lo, s_hi);
+    } else if b.classify_by == 3u {
+        occupied = occupied_by_tf(s_lo, s_hi) || occupied_by_iso(s_lo, s_hi);
     }
     occupancy[gid.x] = u32(occupied);
 }

@@ -13,8 +13,10 @@
 #import "common/ray.wgsl"
 #import "common/classify.wgsl"
 #import "common/bricks.wgsl"
+#import "common/isosurface.wgsl"
 
-// 0 DVR, 1 MIP, 2 MinIP, 3 average (RenderMode::shader_id); fixed per pipeline.
+// 0 DVR, 1 MIP, 2 MinIP, 3 average, 4 iso, 5 hybrid (RenderMode::shader_id);
+// fixed per pipeline.
 override RENDER_MODE: u32 = 0u;
 
 fn composite(acc: vec4<f32>, color: vec3<f32>, alpha: f32) -> vec4<f32> {
@@ -42,6 +44,122 @@ fn march_dvr(m: RayMarch) -> vec4<f32> {
         acc = composite(acc, src.rgb, alpha);
     }
     return acc;
+}
+
+// What a surface march carries from one sample to the next.
+struct SurfaceMarch {
+    acc: vec4<f32>,
+    prev_t: f32,
+    prev_s: f32,
+    // The step the previous sample belongs to; NO_STEP when there is none.
+    prev_step: u32,
+    // The first surface crossed: scene gradient and t (t < 0: none yet).
+    first_hit: vec4<f32>,
+}
+
+const NO_STEP: u32 = 0xffffffffu;
+
+// Whether some surface lies between the previous sample and s.
+fn crosses_a_surface(state: SurfaceMarch, s: f32) -> bool {
+    var crossed = false;
+    for (var k = 0u; k < u.iso_count; k++) {
+        let v = isovalue(k);
+        crossed = crossed || ((state.prev_s < v) != (s < v));
+    }
+    return crossed && state.prev_step != NO_STEP;
+}
+
+// The surfaces crossed between the previous sample and (t, s), refined and shaded,
+// composited in isovalue order.
+fn composite_surfaces(m: RayMarch, state: SurfaceMarch, t: f32, s: f32) -> SurfaceMarch {
+    var next = state;
+    for (var k = 0u; k < u.iso_count; k++) {
+        let v = isovalue(k);
+        if (state.prev_s < v) != (s < v) {
+            let t_hit = refine_crossing(m, v, state.prev_t, state.prev_s - v, t, s - v);
+            let n = scene_gradient(position_at(m, t_hit));
+            if next.first_hit.w < 0.0 {
+                next.first_hit = vec4<f32>(n, t_hit);
+            }
+            let surface = u.iso_colors[k];
+            next.acc = composite(next.acc, shade_surface(surface.rgb, n, m.view_dir), surface.a);
+        }
+    }
+    return next;
+}
+
+// The sample (t, s) of step `step` after its surfaces: for hybrid the unshaded DVR
+// sample, its opacity corrected for a step of `fraction` · Δ; then it becomes the
+// previous sample.
+fn volume_sample(state: SurfaceMarch, step: u32, t: f32, s: f32, fraction: f32) -> SurfaceMarch {
+    var next = state;
+    if RENDER_MODE == 5u {
+        let src = classify(s);
+        let alpha = select(1.0 - pow(max(1.0 - src.a, 0.0), fraction), src.a, fraction == 1.0);
+        next.acc = composite(next.acc, src.rgb, alpha);
+    }
+    next.prev_t = t;
+    next.prev_s = s;
+    next.prev_step = step;
+    return next;
+}
+
+fn resample_previous(m: RayMarch, state: SurfaceMarch, step: u32) -> SurfaceMarch {
+    var next = state;
+    next.prev_t = step_t(m, step);
+    next.prev_s = normalised_scalar(position_at(m, next.prev_t));
+    next.prev_step = step;
+    return next;
+}
+
+// Iso (4) and hybrid (5): surfaces in front to back order, composited with their
+// opacity, and for hybrid the DVR behind and between them. Empty runs are those with
+// no isovalue (and, hybrid, no opacity) in their bricks' ranges; the sample before a
+// run that follows a skip is taken again, so no crossing at its border is missed.
+//
+// The inner loops only look for the next crossing and leave at it; refinement and
+// shading run after them, once per crossing. (Inside the sample loop they would cost
+// every sample: lanes run in lockstep, and a branch costs its body whether taken or
+// not.)
+fn march_surfaces(m: RayMarch) -> SurfaceMarch {
+    var state = SurfaceMarch(vec4<f32>(0.0), 0.0, 0.0, NO_STEP, vec4<f32>(0.0, 0.0, 0.0, -1.0));
+    var i = 0u;
+    while i < m.full_steps && state.acc.a < u.ert_threshold {
+        var crossed = false;
+        var s = 0.0;
+        while i < m.full_steps && !crossed && state.acc.a < u.ert_threshold {
+            let run = brick_run(m, i);
+            i = select(run.end, i, run.occupied);
+            if i < run.end && i > 0u && state.prev_step != i - 1u {
+                state = resample_previous(m, state, i - 1u);
+            }
+            for (; i < run.end && state.acc.a < u.ert_threshold; i++) {
+                s = normalised_scalar(step_position(m, i));
+                crossed = crosses_a_surface(state, s);
+                if crossed {
+                    break;
+                }
+                state = volume_sample(state, i, step_t(m, i), s, 1.0);
+            }
+        }
+        if crossed {
+            state = composite_surfaces(m, state, step_t(m, i), s);
+            state = volume_sample(state, i, step_t(m, i), s, 1.0);
+            i++;
+        }
+    }
+    if m.last_fraction > 0.0 && state.acc.a < u.ert_threshold {
+        if m.full_steps > 0u && state.prev_step != m.full_steps - 1u {
+            state = resample_previous(m, state, m.full_steps - 1u);
+        }
+        let t = last_step_t(m);
+        let s_last = normalised_scalar(position_at(m, t));
+        if state.prev_step != NO_STEP {
+            state = composite_surfaces(m, state, t, s_last);
+        }
+        state = volume_sample(state, m.full_steps, t, s_last, m.last_fraction);
+    }
+    return state;
 }
 
 // The reduced scalar along the ray, or a negative value when the ray missed.
@@ -73,8 +191,13 @@ fn raycast_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let m = setup_march(gid.xy);
     var acc = vec4<f32>(0.0);
+    var hit = vec4<f32>(0.0, 0.0, 0.0, -1.0);
     if RENDER_MODE == 0u {
         acc = march_dvr(m);
+    } else if RENDER_MODE >= 4u {
+        let surfaces = march_surfaces(m);
+        acc = surfaces.acc;
+        hit = surfaces.first_hit;
     } else {
         let s = march_projection(m);
         if s >= 0.0 {
@@ -84,4 +207,5 @@ fn raycast_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let out = acc + (1.0 - acc.a) * u.background;
     textureStore(output_linear, gid.xy, out);
+    textureStore(surface_hits, gid.xy, hit);
 }

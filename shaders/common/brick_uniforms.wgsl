@@ -5,7 +5,7 @@ struct BrickUniforms {
     volume_dims: vec3<u32>,
     brick_size: u32,
     brick_grid: vec3<u32>,
-    // 0: by TF opacity; 1: by isovalues; 2: every brick occupied.
+    // 0: by TF opacity; 1: by isovalues; 2: every brick occupied; 3: opacity or isovalues.
     classify_by: u32,
     value_scale: f32,
     value_offset: f32,

@@ -55,6 +55,7 @@ fn intersect_box(o: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>) -> ve
 struct RayMarch {
     origin: vec3<f32>,    // texture space at t = 0
     dir: vec3<f32>,       // texture space per unit t
+    view_dir: vec3<f32>,  // scene space, unit length
     t_start: f32,
     dt: f32,              // t per full step
     full_steps: u32,
@@ -89,6 +90,7 @@ fn setup_march(pixel: vec2<u32>) -> RayMarch {
     var m: RayMarch;
     m.origin = (u.tex_from_scene * vec4<f32>(ray.origin, 1.0)).xyz;
     m.dir = (u.tex_from_scene * vec4<f32>(ray.dir, 0.0)).xyz;
+    m.view_dir = ray.dir;
     // The segment inside the crop box (the whole cube by default) and every clip
     // plane. Steps start exactly at its entry, so jitter cannot fray a cut surface.
     let hit = clip_segment(m.origin, m.dir, intersect_box(m.origin, m.dir, u.crop_min, u.crop_max));
@@ -106,10 +108,23 @@ fn setup_march(pixel: vec2<u32>) -> RayMarch {
     return m;
 }
 
+fn position_at(m: RayMarch, t: f32) -> vec3<f32> {
+    return m.origin + m.dir * t;
+}
+
+// The ray parameter of full step i's sample.
+fn step_t(m: RayMarch, i: u32) -> f32 {
+    return m.t_start + (f32(i) + m.offset) * m.dt;
+}
+
+fn last_step_t(m: RayMarch) -> f32 {
+    return m.t_start + (f32(m.full_steps) + m.offset * m.last_fraction) * m.dt;
+}
+
 fn step_position(m: RayMarch, i: u32) -> vec3<f32> {
-    return m.origin + m.dir * (m.t_start + (f32(i) + m.offset) * m.dt);
+    return position_at(m, step_t(m, i));
 }
 
 fn last_step_position(m: RayMarch) -> vec3<f32> {
-    return m.origin + m.dir * (m.t_start + (f32(m.full_steps) + m.offset * m.last_fraction) * m.dt);
+    return position_at(m, last_step_t(m));
 }

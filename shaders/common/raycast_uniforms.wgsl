@@ -32,7 +32,12 @@ struct RaycastUniforms {
     brick_size: u32,
     // Bricks along x, y, z.
     brick_grid: vec3<u32>,
-    _pad0: u32,
+    // How many isosurfaces (iso and hybrid modes), 0 to 8.
+    iso_count: u32,
     // Half-spaces p · (x, y, z, 1) ≥ 0 that are kept, in texture space.
     clip_planes: array<vec4<f32>, 6>,
+    // Normalised isovalues, four per vector.
+    iso_values: array<vec4<f32>, 2>,
+    // Colour (rgb) and opacity (a) of each isosurface.
+    iso_colors: array<vec4<f32>, 8>,
 }

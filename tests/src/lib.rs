@@ -83,8 +83,13 @@ impl Case {
         );
         let table = Renderer::transfer_table(&self.tf, &self.settings);
         let u = Renderer::uniforms(&gv, &self.camera, &self.settings, self.size).expect("uniforms");
-        let (_, distance) =
-            lumivox_reference::bricks::dvr_bricks(&texels, &gv.bricks.layout, &u, &table);
+        let (_, distance) = lumivox_reference::bricks::frame_bricks(
+            &texels,
+            &gv.bricks.layout,
+            &u,
+            &table,
+            self.settings.mode,
+        );
         let inputs = lumivox_reference::raycast::Inputs {
             texels: &texels,
             tf_table: &table,
@@ -92,6 +97,51 @@ impl Case {
             brick_distance: &distance,
         };
         lumivox_reference::raycast::render(&inputs, self.settings.mode)
+    }
+
+    /// The first-surface-hit images (`RenderTarget::surface`) of the GPU and the twin.
+    pub fn surface_hits(&self, ctx: &GpuContext) -> (Vec<[f32; 4]>, Vec<[f32; 4]>) {
+        let gv = GpuVolume::upload(ctx, &self.volume).expect("upload");
+        let mut target = RenderTarget::new(ctx, self.size[0], self.size[1]).expect("target");
+        renderer()
+            .render(
+                ctx,
+                &gv,
+                &self.tf,
+                &self.camera,
+                &self.settings,
+                &mut target,
+            )
+            .expect("render");
+        let gpu = target.read_surface(ctx).expect("read surface hits");
+        let texels = Texels::encode(
+            &self.volume,
+            TexelFormat::choose(&self.volume, ctx.texel_caps()),
+        );
+        let table = Renderer::transfer_table(&self.tf, &self.settings);
+        let u = Renderer::uniforms(&gv, &self.camera, &self.settings, self.size).expect("uniforms");
+        let (_, distance) = lumivox_reference::bricks::frame_bricks(
+            &texels,
+            &gv.bricks.layout,
+            &u,
+            &table,
+            self.settings.mode,
+        );
+        let inputs = lumivox_reference::raycast::Inputs {
+            texels: &texels,
+            tf_table: &table,
+            u: &u,
+            brick_distance: &distance,
+        };
+        let [w, h] = self.size;
+        let cpu = (0..h)
+            .flat_map(|y| (0..w).map(move |x| [x, y]))
+            .map(|p| {
+                lumivox_reference::raycast::first_surface_hit(&inputs, self.settings.mode, p)
+                    .to_array()
+            })
+            .collect();
+        (gpu, cpu)
     }
 
     pub fn pixel(frame: &Frame, x: u32, y: u32) -> [f32; 4] {

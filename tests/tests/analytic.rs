@@ -423,3 +423,91 @@ fn a_crop_box_leaves_the_cropped_part_empty() {
     assert!(left[3] > 0.8, "kept half: alpha {}", left[3]);
     assert_eq!(right[3], 0.0, "cropped half must be empty");
 }
+
+/// A sphere of radius R = 14 voxels as a linear distance field, value
+/// 0.5 + (R − r) / 20, cut at 0.5. The refined first hit of every ray must be the
+/// root of the trilinear field along that ray to 1e-3 voxels (the root found here by
+/// 60 bisections of the twin's own field), and on the analytic sphere to within the
+/// interpolation error of a distance field on a unit grid (< 0.03 voxels; 0.018
+/// measured on llvmpipe, Mesa 22.3.6).
+#[test]
+fn sphere_iso_hits_are_refined_to_a_thousandth_of_a_voxel() {
+    use lumivox::IsoSurface;
+    use lumivox::texels::{TexelFormat, Texels};
+    use lumivox_reference::raycast as twin;
+    let n = 40u32;
+    let centre = Vec3::splat(19.5);
+    let radius = 14.0;
+    let volume = volume_from_fn([n, n, n], |x, y, z| {
+        let r = (Vec3::new(x as f32, y as f32, z as f32) - centre).length();
+        0.5 + (radius - r) / 20.0
+    });
+    let camera = Camera::orbit(Vec3::ZERO, 2.2, 25.0, 15.0, 30.0);
+    let settings = RenderSettings {
+        mode: RenderMode::Iso,
+        value_range: lumivox::volume::ValueRange::Explicit([0.0, 1.0]),
+        isosurfaces: vec![IsoSurface {
+            value: 0.5,
+            color: [1.0; 3],
+            opacity: 1.0,
+        }],
+        step_len_voxels: 0.8,
+        ..Default::default()
+    };
+    let case = Case {
+        volume: volume.clone(),
+        tf: TransferFunction::grey_ramp(),
+        camera,
+        settings: settings.clone(),
+        size: [24, 24],
+    };
+    let ctx = lumivox_tests::gpu();
+    let (gpu_hits, _) = case.surface_hits(ctx);
+    let gv = lumivox::GpuVolume::upload(ctx, &volume).unwrap();
+    let u = lumivox::Renderer::uniforms(&gv, &camera, &settings, case.size).unwrap();
+    let texels = Texels::encode(&volume, TexelFormat::choose(&volume, ctx.texel_caps()));
+    let inputs = twin::Inputs {
+        texels: &texels,
+        tf_table: &[],
+        u: &u,
+        brick_distance: &[],
+    };
+    let voxels_per_tex = Vec3::splat(n as f32);
+    let (mut hits, mut worst_root, mut worst_sphere) = (0, 0.0f32, 0.0f32);
+    for (index, hit) in gpu_hits.iter().enumerate() {
+        if hit[3] < 0.0 {
+            continue;
+        }
+        hits += 1;
+        let pixel = [index as u32 % case.size[0], index as u32 / case.size[0]];
+        let m = twin::setup_march(&u, pixel);
+        let f = |t: f32| twin::normalised_scalar(&inputs, twin::position_at(&m, t)) - 0.5;
+        // The bracketing step: the first sample past the surface.
+        let mut k = 0;
+        while f(twin::step_t(&m, k)) < 0.0 {
+            k += 1;
+        }
+        let (mut a, mut b) = (twin::step_t(&m, k - 1), twin::step_t(&m, k));
+        for _ in 0..60 {
+            let mid = 0.5 * (a + b);
+            if f(mid) < 0.0 { a = mid } else { b = mid }
+        }
+        let to_voxels = |t: f32| twin::position_at(&m, t) * voxels_per_tex - 0.5;
+        let root = to_voxels(0.5 * (a + b));
+        let found = to_voxels(hit[3]);
+        worst_root = worst_root.max((found - root).length());
+        worst_sphere = worst_sphere.max(((found - centre).length() - radius).abs());
+    }
+    assert!(hits > 100, "only {hits} rays hit the sphere");
+    assert!(
+        worst_root < 1e-3,
+        "refined hits are up to {worst_root} voxels from the field's root"
+    );
+    assert!(
+        worst_sphere < 0.03,
+        "refined hits are up to {worst_sphere} voxels from the sphere"
+    );
+    eprintln!(
+        "sphere: {hits} hits, root error {worst_root:.2e}, sphere error {worst_sphere:.2e} voxels"
+    );
+}

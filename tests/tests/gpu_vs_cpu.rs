@@ -72,17 +72,38 @@ fn compare(case: &Case, label: &str) {
     );
 }
 
+/// The first-hit buffer: same pixels hit, same t and gradient to float rounding.
+fn compare_surface_hits(case: &Case, label: &str) {
+    let ctx = lumivox_tests::gpu();
+    let (gpu, cpu) = case.surface_hits(ctx);
+    let hits = gpu.iter().filter(|h| h[3] >= 0.0).count();
+    assert!(hits > gpu.len() / 20, "{label}: only {hits} surface hits");
+    for (g, c) in gpu.iter().zip(&cpu) {
+        assert_eq!(
+            g[3] >= 0.0,
+            c[3] >= 0.0,
+            "{label}: hit on one side only: {g:?} vs {c:?}"
+        );
+        if g[3] >= 0.0 {
+            let dt = (g[3] - c[3]).abs();
+            let dn = (Vec3::from_slice(&g[..3]) - Vec3::from_slice(&c[..3])).length()
+                / Vec3::from_slice(&c[..3]).length().max(1e-6);
+            assert!(dt < 1e-4 && dn < 1e-2, "{label}: hit {g:?} vs {c:?}");
+        }
+    }
+}
+
 #[test]
 fn every_mode_and_camera_matches_the_cpu_twin() {
     let volume = blobs(40);
     for (ci, camera) in cameras().into_iter().enumerate() {
         for mode in RenderMode::ALL {
-            let tf = if mode == RenderMode::Dvr {
+            let tf = if mode.composites() {
                 Preset::Generic.transfer_function()
             } else {
                 TransferFunction::constant([1.0; 3], 1.0)
             };
-            let tf = if mode == RenderMode::Dvr {
+            let tf = if mode.composites() {
                 tf
             } else {
                 TransferFunction {
@@ -90,10 +111,13 @@ fn every_mode_and_camera_matches_the_cpu_twin() {
                     ..tf
                 }
             };
+            let [lo, hi] = volume.data_range();
+            let at = |f: f64| (lo + f * (hi - lo)) as f32;
             let settings = RenderSettings {
                 mode,
                 jitter: false,
                 background: [0.0, 0.0, 0.0, 0.0],
+                isosurfaces: lumivox::IsoSurface::nested(&[at(0.25), at(0.6)]),
                 ..Default::default()
             };
             let case = Case {
@@ -104,6 +128,9 @@ fn every_mode_and_camera_matches_the_cpu_twin() {
                 size: [48, 40],
             };
             compare(&case, &format!("camera {ci}, {}", mode.name()));
+            if mode.draws_isosurfaces() {
+                compare_surface_hits(&case, &format!("camera {ci}, {}", mode.name()));
+            }
         }
     }
 }
@@ -234,7 +261,9 @@ fn display_and_fetch_ceiling_kernels_match_their_twins() {
 fn clipping_and_skipping_match_the_cpu_twin() {
     use lumivox::{ClipPlane, CropBox};
     let volume = u8_copy(&blobs(40));
-    let centre = volume.world_from_voxel().transform_point3(Vec3::new(20.0, 21.5, 17.5));
+    let centre = volume
+        .world_from_voxel()
+        .transform_point3(Vec3::new(20.0, 21.5, 17.5));
     let settings = RenderSettings {
         jitter: true,
         background: [0.0; 4],

@@ -4,7 +4,7 @@
 
 use lumivox::texels::{TexelFormat, Texels};
 use lumivox::{GpuVolume, Preset, RenderSettings, RenderTarget, Renderer, Scene, TransferFunction};
-use lumivox_reference::bricks::{brick_minmax, dvr_bricks};
+use lumivox_reference::bricks::{brick_minmax, frame_bricks};
 use lumivox_tests::{delta_e, gpu, renderer, workspace_root};
 
 fn shared(name: &str) -> lumivox::Volume {
@@ -35,7 +35,7 @@ fn brick_ranges_and_occupancy_match_the_cpu_twin_and_follow_the_tf() {
         let gpu_occupancy = gv.bricks.read_occupancy(ctx).unwrap();
         let u = Renderer::uniforms(&gv, &scene.camera(), settings, [16, 16]).unwrap();
         let table = Renderer::transfer_table(tf, settings);
-        let (occupancy, distance) = dvr_bricks(&texels, &layout, &u, &table);
+        let (occupancy, distance) = frame_bricks(&texels, &layout, &u, &table, settings.mode);
         assert_eq!(
             gpu_occupancy, occupancy,
             "GPU and CPU classification differ"

@@ -1,4 +1,5 @@
-//! `lumivox render [SCENE.json | VOLUME] [--tf FILE|PRESET] [--size WxH] [--mode M] [--out F]`
+//! `lumivox render [SCENE.json | VOLUME] [--tf FILE|PRESET] [--size WxH] [--mode M]
+//! [--iso V,..] [--skip on|off] [--clip P,N] [--crop BOX] [--out F]`
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -41,6 +42,10 @@ pub struct RenderArgs {
     /// to: PX,PY,PZ,NX,NY,NZ. Repeat for up to 6 planes.
     #[arg(long, value_parser = parse_clip, allow_hyphen_values = true)]
     pub clip: Vec<lumivox::ClipPlane>,
+    /// Isovalues in data units (e.g. HU): V[,V...]. Several nest, the highest opaque.
+    /// Without --mode this selects the iso mode.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub iso: Vec<f32>,
     /// Keep only these voxels: X0:X1,Y0:Y1,Z0:Z1 (half-open, fractions allowed).
     #[arg(long, value_parser = parse_crop)]
     pub crop: Option<lumivox::CropBox>,
@@ -158,6 +163,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
         scene.size = size;
     }
     let s = &mut scene.settings;
+    if !args.iso.is_empty() {
+        s.isosurfaces = lumivox::IsoSurface::nested(&args.iso);
+        s.mode = RenderMode::Iso;
+    }
     if let Some(mode) = args.mode {
         s.mode = mode;
     }

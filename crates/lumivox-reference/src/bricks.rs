@@ -1,8 +1,9 @@
 //! Twins of `shaders/brick_minmax.wgsl` and `shaders/brick_classify.wgsl`.
 
+use lumivox_scene::RenderMode;
 use lumivox_scene::TF_TABLE_LEN;
 use lumivox_scene::bricks::{BrickLayout, MAX_BRICK_DISTANCE, opacity_prefix};
-use lumivox_scene::gpu_data::{BrickUniforms, ClassifyBy, RaycastUniforms};
+use lumivox_scene::gpu_data::{BrickUniforms, RaycastUniforms};
 use lumivox_scene::texels::Texels;
 
 /// `brick_minmax_main` for every brick: the (min, max) texel over its apron range.
@@ -55,6 +56,7 @@ pub fn brick_classify(b: &BrickUniforms, minmax: &[[f32; 2]], prefix: &[u32]) ->
             let occupied = match b.classify_by {
                 0 => occupied_by_tf(prefix, s_lo, s_hi),
                 1 => occupied_by_iso(b, s_lo, s_hi),
+                3 => occupied_by_tf(prefix, s_lo, s_hi) || occupied_by_iso(b, s_lo, s_hi),
                 _ => true,
             };
             u32::from(occupied)
@@ -99,21 +101,25 @@ pub fn brick_distance(layout: &BrickLayout, occupancy: &[u32]) -> Vec<u32> {
     brick_distance_pass(layout, 2, &y)
 }
 
-/// The occupancy flags and the distance map a DVR frame with uniforms `u` and TF
-/// table `table` uses: min–max, classification by opacity, distance passes, as the
-/// renderer runs them.
-pub fn dvr_bricks(
+/// The occupancy flags and the distance map a frame in `mode` with uniforms `u` and
+/// TF table `table` uses: min–max, classification, distance passes, as the renderer
+/// runs them.
+pub fn frame_bricks(
     texels: &Texels<'_>,
     layout: &BrickLayout,
     u: &RaycastUniforms,
     table: &[[f32; 4]],
+    mode: RenderMode,
 ) -> (Vec<u32>, Vec<u32>) {
+    let isovalues: Vec<f32> = (0..u.iso_count as usize)
+        .map(|k| u.iso_values[k / 4][k % 4])
+        .collect();
     let b = BrickUniforms::new(
         layout,
-        ClassifyBy::Opacity,
+        mode.classify_by(),
         u.value_scale,
         u.value_offset,
-        &[],
+        &isovalues,
     );
     let occupancy = brick_classify(&b, &brick_minmax(texels, layout), &opacity_prefix(table));
     let distance = brick_distance(layout, &occupancy);

@@ -80,6 +80,7 @@ pub fn intersect_box(o: Vec3, d: Vec3, lo: Vec3, hi: Vec3) -> Vec2 {
 pub struct RayMarch {
     pub origin: Vec3,
     pub dir: Vec3,
+    pub view_dir: Vec3,
     pub t_start: f32,
     pub dt: f32,
     pub full_steps: u32,
@@ -128,6 +129,7 @@ pub fn setup_march(u: &RaycastUniforms, pixel: [u32; 2]) -> RayMarch {
     RayMarch {
         origin,
         dir,
+        view_dir: ray.dir,
         t_start,
         dt: u.step_len_voxels / voxels_per_t,
         full_steps: steps.floor() as u32,
@@ -136,12 +138,24 @@ pub fn setup_march(u: &RaycastUniforms, pixel: [u32; 2]) -> RayMarch {
     }
 }
 
+pub fn position_at(m: &RayMarch, t: f32) -> Vec3 {
+    m.origin + m.dir * t
+}
+
+pub fn step_t(m: &RayMarch, i: u32) -> f32 {
+    m.t_start + (i as f32 + m.offset) * m.dt
+}
+
+pub fn last_step_t(m: &RayMarch) -> f32 {
+    m.t_start + (m.full_steps as f32 + m.offset * m.last_fraction) * m.dt
+}
+
 pub fn step_position(m: &RayMarch, i: u32) -> Vec3 {
-    m.origin + m.dir * (m.t_start + (i as f32 + m.offset) * m.dt)
+    position_at(m, step_t(m, i))
 }
 
 pub fn last_step_position(m: &RayMarch) -> Vec3 {
-    m.origin + m.dir * (m.t_start + (m.full_steps as f32 + m.offset * m.last_fraction) * m.dt)
+    position_at(m, last_step_t(m))
 }
 
 // ---- common/bricks.wgsl ----
@@ -218,6 +232,67 @@ pub fn classify(inp: &Inputs<'_>, s: f32) -> Vec4 {
     a.lerp(b, x - i as f32)
 }
 
+// ---- common/isosurface.wgsl ----
+
+pub const REFINE_STEPS: u32 = 6;
+const K_AMBIENT: f32 = 0.15;
+const K_DIFFUSE: f32 = 0.75;
+const K_SPECULAR: f32 = 0.3;
+const SHININESS: f32 = 40.0;
+
+pub fn isovalue(u: &RaycastUniforms, k: usize) -> f32 {
+    u.iso_values[k / 4][k % 4]
+}
+
+pub fn refine_crossing(
+    inp: &Inputs<'_>,
+    m: &RayMarch,
+    v: f32,
+    (t0, f0): (f32, f32),
+    (t1, f1): (f32, f32),
+) -> f32 {
+    let (mut t_a, mut f_a, mut t_b, mut f_b) = (t0, f0, t1, f1);
+    for _ in 0..REFINE_STEPS {
+        let t = t_a + (t_b - t_a) * f_a / (f_a - f_b);
+        let f = normalised_scalar(inp, position_at(m, t)) - v;
+        if (f < 0.0) == (f_a < 0.0) {
+            (t_a, f_a) = (t, f);
+        } else {
+            (t_b, f_b) = (t, f);
+        }
+    }
+    t_a + (t_b - t_a) * f_a / (f_a - f_b)
+}
+
+pub fn scene_gradient(inp: &Inputs<'_>, p: Vec3) -> Vec3 {
+    let h = 1.0 / Vec3::from(inp.u.volume_dims);
+    let s = |q: Vec3| normalised_scalar(inp, q);
+    let (dx, dy, dz) = (
+        Vec3::new(h.x, 0.0, 0.0),
+        Vec3::new(0.0, h.y, 0.0),
+        Vec3::new(0.0, 0.0, h.z),
+    );
+    let g_tex = Vec3::new(
+        s(p + dx) - s(p - dx),
+        s(p + dy) - s(p - dy),
+        s(p + dz) - s(p - dz),
+    ) / (2.0 * h);
+    let m = glam::Mat3::from_mat4(Mat4::from_cols_array_2d(&inp.u.tex_from_scene));
+    m.transpose() * g_tex
+}
+
+pub fn shade_surface(color: Vec3, gradient: Vec3, view_dir: Vec3) -> Vec3 {
+    let len = gradient.length();
+    let n = if len > 1e-12 {
+        gradient / len.max(1e-30)
+    } else {
+        -view_dir
+    };
+    let l = -view_dir;
+    let n_dot_l = n.dot(l).abs();
+    color * (K_AMBIENT + K_DIFFUSE * n_dot_l) + Vec3::splat(K_SPECULAR * n_dot_l.powf(SHININESS))
+}
+
 // ---- raycast.wgsl ----
 
 fn composite(acc: Vec4, color: Vec3, alpha: f32) -> Vec4 {
@@ -243,6 +318,106 @@ pub fn march_dvr(inp: &Inputs<'_>, m: &RayMarch) -> Vec4 {
         acc = composite(acc, src.truncate(), alpha);
     }
     acc
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct SurfaceMarch {
+    pub acc: Vec4,
+    pub prev_t: f32,
+    pub prev_s: f32,
+    pub prev_step: Option<u32>,
+    /// The first surface crossed: scene gradient and t (t < 0: none yet).
+    pub first_hit: Vec4,
+}
+
+pub fn surface_sample(
+    inp: &Inputs<'_>,
+    m: &RayMarch,
+    mode: RenderMode,
+    state: SurfaceMarch,
+    step: u32,
+    t: f32,
+    fraction: f32,
+) -> SurfaceMarch {
+    let u = inp.u;
+    let mut next = state;
+    let s = normalised_scalar(inp, position_at(m, t));
+    if state.prev_step.is_some() {
+        for k in 0..u.iso_count as usize {
+            let v = isovalue(u, k);
+            if (state.prev_s < v) != (s < v) {
+                let t_hit =
+                    refine_crossing(inp, m, v, (state.prev_t, state.prev_s - v), (t, s - v));
+                let n = scene_gradient(inp, position_at(m, t_hit));
+                if next.first_hit.w < 0.0 {
+                    next.first_hit = n.extend(t_hit);
+                }
+                let surface = Vec4::from(u.iso_colors[k]);
+                next.acc = composite(
+                    next.acc,
+                    shade_surface(surface.truncate(), n, m.view_dir),
+                    surface.w,
+                );
+            }
+        }
+    }
+    if mode == RenderMode::Hybrid {
+        let src = classify(inp, s);
+        let alpha = if fraction == 1.0 {
+            src.w
+        } else {
+            1.0 - (1.0 - src.w).max(0.0).powf(fraction)
+        };
+        next.acc = composite(next.acc, src.truncate(), alpha);
+    }
+    next.prev_t = t;
+    next.prev_s = s;
+    next.prev_step = Some(step);
+    next
+}
+
+pub fn march_surfaces(inp: &Inputs<'_>, m: &RayMarch, mode: RenderMode) -> SurfaceMarch {
+    let u = inp.u;
+    let mut state = SurfaceMarch {
+        acc: Vec4::ZERO,
+        prev_t: 0.0,
+        prev_s: 0.0,
+        prev_step: None,
+        first_hit: Vec4::new(0.0, 0.0, 0.0, -1.0),
+    };
+    let resample = |state: &mut SurfaceMarch, step: u32| {
+        let t = step_t(m, step);
+        state.prev_t = t;
+        state.prev_s = normalised_scalar(inp, position_at(m, t));
+        state.prev_step = Some(step);
+    };
+    let mut i = 0;
+    while i < m.full_steps && state.acc.w < u.ert_threshold {
+        let run = brick_run(inp, m, i);
+        i = if run.occupied { i } else { run.end };
+        if i < run.end && i > 0 && state.prev_step != Some(i - 1) {
+            resample(&mut state, i - 1);
+        }
+        while i < run.end && state.acc.w < u.ert_threshold {
+            state = surface_sample(inp, m, mode, state, i, step_t(m, i), 1.0);
+            i += 1;
+        }
+    }
+    if m.last_fraction > 0.0 && state.acc.w < u.ert_threshold {
+        if m.full_steps > 0 && state.prev_step != Some(m.full_steps - 1) {
+            resample(&mut state, m.full_steps - 1);
+        }
+        state = surface_sample(
+            inp,
+            m,
+            mode,
+            state,
+            m.full_steps,
+            last_step_t(m),
+            m.last_fraction,
+        );
+    }
+    state
 }
 
 pub fn march_projection(inp: &Inputs<'_>, m: &RayMarch, mode: RenderMode) -> f32 {
@@ -274,6 +449,8 @@ pub fn raycast_main(inp: &Inputs<'_>, mode: RenderMode, pixel: [u32; 2]) -> [f32
     let mut acc = Vec4::ZERO;
     if mode == RenderMode::Dvr {
         acc = march_dvr(inp, &m);
+    } else if mode.draws_isosurfaces() {
+        acc = march_surfaces(inp, &m, mode).acc;
     } else {
         let s = march_projection(inp, &m, mode);
         if s >= 0.0 {
@@ -282,6 +459,14 @@ pub fn raycast_main(inp: &Inputs<'_>, mode: RenderMode, pixel: [u32; 2]) -> [f32
         }
     }
     (acc + (1.0 - acc.w) * Vec4::from(inp.u.background)).to_array()
+}
+
+/// The first surface hit of `pixel` (what `raycast_main` stores in `surface_hits`).
+pub fn first_surface_hit(inp: &Inputs<'_>, mode: RenderMode, pixel: [u32; 2]) -> Vec4 {
+    if !mode.draws_isosurfaces() {
+        return Vec4::new(0.0, 0.0, 0.0, -1.0);
+    }
+    march_surfaces(inp, &setup_march(inp.u, pixel), mode).first_hit
 }
 
 /// The whole image, row-major from the top.

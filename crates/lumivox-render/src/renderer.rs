@@ -5,7 +5,7 @@
 //! → display pass → submit. Nothing is rebuilt per frame except the
 //! uniform contents; bind groups are cached on the target by what they reference.
 
-use lumivox_scene::gpu_data::{BrickUniforms, ClassifyBy, RaycastUniforms};
+use lumivox_scene::gpu_data::{BrickUniforms, RaycastUniforms};
 use lumivox_scene::{Camera, RenderSettings, TransferFunction};
 
 use crate::bricks::{BrickClassifier, ClassifyKey};
@@ -75,7 +75,16 @@ impl Renderer {
             size,
             scale,
             offset,
+            &Self::normalised_isovalues(volume, settings),
         ))
+    }
+
+    fn normalised_isovalues(volume: &GpuVolume, settings: &RenderSettings) -> Vec<f32> {
+        settings
+            .isosurfaces
+            .iter()
+            .map(|iso| volume.normalise(settings.value_range(), f64::from(iso.value)))
+            .collect()
     }
 
     /// Renders one frame into `target` and submits it; read it with
@@ -149,14 +158,12 @@ impl Renderer {
         tf.validate()?;
         settings.validate()?;
         self.tf_table.update(ctx, tf, settings);
-        let [value_scale, value_offset] = volume.value_map(settings.value_range());
         let mut encoder = ctx
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("lumivox brick classification"),
             });
-        let ran =
-            self.encode_classification_for(ctx, &mut encoder, volume, value_scale, value_offset);
+        let ran = self.encode_classification(ctx, &mut encoder, volume, settings);
         ctx.queue.submit([encoder.finish()]);
         ctx.wait_idle()?;
         Ok(ran)
@@ -167,33 +174,17 @@ impl Renderer {
         ctx: &GpuContext,
         encoder: &mut wgpu::CommandEncoder,
         volume: &GpuVolume,
-        uniforms: &RaycastUniforms,
+        settings: &RenderSettings,
     ) -> bool {
-        self.encode_classification_for(
-            ctx,
-            encoder,
-            volume,
-            uniforms.value_scale,
-            uniforms.value_offset,
-        )
-    }
-
-    fn encode_classification_for(
-        &mut self,
-        ctx: &GpuContext,
-        encoder: &mut wgpu::CommandEncoder,
-        volume: &GpuVolume,
-        value_scale: f32,
-        value_offset: f32,
-    ) -> bool {
+        let [value_scale, value_offset] = volume.value_map(settings.value_range());
         let key = ClassifyKey {
             table_id: self.tf_table.bake_id,
             uniforms: BrickUniforms::new(
                 &volume.bricks.layout,
-                ClassifyBy::Opacity,
+                settings.mode.classify_by(),
                 value_scale,
                 value_offset,
-                &[],
+                &Self::normalised_isovalues(volume, settings),
             ),
         };
         self.classifier.update(
@@ -230,7 +221,7 @@ impl Renderer {
                 label: Some("lumivox frame"),
             });
         if uniforms.skip == 1 {
-            self.encode_classification(ctx, &mut encoder, volume, &uniforms);
+            self.encode_classification(ctx, &mut encoder, volume, settings);
         }
         let key = (self.id, volume.id);
         if target.raycast_bind_group.as_ref().map(|(k, _)| *k) != Some(key) {
@@ -261,6 +252,10 @@ impl Renderer {
                     wgpu::BindGroupEntry {
                         binding: 5,
                         resource: volume.bricks.distance.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 6,
+                        resource: wgpu::BindingResource::TextureView(&target.surface_view),
                     },
                 ],
             });

@@ -14,6 +14,11 @@ pub struct RenderTarget {
     pub(crate) linear_view: wgpu::TextureView,
     /// sRGB-encoded RGBA8 for display.
     pub display: wgpu::Texture,
+    /// The iso and hybrid modes' first surface hit: scene-space gradient (xyz) and
+    /// ray parameter t (w, scene units; −1 where no surface was hit). Other modes
+    /// write −1 everywhere.
+    pub surface: wgpu::Texture,
+    pub(crate) surface_view: wgpu::TextureView,
     pub(crate) display_view: wgpu::TextureView,
     pub(crate) uniforms: wgpu::Buffer,
     /// Raycast bind group, keyed by (renderer id, volume id).
@@ -56,10 +61,11 @@ impl RenderTarget {
                 view_formats: &[],
             })
         };
-        let (linear, display) = ctx.scoped("creating the render target", |_| {
+        let (linear, display, surface) = ctx.scoped("creating the render target", |_| {
             (
                 image("lumivox linear image", wgpu::TextureFormat::Rgba32Float),
                 image("lumivox display image", wgpu::TextureFormat::Rgba8Unorm),
+                image("lumivox surface hits", wgpu::TextureFormat::Rgba32Float),
             )
         })?;
         let uniforms = ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -73,8 +79,10 @@ impl RenderTarget {
             height,
             linear_view: linear.create_view(&Default::default()),
             display_view: display.create_view(&Default::default()),
+            surface_view: surface.create_view(&Default::default()),
             linear,
             display,
+            surface,
             uniforms,
             raycast_bind_group: None,
             display_bind_group: None,
@@ -84,6 +92,12 @@ impl RenderTarget {
     /// Reads the linear image back (blocks until the GPU is done).
     pub fn read_linear(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>, RenderError> {
         let bytes = read_texture(ctx, &self.linear, 16)?;
+        Ok(bytemuck::pod_collect_to_vec(&bytes))
+    }
+
+    /// Reads the first-surface-hit image back (see [`RenderTarget::surface`]).
+    pub fn read_surface(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>, RenderError> {
+        let bytes = read_texture(ctx, &self.surface, 16)?;
         Ok(bytemuck::pod_collect_to_vec(&bytes))
     }
 

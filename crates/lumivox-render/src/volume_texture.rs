@@ -136,6 +136,14 @@ impl GpuVolume {
         self.geometry.dims
     }
 
+    /// `value` (data units) mapped to `[0, 1]` by `range`, as the kernels see it
+    /// (not clamped).
+    pub fn normalise(&self, range: ValueRange, value: f64) -> f32 {
+        let [lo, hi] = range.resolve(&self.summary);
+        let width = if hi > lo { hi - lo } else { 1.0 };
+        ((value - lo) / width) as f32
+    }
+
     /// `[value_scale, value_offset]` for the kernels, mapping `range` to `[0, 1]`.
     pub fn value_map(&self, range: ValueRange) -> [f32; 2] {
         value_map(

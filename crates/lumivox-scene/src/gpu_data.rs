@@ -7,7 +7,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
 
 use crate::bricks::BrickLayout;
-use crate::{CameraBasis, MAX_CLIP_PLANES, RenderSettings, VolumeGeometry};
+use crate::{CameraBasis, MAX_CLIP_PLANES, MAX_ISOSURFACES, RenderSettings, VolumeGeometry};
 
 /// `RaycastUniforms` in WGSL. Vectors of three are padded by the scalar after them.
 #[repr(C)]
@@ -41,12 +41,19 @@ pub struct RaycastUniforms {
     pub crop_max: [f32; 3],
     pub brick_size: u32,
     pub brick_grid: [u32; 3],
-    pub _pad0: u32,
+    pub iso_count: u32,
     /// Kept half-spaces `p · (x, y, z, 1) ≥ 0` in texture space.
     pub clip_planes: [[f32; 4]; MAX_CLIP_PLANES],
+    /// Normalised isovalues, four per vector.
+    pub iso_values: [[f32; 4]; 2],
+    /// Colour (rgb) and opacity of each isosurface.
+    pub iso_colors: [[f32; 4]; MAX_ISOSURFACES],
 }
 
 impl RaycastUniforms {
+    /// `iso_normalised`: `settings.isosurfaces`' values mapped to `[0, 1]` by the
+    /// frame's value range.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         geometry: &VolumeGeometry,
         bricks: &BrickLayout,
@@ -55,6 +62,7 @@ impl RaycastUniforms {
         image_size: [u32; 2],
         value_scale: f32,
         value_offset: f32,
+        iso_normalised: &[f32],
     ) -> Self {
         let tex_from_scene: Mat4 = geometry.tex_from_scene();
         let [nx, ny, nz] = geometry.dims;
@@ -75,6 +83,18 @@ impl RaycastUniforms {
             // Scaled to a unit normal in texture space, so the sign test is well-conditioned.
             *out = (p / p.truncate().length().max(f32::MIN_POSITIVE)).to_array();
         }
+        let iso_count = settings
+            .isosurfaces
+            .len()
+            .min(iso_normalised.len())
+            .min(MAX_ISOSURFACES);
+        let mut iso_values = [[0.0; 4]; 2];
+        let mut iso_colors = [[0.0; 4]; MAX_ISOSURFACES];
+        for k in 0..iso_count {
+            iso_values[k / 4][k % 4] = iso_normalised[k];
+            let iso = &settings.isosurfaces[k];
+            iso_colors[k] = [iso.color[0], iso.color[1], iso.color[2], iso.opacity];
+        }
         Self {
             tex_from_scene: tex_from_scene.to_cols_array_2d(),
             eye: camera.eye.to_array(),
@@ -94,20 +114,21 @@ impl RaycastUniforms {
             value_scale,
             value_offset,
             ert_threshold: settings.ert_threshold,
-            skip: u32::from(settings.skip && settings.mode.composites()),
+            skip: u32::from(
+                settings.skip && (settings.mode.composites() || settings.mode.draws_isosurfaces()),
+            ),
             crop_min: crop_min.to_array(),
             clip_count: settings.clip_planes.len().min(MAX_CLIP_PLANES) as u32,
             crop_max: crop_max.to_array(),
             brick_size: bricks.size,
             brick_grid: bricks.grid,
-            _pad0: 0,
+            iso_count: iso_count as u32,
             clip_planes,
+            iso_values,
+            iso_colors,
         }
     }
 }
-
-/// Most isovalues a frame may have.
-pub const MAX_ISOVALUES: usize = 8;
 
 /// How `brick_classify.wgsl` decides that a brick is occupied.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -118,6 +139,8 @@ pub enum ClassifyBy {
     Isovalues,
     /// Always (skipping off, or a mode that must see every sample).
     Everything,
+    /// Either of `Opacity` and `Isovalues` (hybrid iso + DVR).
+    OpacityOrIsovalues,
 }
 
 /// `BrickUniforms` in WGSL (`shaders/common/brick_uniforms.wgsl`).
@@ -127,7 +150,7 @@ pub struct BrickUniforms {
     pub volume_dims: [u32; 3],
     pub brick_size: u32,
     pub brick_grid: [u32; 3],
-    /// 0 opacity, 1 isovalues, 2 everything ([`ClassifyBy`]).
+    /// 0 opacity, 1 isovalues, 2 everything, 3 opacity or isovalues ([`ClassifyBy`]).
     pub classify_by: u32,
     pub value_scale: f32,
     pub value_offset: f32,
@@ -145,7 +168,7 @@ impl BrickUniforms {
         isovalues: &[f32],
     ) -> Self {
         let mut iso_values = [[0.0; 4]; 2];
-        for (k, v) in isovalues.iter().take(MAX_ISOVALUES).enumerate() {
+        for (k, v) in isovalues.iter().take(MAX_ISOSURFACES).enumerate() {
             iso_values[k / 4][k % 4] = *v;
         }
         Self {
@@ -156,10 +179,11 @@ impl BrickUniforms {
                 ClassifyBy::Opacity => 0,
                 ClassifyBy::Isovalues => 1,
                 ClassifyBy::Everything => 2,
+                ClassifyBy::OpacityOrIsovalues => 3,
             },
             value_scale,
             value_offset,
-            iso_count: isovalues.len().min(MAX_ISOVALUES) as u32,
+            iso_count: isovalues.len().min(MAX_ISOSURFACES) as u32,
             _pad0: 0,
             iso_values,
         }

@@ -26,5 +26,7 @@ pub use camera::{Camera, CameraBasis, Projection};
 pub use error::SceneError;
 pub use frame::VolumeGeometry;
 pub use scene::{DirectionalLight, Scene, TransferFunctionSource};
-pub use settings::{ClipPlane, CropBox, MAX_CLIP_PLANES, RenderMode, RenderSettings};
+pub use settings::{
+    ClipPlane, CropBox, IsoSurface, MAX_CLIP_PLANES, MAX_ISOSURFACES, RenderMode, RenderSettings,
+};
 pub use transfer::{Preset, TF_TABLE_LEN, TransferFunction};

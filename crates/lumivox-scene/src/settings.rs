@@ -18,10 +18,23 @@ pub enum RenderMode {
     Minip,
     /// Average of the scalar along the ray, weighted by segment length.
     Avg,
+    /// Shaded isosurfaces (`RenderSettings::isosurfaces`), first hit refined; several
+    /// semi-transparent ones nest.
+    Iso,
+    /// Isosurfaces over unshaded DVR: behind each surface the DVR continues,
+    /// weighted by (1 − surface opacity).
+    Hybrid,
 }
 
 impl RenderMode {
-    pub const ALL: [RenderMode; 4] = [Self::Dvr, Self::Mip, Self::Minip, Self::Avg];
+    pub const ALL: [RenderMode; 6] = [
+        Self::Dvr,
+        Self::Mip,
+        Self::Minip,
+        Self::Avg,
+        Self::Iso,
+        Self::Hybrid,
+    ];
 
     /// The id the WGSL kernels know the mode by (`override RENDER_MODE`).
     pub fn shader_id(self) -> u32 {
@@ -30,6 +43,8 @@ impl RenderMode {
             Self::Mip => 1,
             Self::Minip => 2,
             Self::Avg => 3,
+            Self::Iso => 4,
+            Self::Hybrid => 5,
         }
     }
 
@@ -39,12 +54,30 @@ impl RenderMode {
             Self::Mip => "mip",
             Self::Minip => "minip",
             Self::Avg => "avg",
+            Self::Iso => "iso",
+            Self::Hybrid => "hybrid",
         }
     }
 
     /// Whether samples are composited with opacity (and so need a step-corrected table).
     pub fn composites(self) -> bool {
-        self == Self::Dvr
+        matches!(self, Self::Dvr | Self::Hybrid)
+    }
+
+    /// What decides a brick's occupancy for empty-space skipping in this mode.
+    pub fn classify_by(self) -> crate::gpu_data::ClassifyBy {
+        use crate::gpu_data::ClassifyBy;
+        match (self.composites(), self.draws_isosurfaces()) {
+            (true, true) => ClassifyBy::OpacityOrIsovalues,
+            (false, true) => ClassifyBy::Isovalues,
+            (true, false) => ClassifyBy::Opacity,
+            (false, false) => ClassifyBy::Everything,
+        }
+    }
+
+    /// Whether the mode draws `RenderSettings::isosurfaces`.
+    pub fn draws_isosurfaces(self) -> bool {
+        matches!(self, Self::Iso | Self::Hybrid)
     }
 }
 
@@ -54,7 +87,7 @@ impl std::str::FromStr for RenderMode {
         Self::ALL
             .into_iter()
             .find(|m| m.name() == s)
-            .ok_or_else(|| format!("unknown mode {s:?} (dvr, mip, minip, avg)"))
+            .ok_or_else(|| format!("unknown mode {s:?} (dvr, mip, minip, avg, iso, hybrid)"))
     }
 }
 
@@ -84,6 +117,59 @@ pub struct RenderSettings {
     pub clip_planes: Vec<ClipPlane>,
     /// Keep only this box of voxels.
     pub crop: Option<CropBox>,
+    /// The surfaces of the `iso` and `hybrid` modes, at most [`MAX_ISOSURFACES`].
+    pub isosurfaces: Vec<IsoSurface>,
+}
+
+/// Most isosurfaces a frame may have.
+pub const MAX_ISOSURFACES: usize = 8;
+
+/// An isosurface: where the data crosses `value` (data units, e.g. HU), drawn in
+/// `color` with `opacity`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IsoSurface {
+    pub value: f32,
+    #[serde(default = "IsoSurface::default_color")]
+    pub color: [f32; 3],
+    #[serde(default = "IsoSurface::default_opacity")]
+    pub opacity: f32,
+}
+
+impl IsoSurface {
+    fn default_color() -> [f32; 3] {
+        [0.9, 0.85, 0.75]
+    }
+    fn default_opacity() -> f32 {
+        1.0
+    }
+
+    /// Surfaces at `values` with a palette: the highest value opaque, the others
+    /// semi-transparent, so nested surfaces show through each other.
+    pub fn nested(values: &[f32]) -> Vec<Self> {
+        const PALETTE: [[f32; 3]; 6] = [
+            [0.35, 0.6, 0.95],
+            [0.95, 0.55, 0.35],
+            [0.45, 0.85, 0.45],
+            [0.9, 0.8, 0.35],
+            [0.8, 0.45, 0.85],
+            [0.4, 0.85, 0.85],
+        ];
+        let top = values.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        values
+            .iter()
+            .enumerate()
+            .map(|(k, &value)| IsoSurface {
+                value,
+                color: if values.len() == 1 {
+                    Self::default_color()
+                } else {
+                    PALETTE[k % PALETTE.len()]
+                },
+                opacity: if value == top { 1.0 } else { 0.35 },
+            })
+            .collect()
+    }
 }
 
 /// Most clip planes a frame may have.
@@ -127,6 +213,7 @@ impl Default for RenderSettings {
             skip: true,
             clip_planes: Vec::new(),
             crop: None,
+            isosurfaces: Vec::new(),
         }
     }
 }
@@ -175,6 +262,28 @@ impl RenderSettings {
             return Err(SceneError::Settings(format!(
                 "crop box {c:?} must have max > min on every axis"
             )));
+        }
+        if self.isosurfaces.len() > MAX_ISOSURFACES {
+            return Err(SceneError::Settings(format!(
+                "{} isosurfaces; at most {MAX_ISOSURFACES}",
+                self.isosurfaces.len()
+            )));
+        }
+        if self.mode.draws_isosurfaces() && self.isosurfaces.is_empty() {
+            return Err(SceneError::Settings(format!(
+                "mode {} needs isosurfaces (e.g. --iso 0.5, or \"isosurfaces\" in the scene)",
+                self.mode.name()
+            )));
+        }
+        for iso in &self.isosurfaces {
+            if !(iso.value.is_finite()
+                && (0.0..=1.0).contains(&iso.opacity)
+                && iso.color.iter().all(|c| c.is_finite() && *c >= 0.0))
+            {
+                return Err(SceneError::Settings(format!(
+                    "isosurface {iso:?}: value finite, opacity in [0, 1], colour non-negative"
+                )));
+            }
         }
         Ok(())
     }

@@ -117,8 +117,10 @@ fn raycast_uniforms_match_wgsl() {
         crop_max,
         brick_size,
         brick_grid,
-        _pad0,
+        iso_count,
         clip_planes,
+        iso_values,
+        iso_colors,
     });
     assert_eq!(host, wgsl);
 }
