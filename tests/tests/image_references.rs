@@ -14,6 +14,14 @@ const TOLERANCE: Tolerance = Tolerance {
 };
 
 fn render_default(mode: RenderMode, tf: TransferFunction) -> Frame {
+    render_default_with(mode, tf, Vec::new())
+}
+
+fn render_default_with(
+    mode: RenderMode,
+    tf: TransferFunction,
+    isosurfaces: Vec<lumivox::IsoSurface>,
+) -> Frame {
     let ctx = gpu();
     let scene = lumivox::assets::default_scene().expect("default scene");
     let volume = lumivox::assets::default_volume().expect("default volume");
@@ -21,6 +29,7 @@ fn render_default(mode: RenderMode, tf: TransferFunction) -> Frame {
     let mut target = RenderTarget::new(ctx, 128, 128).expect("target");
     let settings = lumivox::RenderSettings {
         mode,
+        isosurfaces,
         ..scene.settings.clone()
     };
     renderer()
@@ -65,6 +74,61 @@ fn chest_mip() {
         "chest_mip",
         &render_default(RenderMode::Mip, Preset::GreyRamp.transfer_function()),
     );
+}
+
+#[test]
+fn chest_iso_nested() {
+    check(
+        "chest_iso_nested",
+        &render_default_with(
+            RenderMode::Iso,
+            Preset::Generic.transfer_function(),
+            lumivox::IsoSurface::nested(&[60.0, 150.0]),
+        ),
+    );
+}
+
+#[test]
+fn chest_hybrid() {
+    check(
+        "chest_hybrid",
+        &render_default_with(
+            RenderMode::Hybrid,
+            Preset::CtSoftTissue.transfer_function(),
+            lumivox::IsoSurface::nested(&[150.0]),
+        ),
+    );
+}
+
+#[test]
+fn chest_dvr_clipped() {
+    let ctx = gpu();
+    let scene = lumivox::assets::default_scene().expect("default scene");
+    let volume = lumivox::assets::default_volume().expect("default volume");
+    let gv = GpuVolume::upload(ctx, &volume).expect("upload");
+    let mut target = RenderTarget::new(ctx, 128, 128).expect("target");
+    let settings = lumivox::RenderSettings {
+        clip_planes: vec![lumivox::ClipPlane {
+            point: [0.0, 200.0, 0.0],
+            normal: [0.0, 1.0, 0.0],
+        }],
+        crop: Some(lumivox::CropBox {
+            min: [0.0, 0.0, 10.0],
+            max: [256.0, 256.0, 120.0],
+        }),
+        ..scene.settings.clone()
+    };
+    let frame = renderer()
+        .render_frame(
+            ctx,
+            &gv,
+            &Preset::CtSkinBone.transfer_function(),
+            &scene.camera(),
+            &settings,
+            &mut target,
+        )
+        .expect("render");
+    check("chest_dvr_clipped", &frame);
 }
 
 #[test]

@@ -25,7 +25,9 @@
 //! - `sample_fraction`: samples in occupied bricks / all samples (CPU twin count,
 //!   without early termination), the speed-up skipping could give on its own;
 //! - `classify_ms`: median wall time of reclassifying the bricks after a TF change
-//!   (submit and wait), alternating between the preset and a shifted copy.
+//!   (submit and wait), alternating between the preset and a shifted copy;
+//! - `iso_ms`, `iso_vs_dvr`: the iso mode at the dataset's isovalue (skipping on),
+//!   and its time over DVR's with skipping on.
 
 use std::time::Instant;
 
@@ -59,6 +61,9 @@ pub struct BenchArgs {
     /// Voxels per brick edge (empty-space skipping).
     #[arg(long, default_value_t = lumivox::bricks::DEFAULT_BRICK_SIZE)]
     pub brick_size: u32,
+    /// Isovalue (data units) for `--volume` in the `skipping` suite; default: mid-range.
+    #[arg(long)]
+    pub iso: Option<f32>,
     /// Transfer-function preset for `--volume` in the `skipping` suite.
     #[arg(long, default_value = "generic")]
     pub tf: String,
@@ -90,21 +95,25 @@ fn ms(seconds: f64) -> f64 {
 }
 
 fn skipping(args: &BenchArgs) -> Result<()> {
-    let mut datasets: Vec<(String, lumivox::Volume, Preset)> = Vec::new();
+    // (name, volume, preset, isovalue in data units)
+    let mut datasets: Vec<(String, lumivox::Volume, Preset, f32)> = Vec::new();
     if let Some(p) = &args.volume {
+        let volume = lumivox::volume::load(p)?;
+        let [lo, hi] = volume.data_range();
         datasets.push((
             p.display().to_string(),
-            lumivox::volume::load(p)?,
+            volume,
             Preset::from_name(&args.tf)?,
+            args.iso.unwrap_or((0.5 * (lo + hi)) as f32),
         ));
     } else {
-        for (file, preset) in [
-            ("bonsai_256x256x256_uint8.nii.gz", Preset::Generic),
-            ("engine_256x256x128_uint8.nii.gz", Preset::Generic),
+        for (file, preset, iso) in [
+            ("bonsai_256x256x256_uint8.nii.gz", Preset::Generic, 60.0),
+            ("engine_256x256x128_uint8.nii.gz", Preset::Generic, 140.0),
         ] {
             let path = args.data.join(file);
             match lumivox::volume::load(&path) {
-                Ok(v) => datasets.push((file.into(), v, preset)),
+                Ok(v) => datasets.push((file.into(), v, preset, iso)),
                 Err(e) => eprintln!("leaving out {file}: {e}"),
             }
         }
@@ -112,6 +121,7 @@ fn skipping(args: &BenchArgs) -> Result<()> {
             "lidc_chest_ct (embedded)".into(),
             lumivox::assets::default_volume()?,
             Preset::CtBone,
+            150.0,
         ));
     }
     let ctx = GpuContext::new()?;
@@ -119,7 +129,7 @@ fn skipping(args: &BenchArgs) -> Result<()> {
     renderer.prepare_all(&ctx)?;
     let mut target = RenderTarget::new(&ctx, args.size, args.size)?;
     let camera = lumivox::Scene::default().camera();
-    for (name, volume, preset) in datasets {
+    for (name, volume, preset, isovalue) in datasets {
         let gv = GpuVolume::upload_with_bricks(&ctx, &volume, args.brick_size)?;
         let tf = preset.transfer_function();
         let settings = |skip| RenderSettings {
@@ -129,9 +139,14 @@ fn skipping(args: &BenchArgs) -> Result<()> {
             ..Default::default()
         };
         let (on, off) = (settings(true), settings(false));
-        let mut times = [Vec::new(), Vec::new()];
+        let iso = RenderSettings {
+            mode: RenderMode::Iso,
+            isosurfaces: lumivox::IsoSurface::nested(&[isovalue]),
+            ..settings(true)
+        };
+        let mut times = [Vec::new(), Vec::new(), Vec::new()];
         for round in 0..args.frames + 2 {
-            for (k, s) in [&on, &off].into_iter().enumerate() {
+            for (k, s) in [&on, &off, &iso].into_iter().enumerate() {
                 let t = Instant::now();
                 renderer.render(&ctx, &gv, &tf, &camera, s, &mut target)?;
                 ctx.wait_idle()?;
@@ -140,8 +155,8 @@ fn skipping(args: &BenchArgs) -> Result<()> {
                 }
             }
         }
-        let [mut t_on, mut t_off] = times;
-        let (t_on, t_off) = (median(&mut t_on), median(&mut t_off));
+        let [mut t_on, mut t_off, mut t_iso] = times;
+        let (t_on, t_off, t_iso) = (median(&mut t_on), median(&mut t_off), median(&mut t_iso));
 
         renderer.classify_bricks(&ctx, &gv, &tf, &on)?;
         let occupancy = gv.bricks.read_occupancy(&ctx)?;
@@ -191,6 +206,9 @@ fn skipping(args: &BenchArgs) -> Result<()> {
                 "skip_off_ms": ms(t_off),
                 "skip_speedup": (t_off / t_on * 100.0).round() / 100.0,
                 "classify_ms": ms(median(&mut classify)),
+                "isovalue": isovalue,
+                "iso_ms": ms(t_iso),
+                "iso_vs_dvr": (t_iso / t_on * 100.0).round() / 100.0,
                 "size": [args.size, args.size],
                 "frames": args.frames,
                 "step_len_voxels": args.step,
