@@ -147,3 +147,81 @@ fn convert_writes_every_format_and_info_reads_it_back() {
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("output format"));
     std::fs::remove_dir_all(dir).ok();
 }
+
+#[test]
+fn bench_skipping_reports_occupancy_and_speedup_per_dataset() {
+    // The embedded chest CT only (no --data folder here), small and quick.
+    let dir = temp_dir("bench-skipping");
+    let out = lumivox(
+        &[
+            "bench",
+            "--suite",
+            "skipping",
+            "--size",
+            "48",
+            "--frames",
+            "1",
+            "--data",
+            "no-such-folder",
+        ],
+        &dir,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 1, "{lines:?}");
+    let l = &lines[0];
+    let fraction = l["occupied_fraction"].as_f64().unwrap();
+    assert!(fraction > 0.0 && fraction < 1.0, "{l}");
+    assert!(l["skip_speedup"].as_f64().unwrap() > 0.0, "{l}");
+    assert!(l["classify_ms"].as_f64().unwrap() > 0.0, "{l}");
+    assert!(l["iso_ms"].as_f64().unwrap() > 0.0, "{l}");
+}
+
+#[test]
+fn iso_clip_and_crop_flags_render_and_bad_ones_are_refused() {
+    let dir = temp_dir("iso");
+    let ok = lumivox(
+        &[
+            "render",
+            "--size",
+            "48x48",
+            "--frames",
+            "1",
+            "--iso",
+            "60,150",
+            "--clip",
+            "0,200,0,0,1,0",
+            "--crop",
+            "0:256,0:256,10:120",
+            "--out",
+            "iso.png",
+        ],
+        &dir,
+    );
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    assert!(dir.join("iso.png").is_file());
+    let stdout = String::from_utf8_lossy(&ok.stdout);
+    assert!(stdout.contains("iso"), "{stdout}");
+    for bad in [
+        &["render", "--mode", "iso", "--size", "8x8"][..],
+        &["render", "--clip", "1,2,3", "--size", "8x8"][..],
+        &["render", "--crop", "5:1,0:2,0:2", "--size", "8x8"][..],
+        &["render", "--skip", "maybe", "--size", "8x8"][..],
+    ] {
+        let out = lumivox(bad, &dir);
+        assert!(!out.status.success(), "{bad:?} should fail");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "{bad:?}: {err}");
+    }
+}

@@ -86,7 +86,7 @@ impl BrickGrid {
         layout: BrickLayout,
     ) -> Result<Self, RenderError> {
         let count = layout.count() as u64;
-        let limit = u64::from(ctx.device.limits().max_storage_buffer_binding_size);
+        let limit = ctx.device.limits().max_storage_buffer_binding_size;
         if count * 8 > limit {
             return Err(RenderError::OverLimit {
                 what: "the brick min-max grid (choose a larger brick size)",
