@@ -1,7 +1,8 @@
 //! Ray casting throughput: DVR vs the fetch-only ceiling, dispatch plus wait.
 //!
 //! `cargo bench -p lumivox-benches` renders a 256³ synthetic volume at 512²,
-//! 0.5-voxel steps, early termination off (so both kernels take the same samples).
+//! 0.5-voxel steps, early termination and skipping off (so both kernels take the
+//! same samples).
 //! `LUMIVOX_BENCH_SMOKE=1` shrinks it to 48³ at 48² for a quick check.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -24,6 +25,7 @@ fn raycast(c: &mut Criterion) {
         mode: RenderMode::Dvr,
         ert_threshold: 2.0,
         jitter: false,
+        skip: false,
         ..Default::default()
     };
 

@@ -15,8 +15,9 @@
 #import "common/bricks.wgsl"
 #import "common/isosurface.wgsl"
 
-// 0 DVR, 1 MIP, 2 MinIP, 3 average, 4 iso, 5 hybrid (RenderMode::shader_id);
-// fixed per pipeline.
+// 0 DVR, 1 MIP, 2 MinIP, 3 average, 4 iso, 5 hybrid, 6 iso first hit into the
+// G-buffer only, for deferred shading (RenderSettings::raycast_kernel_id); fixed per
+// pipeline.
 override RENDER_MODE: u32 = 0u;
 
 fn composite(acc: vec4<f32>, color: vec3<f32>, alpha: f32) -> vec4<f32> {
@@ -53,7 +54,7 @@ struct SurfaceMarch {
     prev_s: f32,
     // The step the previous sample belongs to; NO_STEP when there is none.
     prev_step: u32,
-    // The first surface crossed: scene gradient and t (t < 0: none yet).
+    // The first surface crossed: texture-space position and t (t < 0: none yet).
     first_hit: vec4<f32>,
 }
 
@@ -77,25 +78,32 @@ fn composite_surfaces(m: RayMarch, state: SurfaceMarch, t: f32, s: f32) -> Surfa
         let v = isovalue(k);
         if (state.prev_s < v) != (s < v) {
             let t_hit = refine_crossing(m, v, state.prev_t, state.prev_s - v, t, s - v);
-            let n = scene_gradient(position_at(m, t_hit));
+            let p = position_at(m, t_hit);
             if next.first_hit.w < 0.0 {
-                next.first_hit = vec4<f32>(n, t_hit);
+                next.first_hit = vec4<f32>(p, t_hit);
+            }
+            if RENDER_MODE == 6u {
+                // G-buffer only: the first hit ends the ray; shade_deferred.wgsl shades it.
+                next.acc = vec4<f32>(0.0, 0.0, 0.0, 1.0);
+                return next;
             }
             let surface = u.iso_colors[k];
+            let n = scene_gradient(p);
             next.acc = composite(next.acc, shade_surface(surface.rgb, n, m.view_dir), surface.a);
         }
     }
     return next;
 }
 
-// The sample (t, s) of step `step` after its surfaces: for hybrid the unshaded DVR
-// sample, its opacity corrected for a step of `fraction` · Δ; then it becomes the
-// previous sample.
+// The sample (t, s) of step `step` after its surfaces: for hybrid, once a surface
+// has been hit, the unshaded DVR sample, its opacity corrected for a step of
+// `fraction` · Δ; then it becomes the previous sample.
 fn volume_sample(state: SurfaceMarch, step: u32, t: f32, s: f32, fraction: f32) -> SurfaceMarch {
     var next = state;
     if RENDER_MODE == 5u {
         let src = classify(s);
-        let alpha = select(1.0 - pow(max(1.0 - src.a, 0.0), fraction), src.a, fraction == 1.0);
+        let corrected = select(1.0 - pow(max(1.0 - src.a, 0.0), fraction), src.a, fraction == 1.0);
+        let alpha = select(0.0, corrected, state.first_hit.w >= 0.0);
         next.acc = composite(next.acc, src.rgb, alpha);
     }
     next.prev_t = t;
@@ -113,7 +121,9 @@ fn resample_previous(m: RayMarch, state: SurfaceMarch, step: u32) -> SurfaceMarc
 }
 
 // Iso (4) and hybrid (5): surfaces in front to back order, composited with their
-// opacity, and for hybrid the DVR behind and between them. Empty runs are those with
+// opacity, and for hybrid the unshaded DVR behind the first surface ("virtual
+// colonoscopy": the surface is the DVR's starting position, which then starts with
+// the transmittance 1 − iso opacity). Empty runs are those with
 // no isovalue (and, hybrid, no opacity) in their bricks' ranges; the sample before a
 // run that follows a skip is taken again, so no crossing at its border is missed.
 //
@@ -195,6 +205,7 @@ fn raycast_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if RENDER_MODE == 0u {
         acc = march_dvr(m);
     } else if RENDER_MODE >= 4u {
+        // (6: the colour written here is replaced by shade_deferred.wgsl.)
         let surfaces = march_surfaces(m);
         acc = surfaces.acc;
         hit = surfaces.first_hit;

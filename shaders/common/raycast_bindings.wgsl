@@ -14,6 +14,6 @@
 // sample inside the brick any opacity (brick_classify.wgsl), else the Chebyshev
 // distance in bricks to the nearest such brick (brick_distance.wgsl).
 @group(0) @binding(5) var<storage, read> brick_distance: array<u32>;
-// The first surface hit per pixel (iso, hybrid): scene-space gradient and ray t;
-// t = −1 where there is none.
+// The first surface hit per pixel (iso, hybrid): texture-space position and ray t;
+// t = −1 where there is none. Deferred shading reads it back as its G-buffer.
 @group(0) @binding(6) var surface_hits: texture_storage_2d<rgba32float, write>;

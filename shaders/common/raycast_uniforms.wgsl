@@ -40,4 +40,10 @@ struct RaycastUniforms {
     iso_values: array<vec4<f32>, 2>,
     // Colour (rgb) and opacity (a) of each isosurface.
     iso_colors: array<vec4<f32>, 8>,
+    // 1: deferred iso shading (RENDER_MODE 6 fills the G-buffer only).
+    deferred: u32,
+    // 1: shade_deferred.wgsl colours by mean curvature.
+    curvature_color: u32,
+    _pad0: u32,
+    _pad1: u32,
 }

@@ -511,3 +511,69 @@ fn sphere_iso_hits_are_refined_to_a_thousandth_of_a_voxel() {
         "sphere: {hits} hits, root error {worst_root:.2e}, sphere error {worst_sphere:.2e} voxels"
     );
 }
+
+/// On a sphere of radius R both principal curvatures are 1/R. Measured at the GPU's
+/// deferred G-buffer hits with the twin's differentials (the GPU's own curvature
+/// colouring is compared with the twin in gpu_vs_cpu.rs): within 10% of 1/R, for
+/// R = 14 voxels.
+#[test]
+fn sphere_curvature_is_one_over_its_radius() {
+    use lumivox::IsoSurface;
+    use lumivox::texels::{TexelFormat, Texels};
+    use lumivox_reference::deferred::{
+        principal_curvatures, scene_voxel_size, surface_differentials,
+    };
+    use lumivox_reference::raycast as twin;
+    let n = 40u32;
+    let centre = Vec3::splat(19.5);
+    let radius = 14.0;
+    let volume = volume_from_fn([n, n, n], |x, y, z| {
+        let r = (Vec3::new(x as f32, y as f32, z as f32) - centre).length();
+        0.5 + (radius - r) / 20.0
+    });
+    let camera = Camera::orbit(Vec3::ZERO, 2.2, 25.0, 15.0, 30.0);
+    let settings = RenderSettings {
+        mode: RenderMode::Iso,
+        value_range: lumivox::volume::ValueRange::Explicit([0.0, 1.0]),
+        isosurfaces: vec![IsoSurface {
+            value: 0.5,
+            color: [1.0; 3],
+            opacity: 1.0,
+        }],
+        deferred_shading: true,
+        curvature_color: true,
+        ..Default::default()
+    };
+    let case = Case {
+        volume: volume.clone(),
+        tf: TransferFunction::grey_ramp(),
+        camera,
+        settings: settings.clone(),
+        size: [24, 24],
+    };
+    let ctx = lumivox_tests::gpu();
+    let (hits, _) = case.surface_hits(ctx);
+    let gv = lumivox::GpuVolume::upload(ctx, &volume).unwrap();
+    let u = lumivox::Renderer::uniforms(&gv, &camera, &settings, case.size).unwrap();
+    let texels = Texels::encode(&volume, TexelFormat::choose(&volume, ctx.texel_caps()));
+    let inputs = twin::Inputs {
+        texels: &texels,
+        tf_table: &[],
+        u: &u,
+        brick_distance: &[],
+    };
+    let voxel = scene_voxel_size(&inputs);
+    let mut count = 0;
+    for hit in hits.iter().filter(|h| h[3] >= 0.0) {
+        let d = surface_differentials(&inputs, Vec3::from_slice(&hit[..3]));
+        let k = principal_curvatures(&d) * voxel;
+        for kappa in [k.x, k.y] {
+            assert!(
+                (kappa * radius - 1.0).abs() < 0.1,
+                "curvature {kappa} per voxel, expected 1/{radius}"
+            );
+        }
+        count += 1;
+    }
+    assert!(count > 100, "only {count} hits");
+}

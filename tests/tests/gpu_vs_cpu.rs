@@ -85,10 +85,10 @@ fn compare_surface_hits(case: &Case, label: &str) {
             "{label}: hit on one side only: {g:?} vs {c:?}"
         );
         if g[3] >= 0.0 {
+            // t and the texture-space hit position.
             let dt = (g[3] - c[3]).abs();
-            let dn = (Vec3::from_slice(&g[..3]) - Vec3::from_slice(&c[..3])).length()
-                / Vec3::from_slice(&c[..3]).length().max(1e-6);
-            assert!(dt < 1e-4 && dn < 1e-2, "{label}: hit {g:?} vs {c:?}");
+            let dp = (Vec3::from_slice(&g[..3]) - Vec3::from_slice(&c[..3])).length();
+            assert!(dt < 1e-4 && dp < 1e-4, "{label}: hit {g:?} vs {c:?}");
         }
     }
 }
@@ -296,6 +296,37 @@ fn clipping_and_skipping_match_the_cpu_twin() {
                 size: [48, 40],
             };
             compare(&case, &format!("camera {ci}, clipped, skip {skip}"));
+        }
+    }
+}
+
+#[test]
+fn deferred_shading_matches_the_cpu_twin() {
+    let volume = blobs(40);
+    let [lo, hi] = volume.data_range();
+    let at = |f: f64| (lo + f * (hi - lo)) as f32;
+    for (ci, camera) in cameras().into_iter().enumerate() {
+        for curvature in [false, true] {
+            let case = Case {
+                volume: volume.clone(),
+                tf: Preset::Generic.transfer_function(),
+                camera,
+                settings: RenderSettings {
+                    mode: RenderMode::Iso,
+                    isosurfaces: lumivox::IsoSurface::nested(&[at(0.25), at(0.6)]),
+                    deferred_shading: true,
+                    curvature_color: curvature,
+                    jitter: true,
+                    background: [0.0; 4],
+                    ..Default::default()
+                },
+                size: [48, 40],
+            };
+            compare(
+                &case,
+                &format!("camera {ci}, deferred, curvature {curvature}"),
+            );
+            compare_surface_hits(&case, &format!("camera {ci}, deferred G-buffer"));
         }
     }
 }

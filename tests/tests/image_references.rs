@@ -94,8 +94,12 @@ fn chest_hybrid() {
         "chest_hybrid",
         &render_default_with(
             RenderMode::Hybrid,
-            Preset::CtSoftTissue.transfer_function(),
-            lumivox::IsoSurface::nested(&[150.0]),
+            Preset::CtBone.transfer_function(),
+            vec![lumivox::IsoSurface {
+                value: 60.0,
+                color: [0.9, 0.7, 0.6],
+                opacity: 0.4,
+            }],
         ),
     );
 }

@@ -17,6 +17,12 @@
 //! All `basic` cases run with empty-space skipping off, so that DVR and the
 //! ceiling take the same samples.
 //!
+//! Suite `shading`: iso shading forward vs deferred at step lengths 0.25 to 2 voxels
+//! on the chest CT (or `--volume`, `--iso`), one object per step: `forward_ms`,
+//! `deferred_ms`, `gbuffer_ms` (the deferred ray pass alone,
+//! `Renderer::render_surface_hits`) and `deferred_shading_ms` = deferred − G-buffer,
+//! the cost of shading, which should not depend on the step.
+//!
 //! Suite `skipping`, one object per dataset (bonsai and engine from `--data`, the
 //! embedded chest CT, or `--volume`), with its preset, ERT at 0.99 as by default:
 //! - `skip_on_ms`, `skip_off_ms`, `skip_speedup`: DVR frame times, the cases
@@ -80,7 +86,8 @@ pub fn run(args: BenchArgs) -> Result<()> {
     match args.suite.as_str() {
         "basic" => basic(&args),
         "skipping" => skipping(&args),
-        other => bail!("unknown suite {other:?} (available: basic, skipping)"),
+        "shading" => shading(&args),
+        other => bail!("unknown suite {other:?} (available: basic, skipping, shading)"),
     }
 }
 
@@ -212,6 +219,76 @@ fn skipping(args: &BenchArgs) -> Result<()> {
                 "size": [args.size, args.size],
                 "frames": args.frames,
                 "step_len_voxels": args.step,
+                "adapter": ctx.adapter_summary(),
+            })
+        );
+    }
+    Ok(())
+}
+
+fn shading(args: &BenchArgs) -> Result<()> {
+    let (name, volume, isovalue) = match &args.volume {
+        Some(p) => {
+            let volume = lumivox::volume::load(p)?;
+            let [lo, hi] = volume.data_range();
+            let iso = args.iso.unwrap_or((0.5 * (lo + hi)) as f32);
+            (p.display().to_string(), volume, iso)
+        }
+        None => (
+            "lidc_chest_ct (embedded)".to_string(),
+            lumivox::assets::default_volume()?,
+            args.iso.unwrap_or(150.0),
+        ),
+    };
+    let ctx = GpuContext::new()?;
+    let mut renderer = Renderer::new(&ctx)?;
+    renderer.prepare_all(&ctx)?;
+    let mut target = RenderTarget::new(&ctx, args.size, args.size)?;
+    let camera = lumivox::Scene::default().camera();
+    let gv = GpuVolume::upload_with_bricks(&ctx, &volume, args.brick_size)?;
+    let tf = Preset::Generic.transfer_function();
+    for step in [0.25f32, 0.5, 1.0, 2.0] {
+        let settings = |deferred| RenderSettings {
+            mode: RenderMode::Iso,
+            isosurfaces: lumivox::IsoSurface::nested(&[isovalue]),
+            deferred_shading: deferred,
+            step_len_voxels: step,
+            jitter: false,
+            ..Default::default()
+        };
+        let (forward, deferred) = (settings(false), settings(true));
+        let mut times = [Vec::new(), Vec::new(), Vec::new()];
+        for round in 0..args.frames + 2 {
+            for (k, times) in times.iter_mut().enumerate() {
+                let t = Instant::now();
+                match k {
+                    0 => renderer.render(&ctx, &gv, &tf, &camera, &forward, &mut target)?,
+                    1 => renderer.render(&ctx, &gv, &tf, &camera, &deferred, &mut target)?,
+                    _ => {
+                        renderer.render_surface_hits(&ctx, &gv, &camera, &deferred, &mut target)?
+                    }
+                };
+                ctx.wait_idle()?;
+                if round >= 2 {
+                    times.push(t.elapsed().as_secs_f64());
+                }
+            }
+        }
+        let [mut f, mut d, mut g] = times;
+        let (f, d, g) = (median(&mut f), median(&mut d), median(&mut g));
+        println!(
+            "{}",
+            json!({
+                "suite": "shading",
+                "dataset": name,
+                "isovalue": isovalue,
+                "step_len_voxels": step,
+                "forward_ms": ms(f),
+                "deferred_ms": ms(d),
+                "gbuffer_ms": ms(g),
+                "deferred_shading_ms": ms(d - g),
+                "size": [args.size, args.size],
+                "frames": args.frames,
                 "adapter": ctx.adapter_summary(),
             })
         );

@@ -42,10 +42,20 @@ pub struct RenderArgs {
     /// to: PX,PY,PZ,NX,NY,NZ. Repeat for up to 6 planes.
     #[arg(long, value_parser = parse_clip, allow_hyphen_values = true)]
     pub clip: Vec<lumivox::ClipPlane>,
-    /// Isovalues in data units (e.g. HU): V[,V...]. Several nest, the highest opaque.
-    /// Without --mode this selects the iso mode.
+    /// Isovalues in data units (e.g. HU): V[,V...]. Several nest, the highest opaque
+    /// (hybrid: all at opacity 0.4). Without --mode this selects the iso mode.
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub iso: Vec<f32>,
+    /// A camera path (.json, see docs): render its frames as OUT_0000.png, OUT_0001.png, …
+    /// instead of one image.
+    #[arg(long)]
+    pub path: Option<PathBuf>,
+    /// Iso mode: shade the first hit in a separate pass (deferred shading).
+    #[arg(long)]
+    pub deferred: bool,
+    /// With --deferred: colour the surface by mean curvature.
+    #[arg(long)]
+    pub curvature: bool,
     /// Keep only these voxels: X0:X1,Y0:Y1,Z0:Z1 (half-open, fractions allowed).
     #[arg(long, value_parser = parse_crop)]
     pub crop: Option<lumivox::CropBox>,
@@ -170,6 +180,12 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if let Some(mode) = args.mode {
         s.mode = mode;
     }
+    if s.mode == RenderMode::Hybrid && !args.iso.is_empty() {
+        // The surface is a veil over the volume behind it.
+        for iso in &mut s.isosurfaces {
+            iso.opacity = iso.opacity.min(0.4);
+        }
+    }
     if let Some(step) = args.step {
         s.step_len_voxels = step;
     }
@@ -188,6 +204,8 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if let Some(crop) = args.crop {
         s.crop = Some(crop);
     }
+    s.deferred_shading |= args.deferred || args.curvature;
+    s.curvature_color |= args.curvature;
     s.validate()?;
     let tf = scene.transfer_function()?;
     let camera = scene.camera();
@@ -207,6 +225,22 @@ pub fn run(args: RenderArgs) -> Result<()> {
 
     let mut renderer = Renderer::new(&ctx)?;
     let mut target = RenderTarget::new(&ctx, scene.size[0], scene.size[1])?;
+    if let Some(path_file) = &args.path {
+        let text = std::fs::read_to_string(path_file)
+            .with_context(|| format!("reading the camera path {}", path_file.display()))?;
+        let path = lumivox::CameraPath::from_json(&text)
+            .with_context(|| format!("{}", path_file.display()))?;
+        return fly_through(
+            &ctx,
+            &mut renderer,
+            &gpu_volume,
+            &tf,
+            &scene,
+            &path,
+            &mut target,
+            &args.out,
+        );
+    }
     let mut frame_ms = Vec::new();
     for i in 0..args.frames.max(1) {
         let t = Instant::now();
@@ -248,6 +282,58 @@ pub fn run(args: RenderArgs) -> Result<()> {
         frame.height,
         scene.settings.mode.name(),
         tf.name.as_deref().unwrap_or("custom")
+    );
+    Ok(())
+}
+
+/// `dir/name.ext` → `dir/name_0042.ext`.
+fn numbered(out: &Path, index: u32) -> PathBuf {
+    let stem = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "frame".into());
+    let ext = out
+        .extension()
+        .map(|e| e.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "png".into());
+    out.with_file_name(format!("{stem}_{index:04}.{ext}"))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn fly_through(
+    ctx: &GpuContext,
+    renderer: &mut Renderer,
+    volume: &GpuVolume,
+    tf: &lumivox::TransferFunction,
+    scene: &Scene,
+    path: &lumivox::CameraPath,
+    target: &mut RenderTarget,
+    out: &Path,
+) -> Result<()> {
+    let bar = indicatif::ProgressBar::new(u64::from(path.frames)).with_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} frames, {elapsed} ({eta} left)",
+        )
+        .expect("a valid template"),
+    );
+    let t = Instant::now();
+    for i in 0..path.frames {
+        let camera = path.camera(i, Some(&volume.geometry))?;
+        let frame = renderer.render_frame(ctx, volume, tf, &camera, &scene.settings, target)?;
+        let file = numbered(out, i);
+        lumivox::output::save(&frame, &file)?;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    println!(
+        "wrote {} frames {} .. {} ({:.1} s, {}x{}, {})",
+        path.frames,
+        numbered(out, 0).display(),
+        numbered(out, path.frames - 1).display(),
+        ms(t) / 1000.0,
+        target.width,
+        target.height,
+        scene.settings.mode.name()
     );
     Ok(())
 }

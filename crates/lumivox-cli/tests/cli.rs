@@ -225,3 +225,47 @@ fn iso_clip_and_crop_flags_render_and_bad_ones_are_refused() {
         assert!(!err.contains("panicked"), "{bad:?}: {err}");
     }
 }
+
+#[test]
+fn a_camera_path_renders_numbered_frames() {
+    let dir = temp_dir("path");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples/trachea_fly_through.json");
+    let text = std::fs::read_to_string(&path).unwrap();
+    // The example's path, shortened to 3 frames.
+    let short = text.replace("\"frames\": 24", "\"frames\": 3");
+    assert_ne!(short, text, "the example path sets \"frames\": 24");
+    std::fs::write(dir.join("path.json"), short).unwrap();
+    let out = lumivox(
+        &[
+            "render",
+            "--path",
+            "path.json",
+            "--iso",
+            "20",
+            "--size",
+            "32x32",
+            "--out",
+            "fly.png",
+        ],
+        &dir,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for i in 0..3 {
+        let frame = image::open(dir.join(format!("fly_{i:04}.png")))
+            .unwrap()
+            .to_rgba8();
+        // Inside the airway every ray hits its wall: no background pixel.
+        let lit = frame.pixels().filter(|p| p[0] > 60).count();
+        assert!(lit > 32 * 32 / 2, "frame {i}: only {lit} lit pixels");
+    }
+    assert!(!dir.join("fly_0003.png").exists());
+    std::fs::write(dir.join("bad.json"), r#"{"frames": 2, "keyframes": []}"#).unwrap();
+    let bad = lumivox(&["render", "--path", "bad.json", "--size", "8x8"], &dir);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("at least 2"));
+}

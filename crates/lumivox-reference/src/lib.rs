@@ -10,10 +10,12 @@
 //! | module | WGSL |
 //! |---|---|
 //! | [`raycast`] | `shaders/raycast.wgsl`, `common/ray.wgsl`, `common/bricks.wgsl`, `common/classify.wgsl`, `common/hash.wgsl`; `fetch_ceiling.wgsl` |
+//! | [`deferred`] | `shaders/shade_deferred.wgsl`, `common/curvature.wgsl` |
 //! | [`bricks`] | `shaders/brick_minmax.wgsl`, `shaders/brick_classify.wgsl` |
 //! | [`display`] | `shaders/display.wgsl` |
 
 pub mod bricks;
+pub mod deferred;
 pub mod display;
 pub mod raycast;
 

@@ -326,7 +326,7 @@ pub struct SurfaceMarch {
     pub prev_t: f32,
     pub prev_s: f32,
     pub prev_step: Option<u32>,
-    /// The first surface crossed: scene gradient and t (t < 0: none yet).
+    /// The first surface crossed: texture-space position and t (t < 0: none yet).
     pub first_hit: Vec4,
 }
 
@@ -340,6 +340,7 @@ pub fn surface_sample(
     fraction: f32,
 ) -> SurfaceMarch {
     let u = inp.u;
+    let deferred = u.deferred == 1;
     let mut next = state;
     let s = normalised_scalar(inp, position_at(m, t));
     if state.prev_step.is_some() {
@@ -348,10 +349,15 @@ pub fn surface_sample(
             if (state.prev_s < v) != (s < v) {
                 let t_hit =
                     refine_crossing(inp, m, v, (state.prev_t, state.prev_s - v), (t, s - v));
-                let n = scene_gradient(inp, position_at(m, t_hit));
+                let p = position_at(m, t_hit);
                 if next.first_hit.w < 0.0 {
-                    next.first_hit = n.extend(t_hit);
+                    next.first_hit = p.extend(t_hit);
                 }
+                if deferred {
+                    next.acc = Vec4::new(0.0, 0.0, 0.0, 1.0);
+                    return next;
+                }
+                let n = scene_gradient(inp, p);
                 let surface = Vec4::from(u.iso_colors[k]);
                 next.acc = composite(
                     next.acc,
@@ -363,10 +369,16 @@ pub fn surface_sample(
     }
     if mode == RenderMode::Hybrid {
         let src = classify(inp, s);
-        let alpha = if fraction == 1.0 {
+        let corrected = if fraction == 1.0 {
             src.w
         } else {
             1.0 - (1.0 - src.w).max(0.0).powf(fraction)
+        };
+        // Only behind the first surface.
+        let alpha = if next.first_hit.w >= 0.0 {
+            corrected
+        } else {
+            0.0
         };
         next.acc = composite(next.acc, src.truncate(), alpha);
     }
@@ -469,12 +481,20 @@ pub fn first_surface_hit(inp: &Inputs<'_>, mode: RenderMode, pixel: [u32; 2]) ->
     march_surfaces(inp, &setup_march(inp.u, pixel), mode).first_hit
 }
 
-/// The whole image, row-major from the top.
+/// The whole image, row-major from the top. With deferred shading: the G-buffer
+/// pass, then `deferred::shade_deferred_main` per pixel.
 pub fn render(inp: &Inputs<'_>, mode: RenderMode) -> Vec<[f32; 4]> {
     let [w, h] = inp.u.image_size;
     (0..h)
         .flat_map(|y| (0..w).map(move |x| [x, y]))
-        .map(|p| raycast_main(inp, mode, p))
+        .map(|p| {
+            if inp.u.deferred == 1 {
+                let hit = first_surface_hit(inp, mode, p);
+                crate::deferred::shade_deferred_main(inp, hit, p)
+            } else {
+                raycast_main(inp, mode, p)
+            }
+        })
         .collect()
 }
 

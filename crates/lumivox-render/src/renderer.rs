@@ -9,8 +9,9 @@ use lumivox_scene::gpu_data::{BrickUniforms, RaycastUniforms};
 use lumivox_scene::{Camera, RenderSettings, TransferFunction};
 
 use crate::bricks::{BrickClassifier, ClassifyKey};
+use crate::passes::deferred::DeferredShadePass;
 use crate::passes::display::DisplayPass;
-use crate::passes::raycast::{RaycastKernel, RaycastPass};
+use crate::passes::raycast::{DEFERRED_ISO_KERNEL, RaycastKernel, RaycastPass};
 use crate::transfer_table::TransferTable;
 use crate::volume_texture::next_id;
 use crate::{Frame, GpuContext, GpuVolume, RenderError, RenderTarget};
@@ -20,6 +21,7 @@ pub struct Renderer {
     id: u64,
     raycast: RaycastPass,
     display: DisplayPass,
+    deferred: DeferredShadePass,
     sampler: wgpu::Sampler,
     tf_table: TransferTable,
     classifier: BrickClassifier,
@@ -41,6 +43,7 @@ impl Renderer {
             id: next_id(),
             raycast: RaycastPass::new(ctx),
             display: DisplayPass::new(ctx)?,
+            deferred: DeferredShadePass::new(ctx),
             sampler,
             tf_table: TransferTable::new(ctx),
             classifier: BrickClassifier::new(ctx)?,
@@ -49,7 +52,8 @@ impl Renderer {
 
     /// Builds every pipeline now, so that the first frame of a mode is not slower.
     pub fn prepare_all(&mut self, ctx: &GpuContext) -> Result<(), RenderError> {
-        self.raycast.prepare_all(ctx)
+        self.raycast.prepare_all(ctx)?;
+        self.deferred.prepare(ctx)
     }
 
     /// The TF table exactly as the kernels see it for `settings`.
@@ -106,7 +110,8 @@ impl Renderer {
             camera,
             settings,
             target,
-            RaycastKernel::Render(settings.mode),
+            RaycastKernel::Render(settings.raycast_kernel_id()),
+            false,
         )
     }
 
@@ -127,6 +132,37 @@ impl Renderer {
             settings,
             target,
             RaycastKernel::FetchCeiling,
+            false,
+        )
+    }
+
+    /// Finds every pixel's first isosurface hit into [`RenderTarget::surface`]
+    /// (texture-space position and ray t; t = −1 for none) and nothing else: the
+    /// G-buffer pass of deferred shading, for picking and depth. `settings` must be
+    /// in the iso mode.
+    pub fn render_surface_hits(
+        &mut self,
+        ctx: &GpuContext,
+        volume: &GpuVolume,
+        camera: &Camera,
+        settings: &RenderSettings,
+        target: &mut RenderTarget,
+    ) -> Result<wgpu::SubmissionIndex, RenderError> {
+        let deferred = RenderSettings {
+            deferred_shading: true,
+            curvature_color: false,
+            ..settings.clone()
+        };
+        // The iso kernel reads no TF: the table is left as it is.
+        self.run(
+            ctx,
+            volume,
+            None,
+            camera,
+            &deferred,
+            target,
+            RaycastKernel::Render(DEFERRED_ISO_KERNEL),
+            true,
         )
     }
 
@@ -207,6 +243,7 @@ impl Renderer {
         settings: &RenderSettings,
         target: &mut RenderTarget,
         kernel: RaycastKernel,
+        surface_hits_only: bool,
     ) -> Result<wgpu::SubmissionIndex, RenderError> {
         let size = [target.width, target.height];
         let uniforms = Self::uniforms(volume, camera, settings, size)?;
@@ -294,7 +331,42 @@ impl Renderer {
                 .unwrap_or_else(|e| e.into_inner()) = None;
             return Err(e);
         }
-        if kernel != RaycastKernel::FetchCeiling {
+        if kernel == RaycastKernel::Render(DEFERRED_ISO_KERNEL) && !surface_hits_only {
+            let key = (self.id, volume.id);
+            if target.deferred_bind_group.as_ref().map(|(k, _)| *k) != Some(key) {
+                let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("lumivox deferred shading"),
+                    layout: &self.deferred.bind_group_layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: target.uniforms.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: wgpu::BindingResource::TextureView(&volume.view),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: wgpu::BindingResource::Sampler(&self.sampler),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 4,
+                            resource: wgpu::BindingResource::TextureView(&target.linear_view),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 7,
+                            resource: wgpu::BindingResource::TextureView(&target.surface_view),
+                        },
+                    ],
+                });
+                target.deferred_bind_group = Some((key, bind_group));
+            }
+            let bg = &target.deferred_bind_group.as_ref().expect("set above").1;
+            self.deferred
+                .encode(ctx, &mut encoder, bg, (target.width, target.height))?;
+        }
+        if kernel != RaycastKernel::FetchCeiling && !surface_hits_only {
             let display_bg = &target.display_bind_group.as_ref().expect("set above").1;
             self.display
                 .encode(&mut encoder, display_bg, (target.width, target.height));

@@ -24,6 +24,8 @@ pub struct RenderTarget {
     /// Raycast bind group, keyed by (renderer id, volume id).
     pub(crate) raycast_bind_group: Option<((u64, u64), wgpu::BindGroup)>,
     pub(crate) display_bind_group: Option<(u64, wgpu::BindGroup)>,
+    /// Deferred shading bind group, keyed by (renderer id, volume id).
+    pub(crate) deferred_bind_group: Option<((u64, u64), wgpu::BindGroup)>,
 }
 
 /// A frame read back to the CPU.
@@ -86,6 +88,7 @@ impl RenderTarget {
             uniforms,
             raycast_bind_group: None,
             display_bind_group: None,
+            deferred_bind_group: None,
         })
     }
 

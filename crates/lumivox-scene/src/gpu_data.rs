@@ -48,6 +48,12 @@ pub struct RaycastUniforms {
     pub iso_values: [[f32; 4]; 2],
     /// Colour (rgb) and opacity of each isosurface.
     pub iso_colors: [[f32; 4]; MAX_ISOSURFACES],
+    /// 1: deferred iso shading (the ray pass fills the G-buffer only).
+    pub deferred: u32,
+    /// 1: deferred shading colours by mean curvature.
+    pub curvature_color: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
 }
 
 impl RaycastUniforms {
@@ -126,6 +132,10 @@ impl RaycastUniforms {
             clip_planes,
             iso_values,
             iso_colors,
+            deferred: u32::from(settings.raycast_kernel_id() == 6),
+            curvature_color: u32::from(settings.curvature_color),
+            _pad0: 0,
+            _pad1: 0,
         }
     }
 }

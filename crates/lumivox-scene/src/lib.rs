@@ -4,6 +4,7 @@
 //! - [`TransferFunction`]: piecewise-linear `[v, r, g, b, a]` control points, baked
 //!   into a table with opacity correction for the step length;
 //! - [`RenderSettings`] and the JSON [`Scene`] file;
+//! - [`CameraPath`]: keyframed fly-throughs (virtual endoscopy);
 //! - [`bricks`]: the brick grid behind empty-space skipping;
 //! - [`VolumeGeometry`]: where the volume sits in the scene's world frame;
 //! - [`texels`]: how voxels are stored in a 3D texture and mapped back to `[0, 1]`;
@@ -17,6 +18,7 @@ mod camera;
 mod error;
 mod frame;
 pub mod gpu_data;
+mod path;
 mod scene;
 mod settings;
 pub mod texels;
@@ -25,6 +27,7 @@ mod transfer;
 pub use camera::{Camera, CameraBasis, Projection};
 pub use error::SceneError;
 pub use frame::VolumeGeometry;
+pub use path::{CameraPath, Keyframe, PathSpace};
 pub use scene::{DirectionalLight, Scene, TransferFunctionSource};
 pub use settings::{
     ClipPlane, CropBox, IsoSurface, MAX_CLIP_PLANES, MAX_ISOSURFACES, RenderMode, RenderSettings,

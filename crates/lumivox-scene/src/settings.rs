@@ -119,6 +119,13 @@ pub struct RenderSettings {
     pub crop: Option<CropBox>,
     /// The surfaces of the `iso` and `hybrid` modes, at most [`MAX_ISOSURFACES`].
     pub isosurfaces: Vec<IsoSurface>,
+    /// Iso mode: the ray pass only finds and refines the first hit into a G-buffer,
+    /// and a separate pass shades it, once per pixel (tutorial, "Deferred Isosurface
+    /// Shading"). Shows the first surface only, opaque over the background.
+    pub deferred_shading: bool,
+    /// With deferred shading: colour the surface by its mean curvature (from the
+    /// Hessian), blue concave, white flat, red convex.
+    pub curvature_color: bool,
 }
 
 /// Most isosurfaces a frame may have.
@@ -214,6 +221,8 @@ impl Default for RenderSettings {
             clip_planes: Vec::new(),
             crop: None,
             isosurfaces: Vec::new(),
+            deferred_shading: false,
+            curvature_color: false,
         }
     }
 }
@@ -275,6 +284,17 @@ impl RenderSettings {
                 self.mode.name()
             )));
         }
+        if self.deferred_shading && self.mode != RenderMode::Iso {
+            return Err(SceneError::Settings(format!(
+                "deferred shading is for the iso mode, not {}",
+                self.mode.name()
+            )));
+        }
+        if self.curvature_color && !self.deferred_shading {
+            return Err(SceneError::Settings(
+                "curvature colouring needs deferred shading (--deferred)".into(),
+            ));
+        }
         for iso in &self.isosurfaces {
             if !(iso.value.is_finite()
                 && (0.0..=1.0).contains(&iso.opacity)
@@ -290,5 +310,15 @@ impl RenderSettings {
 
     pub fn value_range(&self) -> ValueRange {
         self.value_range
+    }
+
+    /// The `RENDER_MODE` of the ray-casting pipeline: the mode's own id, or 6 for the
+    /// G-buffer pass of deferred iso shading.
+    pub fn raycast_kernel_id(&self) -> u32 {
+        if self.deferred_shading && self.mode == RenderMode::Iso {
+            6
+        } else {
+            self.mode.shader_id()
+        }
     }
 }

@@ -45,6 +45,11 @@ pub const DISPLAY: Kernel = Kernel {
     workgroup_size: IMAGE_GROUP,
 };
 
+pub const SHADE_DEFERRED: Kernel = Kernel {
+    file: "shade_deferred.wgsl",
+    entry_point: "shade_deferred_main",
+    workgroup_size: IMAGE_GROUP,
+};
 /// One thread per brick, 4³ bricks per group.
 pub const BRICK_MINMAX: Kernel = Kernel {
     file: "brick_minmax.wgsl",
@@ -70,6 +75,7 @@ pub const KERNELS: &[Kernel] = &[
     RAYCAST,
     FETCH_CEILING,
     DISPLAY,
+    SHADE_DEFERRED,
     BRICK_MINMAX,
     BRICK_CLASSIFY,
     BRICK_DISTANCE,

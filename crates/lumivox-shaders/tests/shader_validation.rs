@@ -10,6 +10,7 @@ fn image_kernels_use_the_image_workgroup() {
         lumivox_shaders::RAYCAST,
         lumivox_shaders::FETCH_CEILING,
         lumivox_shaders::DISPLAY,
+        lumivox_shaders::SHADE_DEFERRED,
     ] {
         assert_eq!(k.workgroup_size, [WORKGROUP_SIZE, WORKGROUP_SIZE, 1]);
     }
@@ -121,6 +122,10 @@ fn raycast_uniforms_match_wgsl() {
         clip_planes,
         iso_values,
         iso_colors,
+        deferred,
+        curvature_color,
+        _pad0,
+        _pad1,
     });
     assert_eq!(host, wgsl);
 }

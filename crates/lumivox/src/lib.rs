@@ -37,9 +37,9 @@ pub mod bricks {
     pub use lumivox_scene::bricks::*;
 }
 pub use lumivox_scene::{
-    Camera, CameraBasis, ClipPlane, CropBox, DirectionalLight, IsoSurface, Preset, Projection,
-    RenderMode, RenderSettings, Scene, SceneError, TransferFunction, TransferFunctionSource,
-    VolumeGeometry, gpu_data, texels,
+    Camera, CameraBasis, CameraPath, ClipPlane, CropBox, DirectionalLight, IsoSurface, Keyframe,
+    PathSpace, Preset, Projection, RenderMode, RenderSettings, Scene, SceneError, TransferFunction,
+    TransferFunctionSource, VolumeGeometry, gpu_data, texels,
 };
 pub use lumivox_shaders as shaders;
 pub use lumivox_volume as volume;

@@ -3,8 +3,10 @@
 //!
 //! - [`raycast`]: single-pass ray casting into the linear image (and the
 //!   fetch-only ceiling kernel that bounds its speed);
+//! - [`deferred`]: shading of the iso mode's first-hit G-buffer;
 //! - [`display`]: linear image → sRGB 8-bit image.
 
+pub mod deferred;
 pub mod display;
 pub mod raycast;
 

@@ -14,7 +14,8 @@ use crate::{GpuContext, RenderError};
 pub struct RaycastPass {
     pub(crate) bind_group_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
-    pipelines: HashMap<RenderMode, wgpu::ComputePipeline>,
+    /// By `RENDER_MODE` (`RenderSettings::raycast_kernel_id`).
+    pipelines: HashMap<u32, wgpu::ComputePipeline>,
     ceiling: Option<wgpu::ComputePipeline>,
 }
 
@@ -101,18 +102,18 @@ impl RaycastPass {
     fn pipeline(
         &mut self,
         ctx: &GpuContext,
-        mode: RenderMode,
+        kernel_id: u32,
     ) -> Result<&wgpu::ComputePipeline, RenderError> {
-        if !self.pipelines.contains_key(&mode) {
+        if !self.pipelines.contains_key(&kernel_id) {
             let p = compute_pipeline(
                 ctx,
                 &self.layout,
                 lumivox_shaders::RAYCAST,
-                &[("RENDER_MODE", f64::from(mode.shader_id()))],
+                &[("RENDER_MODE", f64::from(kernel_id))],
             )?;
-            self.pipelines.insert(mode, p);
+            self.pipelines.insert(kernel_id, p);
         }
-        Ok(&self.pipelines[&mode])
+        Ok(&self.pipelines[&kernel_id])
     }
 
     fn ceiling_pipeline(
@@ -133,8 +134,9 @@ impl RaycastPass {
     /// Builds every pipeline now rather than on first use (e.g. before timing).
     pub fn prepare_all(&mut self, ctx: &GpuContext) -> Result<(), RenderError> {
         for mode in RenderMode::ALL {
-            self.pipeline(ctx, mode)?;
+            self.pipeline(ctx, mode.shader_id())?;
         }
+        self.pipeline(ctx, DEFERRED_ISO_KERNEL)?;
         self.ceiling_pipeline(ctx)?;
         Ok(())
     }
@@ -148,7 +150,7 @@ impl RaycastPass {
         size: (u32, u32),
     ) -> Result<(), RenderError> {
         let pipeline = match kernel {
-            RaycastKernel::Render(mode) => self.pipeline(ctx, mode)?,
+            RaycastKernel::Render(id) => self.pipeline(ctx, id)?,
             RaycastKernel::FetchCeiling => self.ceiling_pipeline(ctx)?,
         };
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -163,10 +165,14 @@ impl RaycastPass {
     }
 }
 
+/// `RENDER_MODE` of the G-buffer pass of deferred iso shading.
+pub const DEFERRED_ISO_KERNEL: u32 = 6;
+
 /// Which ray-casting kernel a frame runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RaycastKernel {
-    Render(RenderMode),
+    /// `RENDER_MODE` (`RenderSettings::raycast_kernel_id`).
+    Render(u32),
     /// Same rays and fetches, nothing else: the speed limit for `Render`.
     FetchCeiling,
 }
