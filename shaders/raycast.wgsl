@@ -7,7 +7,8 @@
 // A ≥ ert_threshold ("Early ray termination"); it jumps over bricks the TF leaves
 // empty (common/bricks.wgsl). The projection modes reduce the
 // scalar along the ray (max, min, length-weighted mean) and classify the result.
-// Finally the background shows through: out = C + (1 − A) · background.
+// Finally what is behind shows through: out = C + (1 − A) · behind, with behind the
+// host's geometry over the background where it drew any (rays end at its depth).
 
 #import "common/raycast_bindings.wgsl"
 #import "common/ray.wgsl"
@@ -216,7 +217,7 @@ fn raycast_main(@builtin(global_invocation_id) gid: vec3<u32>) {
             acc = vec4<f32>(c.rgb * c.a, c.a);
         }
     }
-    let out = acc + (1.0 - acc.a) * u.background;
+    let out = acc + (1.0 - acc.a) * behind_volume(gid.xy);
     textureStore(output_linear, gid.xy, out);
     textureStore(surface_hits, gid.xy, hit);
 }

@@ -39,7 +39,8 @@ fn shade_deferred_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let hit = textureLoad(gbuffer, vec2<i32>(gid.xy), 0);
-    var out = u.background;
+    let behind = behind_volume(gid.xy);
+    var out = behind;
     if hit.w >= 0.0 {
         let p = hit.xyz;
         let surface = u.iso_colors[nearest_surface(normalised_scalar(p))];
@@ -54,7 +55,7 @@ fn shade_deferred_main(@builtin(global_invocation_id) gid: vec3<u32>) {
             gradient = scene_gradient(p);
         }
         let c = shade_surface(color, gradient, camera_ray(gid.xy).dir);
-        out = vec4<f32>(c * surface.a, surface.a) + (1.0 - surface.a) * u.background;
+        out = vec4<f32>(c * surface.a, surface.a) + (1.0 - surface.a) * behind;
     }
     textureStore(output_linear, gid.xy, out);
 }

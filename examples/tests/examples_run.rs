@@ -27,3 +27,31 @@ fn render_volume_writes_a_picture() {
     );
     std::fs::remove_file(out).ok();
 }
+
+#[test]
+fn needle_is_drawn_into_the_volume() {
+    let out = std::env::temp_dir().join(format!("lumivox-needle-{}.png", std::process::id()));
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_needle"))
+        .arg(&out)
+        .arg("128")
+        .env(
+            "LUMIVOX_ADAPTER",
+            std::env::var("LUMIVOX_ADAPTER").unwrap_or_else(|_| "cpu".into()),
+        )
+        .status()
+        .expect("run the example");
+    assert!(status.success(), "needle exited with {status}");
+    let img = image::open(&out).expect("a PNG").to_rgba8();
+    assert_eq!(img.dimensions(), (128, 128));
+    // The hub sits outside the body on the left: bright, bluish grey (b ≥ r), where
+    // the volume alone leaves the dark background.
+    let hub = (20..40)
+        .flat_map(|x| (45..60).map(move |y| (x, y)))
+        .filter(|&(x, y)| {
+            let p = img.get_pixel(x, y);
+            p[0] > 120 && p[2] >= p[0]
+        })
+        .count();
+    assert!(hub > 4, "the needle's hub is missing ({hub} pixels)");
+    std::fs::remove_file(out).ok();
+}

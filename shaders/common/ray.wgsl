@@ -63,6 +63,30 @@ struct RayMarch {
     offset: f32,          // where in its step a sample sits, in [0, 1)
 }
 
+// The ray parameter where `ray` meets the host's geometry (tutorial, "Intersect
+// polygonal geometry"): the depth buffer value d gives the view distance
+//     perspective  v = n f / (f − d (f − n)),   orthographic  v = n + d (f − n),
+// and a ray whose direction makes dot(dir, forward) with the view axis reaches it at
+// t = v / dot(dir, forward) (1 for orthographic rays). Beyond the far plane (d = 1)
+// nothing was drawn.
+fn geometry_t(pixel: vec2<u32>, ray: CameraRay) -> f32 {
+    let d = textureLoad(geometry_depth, vec2<i32>(pixel), 0);
+    let n = u.geometry_near;
+    let f = u.geometry_far;
+    let v = select(n * f / (f - d * (f - n)), n + d * (f - n), u.orthographic == 1u);
+    return select(v / dot(ray.dir, u.forward), 3.4e38, d >= 1.0);
+}
+
+// What shows through where the volume leaves light: the geometry's colour over the
+// background, or the background.
+fn behind_volume(pixel: vec2<u32>) -> vec4<f32> {
+    if u.geometry == 0u {
+        return u.background;
+    }
+    let g = textureLoad(geometry_color, vec2<i32>(pixel), 0);
+    return g + (1.0 - g.a) * u.background;
+}
+
 // Far more steps than any texture allows; guards against runaway loops.
 const MAX_STEPS: f32 = 1048576.0;
 
@@ -93,7 +117,10 @@ fn setup_march(pixel: vec2<u32>) -> RayMarch {
     m.view_dir = ray.dir;
     // The segment inside the crop box (the whole cube by default) and every clip
     // plane. Steps start exactly at its entry, so jitter cannot fray a cut surface.
-    let hit = clip_segment(m.origin, m.dir, intersect_box(m.origin, m.dir, u.crop_min, u.crop_max));
+    var hit = clip_segment(m.origin, m.dir, intersect_box(m.origin, m.dir, u.crop_min, u.crop_max));
+    if u.geometry == 1u {
+        hit.y = min(hit.y, geometry_t(pixel, ray));
+    }
     m.t_start = max(hit.x, ray.t_near);
     let voxels_per_t = length(m.dir * u.volume_dims);
     let len_voxels = max(hit.y - m.t_start, 0.0) * voxels_per_t;

@@ -17,3 +17,8 @@
 // The first surface hit per pixel (iso, hybrid): texture-space position and ray t;
 // t = −1 where there is none. Deferred shading reads it back as its G-buffer.
 @group(0) @binding(6) var surface_hits: texture_storage_2d<rgba32float, write>;
+// Opaque geometry the host rendered with the same camera (read when u.geometry == 1):
+// its depth buffer (wgpu depth, 0 at geometry_near, 1 at geometry_far) and its
+// linear, premultiplied colour.
+@group(0) @binding(8) var geometry_depth: texture_depth_2d;
+@group(0) @binding(9) var geometry_color: texture_2d<f32>;

@@ -44,6 +44,12 @@ struct RaycastUniforms {
     deferred: u32,
     // 1: shade_deferred.wgsl colours by mean curvature.
     curvature_color: u32,
+    // 1: rays stop at the host's geometry depth and composite over its colour.
+    geometry: u32,
     _pad0: u32,
+    // The near and far planes of the geometry's depth buffer.
+    geometry_near: f32,
+    geometry_far: f32,
     _pad1: u32,
+    _pad2: u32,
 }

@@ -95,6 +95,7 @@ impl Case {
             tf_table: &table,
             u: &u,
             brick_distance: &distance,
+            geometry: None,
         };
         lumivox_reference::raycast::render(&inputs, self.settings.mode)
     }
@@ -132,6 +133,7 @@ impl Case {
             tf_table: &table,
             u: &u,
             brick_distance: &distance,
+            geometry: None,
         };
         let [w, h] = self.size;
         let cpu = (0..h)

@@ -471,6 +471,7 @@ fn sphere_iso_hits_are_refined_to_a_thousandth_of_a_voxel() {
         tf_table: &[],
         u: &u,
         brick_distance: &[],
+        geometry: None,
     };
     let voxels_per_tex = Vec3::splat(n as f32);
     let (mut hits, mut worst_root, mut worst_sphere) = (0, 0.0f32, 0.0f32);
@@ -561,6 +562,7 @@ fn sphere_curvature_is_one_over_its_radius() {
         tf_table: &[],
         u: &u,
         brick_distance: &[],
+        geometry: None,
     };
     let voxel = scene_voxel_size(&inputs);
     let mut count = 0;

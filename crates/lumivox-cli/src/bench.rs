@@ -177,6 +177,7 @@ fn skipping(args: &BenchArgs) -> Result<()> {
             tf_table: &table,
             u: &uniforms,
             brick_distance: &distance,
+            geometry: None,
         };
         let all = lumivox_reference::raycast::count_samples(&uniforms);
         let taken = lumivox_reference::raycast::count_samples_skipping(&inputs);

@@ -98,9 +98,9 @@ pub fn curvature_color(mean_per_voxel: f32) -> Vec3 {
 /// One pixel of `shade_deferred_main`, given its G-buffer texel `hit`.
 pub fn shade_deferred_main(inp: &Inputs<'_>, hit: Vec4, pixel: [u32; 2]) -> [f32; 4] {
     let u = inp.u;
-    let background = Vec4::from(u.background);
+    let behind = crate::raycast::behind_volume(inp, pixel);
     if hit.w < 0.0 {
-        return background.to_array();
+        return behind.to_array();
     }
     let p = hit.truncate();
     let surface = Vec4::from(u.iso_colors[nearest_surface(inp, normalised_scalar(inp, p))]);
@@ -115,5 +115,5 @@ pub fn shade_deferred_main(inp: &Inputs<'_>, hit: Vec4, pixel: [u32; 2]) -> [f32
         (surface.truncate(), scene_gradient(inp, p))
     };
     let c = shade_surface(color, gradient, camera_ray(u, pixel).dir);
-    ((c * surface.w).extend(surface.w) + (1.0 - surface.w) * background).to_array()
+    ((c * surface.w).extend(surface.w) + (1.0 - surface.w) * behind).to_array()
 }

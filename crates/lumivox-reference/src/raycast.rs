@@ -14,6 +14,15 @@ pub struct Inputs<'a> {
     pub u: &'a RaycastUniforms,
     /// The brick distance map (`bricks::brick_distance`); read only when `u.skip == 1`.
     pub brick_distance: &'a [u32],
+    /// The host's geometry images; read only when `u.geometry == 1`.
+    pub geometry: Option<GeometryImages<'a>>,
+}
+
+/// What `geometry_depth` and `geometry_color` hold, row-major from the top.
+#[derive(Debug, Clone, Copy)]
+pub struct GeometryImages<'a> {
+    pub depth: &'a [f32],
+    pub color: &'a [[f32; 4]],
 }
 
 // ---- common/hash.wgsl ----
@@ -90,6 +99,38 @@ pub struct RayMarch {
 
 const MAX_STEPS: f32 = 1048576.0;
 
+pub fn geometry_t(
+    u: &RaycastUniforms,
+    g: &GeometryImages<'_>,
+    pixel: [u32; 2],
+    ray: &CameraRay,
+) -> f32 {
+    let d = g.depth[(pixel[1] * u.image_size[0] + pixel[0]) as usize];
+    let (n, f) = (u.geometry_near, u.geometry_far);
+    let v = if u.orthographic == 1 {
+        n + d * (f - n)
+    } else {
+        n * f / (f - d * (f - n))
+    };
+    if d >= 1.0 {
+        3.4e38
+    } else {
+        v / ray.dir.dot(Vec3::from(u.forward))
+    }
+}
+
+pub fn behind_volume(inp: &Inputs<'_>, pixel: [u32; 2]) -> Vec4 {
+    let u = inp.u;
+    let background = Vec4::from(u.background);
+    match (u.geometry, inp.geometry) {
+        (1, Some(g)) => {
+            let c = Vec4::from(g.color[(pixel[1] * u.image_size[0] + pixel[0]) as usize]);
+            c + (1.0 - c.w) * background
+        }
+        _ => background,
+    }
+}
+
 pub fn clip_segment(u: &RaycastUniforms, origin: Vec3, dir: Vec3, segment: Vec2) -> Vec2 {
     let mut t = segment;
     for k in 0..u.clip_count as usize {
@@ -108,16 +149,28 @@ pub fn clip_segment(u: &RaycastUniforms, origin: Vec3, dir: Vec3, segment: Vec2)
 }
 
 pub fn setup_march(u: &RaycastUniforms, pixel: [u32; 2]) -> RayMarch {
+    setup_march_with(u, None, pixel)
+}
+
+/// `setup_march`, with the host's geometry when `u.geometry == 1`.
+pub fn setup_march_with(
+    u: &RaycastUniforms,
+    geometry: Option<&GeometryImages<'_>>,
+    pixel: [u32; 2],
+) -> RayMarch {
     let ray = camera_ray(u, pixel);
     let tex_from_scene = Mat4::from_cols_array_2d(&u.tex_from_scene);
     let origin = (tex_from_scene * ray.origin.extend(1.0)).truncate();
     let dir = (tex_from_scene * ray.dir.extend(0.0)).truncate();
-    let hit = clip_segment(
+    let mut hit = clip_segment(
         u,
         origin,
         dir,
         intersect_box(origin, dir, Vec3::from(u.crop_min), Vec3::from(u.crop_max)),
     );
+    if let (1, Some(g)) = (u.geometry, geometry) {
+        hit.y = hit.y.min(geometry_t(u, g, pixel, &ray));
+    }
     let t_start = hit.x.max(ray.t_near);
     let voxels_per_t = (dir * Vec3::from(u.volume_dims)).length();
     let len_voxels = (hit.y - t_start).max(0.0) * voxels_per_t;
@@ -457,7 +510,7 @@ pub fn march_projection(inp: &Inputs<'_>, m: &RayMarch, mode: RenderMode) -> f32
 
 /// One pixel of `raycast_main`.
 pub fn raycast_main(inp: &Inputs<'_>, mode: RenderMode, pixel: [u32; 2]) -> [f32; 4] {
-    let m = setup_march(inp.u, pixel);
+    let m = setup_march_with(inp.u, inp.geometry.as_ref(), pixel);
     let mut acc = Vec4::ZERO;
     if mode == RenderMode::Dvr {
         acc = march_dvr(inp, &m);
@@ -470,7 +523,7 @@ pub fn raycast_main(inp: &Inputs<'_>, mode: RenderMode, pixel: [u32; 2]) -> [f32
             acc = (c.truncate() * c.w).extend(c.w);
         }
     }
-    (acc + (1.0 - acc.w) * Vec4::from(inp.u.background)).to_array()
+    (acc + (1.0 - acc.w) * behind_volume(inp, pixel)).to_array()
 }
 
 /// The first surface hit of `pixel` (what `raycast_main` stores in `surface_hits`).
@@ -478,7 +531,12 @@ pub fn first_surface_hit(inp: &Inputs<'_>, mode: RenderMode, pixel: [u32; 2]) ->
     if !mode.draws_isosurfaces() {
         return Vec4::new(0.0, 0.0, 0.0, -1.0);
     }
-    march_surfaces(inp, &setup_march(inp.u, pixel), mode).first_hit
+    march_surfaces(
+        inp,
+        &setup_march_with(inp.u, inp.geometry.as_ref(), pixel),
+        mode,
+    )
+    .first_hit
 }
 
 /// The whole image, row-major from the top. With deferred shading: the G-buffer

@@ -38,6 +38,8 @@ pub enum RenderError {
         during: &'static str,
         message: String,
     },
+    #[error("geometry layer: {0}")]
+    Geometry(String),
     #[error("reading back the image failed: {0}")]
     Readback(String),
 }

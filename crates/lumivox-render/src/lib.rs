@@ -14,6 +14,7 @@
 pub mod bricks;
 mod context;
 mod error;
+mod geometry;
 pub mod passes;
 mod readback;
 mod renderer;
@@ -23,6 +24,9 @@ mod volume_texture;
 
 pub use context::{AdapterChoice, GpuContext};
 pub use error::RenderError;
+pub use geometry::GeometryLayer;
 pub use renderer::Renderer;
 pub use target::{Frame, RenderTarget};
 pub use volume_texture::GpuVolume;
+/// The wgpu this crate is built on, for hosts that render alongside it.
+pub use wgpu;

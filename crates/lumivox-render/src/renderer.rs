@@ -9,6 +9,7 @@ use lumivox_scene::gpu_data::{BrickUniforms, RaycastUniforms};
 use lumivox_scene::{Camera, RenderSettings, TransferFunction};
 
 use crate::bricks::{BrickClassifier, ClassifyKey};
+use crate::geometry::{GeometryLayer, NoGeometry};
 use crate::passes::deferred::DeferredShadePass;
 use crate::passes::display::DisplayPass;
 use crate::passes::raycast::{DEFERRED_ISO_KERNEL, RaycastKernel, RaycastPass};
@@ -25,6 +26,7 @@ pub struct Renderer {
     sampler: wgpu::Sampler,
     tf_table: TransferTable,
     classifier: BrickClassifier,
+    no_geometry: NoGeometry,
 }
 
 impl Renderer {
@@ -47,6 +49,7 @@ impl Renderer {
             sampler,
             tf_table: TransferTable::new(ctx),
             classifier: BrickClassifier::new(ctx)?,
+            no_geometry: NoGeometry::new(ctx),
         })
     }
 
@@ -112,6 +115,34 @@ impl Renderer {
             target,
             RaycastKernel::Render(settings.raycast_kernel_id()),
             false,
+            None,
+        )
+    }
+
+    /// [`Renderer::render`] with the host's opaque geometry: rays stop at its depth
+    /// and the volume composites over its colour ([`GeometryLayer`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn render_with_geometry(
+        &mut self,
+        ctx: &GpuContext,
+        volume: &GpuVolume,
+        tf: &TransferFunction,
+        camera: &Camera,
+        settings: &RenderSettings,
+        target: &mut RenderTarget,
+        geometry: &GeometryLayer,
+    ) -> Result<wgpu::SubmissionIndex, RenderError> {
+        tf.validate()?;
+        self.run(
+            ctx,
+            volume,
+            Some(tf),
+            camera,
+            settings,
+            target,
+            RaycastKernel::Render(settings.raycast_kernel_id()),
+            false,
+            Some(geometry),
         )
     }
 
@@ -133,6 +164,7 @@ impl Renderer {
             target,
             RaycastKernel::FetchCeiling,
             false,
+            None,
         )
     }
 
@@ -163,6 +195,7 @@ impl Renderer {
             target,
             RaycastKernel::Render(DEFERRED_ISO_KERNEL),
             true,
+            None,
         )
     }
 
@@ -244,9 +277,23 @@ impl Renderer {
         target: &mut RenderTarget,
         kernel: RaycastKernel,
         surface_hits_only: bool,
+        geometry: Option<&GeometryLayer>,
     ) -> Result<wgpu::SubmissionIndex, RenderError> {
         let size = [target.width, target.height];
-        let uniforms = Self::uniforms(volume, camera, settings, size)?;
+        let mut uniforms = Self::uniforms(volume, camera, settings, size)?;
+        let geometry_views = match geometry {
+            Some(g) => {
+                g.validate(size)?;
+                uniforms.geometry = 1;
+                uniforms.geometry_near = g.near;
+                uniforms.geometry_far = g.far;
+                Some((
+                    g.depth.create_view(&Default::default()),
+                    g.color.create_view(&Default::default()),
+                ))
+            }
+            None => None,
+        };
         if let Some(tf) = tf {
             self.tf_table.update(ctx, tf, settings);
         }
@@ -260,9 +307,15 @@ impl Renderer {
         if uniforms.skip == 1 {
             self.encode_classification(ctx, &mut encoder, volume, settings);
         }
+        // Cached per (renderer, volume); a frame with geometry binds the host's
+        // images in a bind group of its own.
         let key = (self.id, volume.id);
-        if target.raycast_bind_group.as_ref().map(|(k, _)| *k) != Some(key) {
-            let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        let (depth_view, color_view) = match &geometry_views {
+            Some((d, c)) => (d, c),
+            None => (&self.no_geometry.depth, &self.no_geometry.color),
+        };
+        let make_raycast_group = || {
+            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("lumivox raycast"),
                 layout: &self.raycast.bind_group_layout,
                 entries: &[
@@ -294,9 +347,21 @@ impl Renderer {
                         binding: 6,
                         resource: wgpu::BindingResource::TextureView(&target.surface_view),
                     },
+                    wgpu::BindGroupEntry {
+                        binding: 8,
+                        resource: wgpu::BindingResource::TextureView(depth_view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 9,
+                        resource: wgpu::BindingResource::TextureView(color_view),
+                    },
                 ],
-            });
-            target.raycast_bind_group = Some((key, bind_group));
+            })
+        };
+        let frame_group = geometry_views.as_ref().map(|_| make_raycast_group());
+        if frame_group.is_none() && target.raycast_bind_group.as_ref().map(|(k, _)| *k) != Some(key)
+        {
+            target.raycast_bind_group = Some((key, make_raycast_group()));
         }
         if target.display_bind_group.as_ref().map(|(k, _)| *k) != Some(self.id) {
             let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -315,7 +380,10 @@ impl Renderer {
             });
             target.display_bind_group = Some((self.id, bind_group));
         }
-        let raycast_bg = &target.raycast_bind_group.as_ref().expect("set above").1;
+        let raycast_bg = match &frame_group {
+            Some(g) => g,
+            None => &target.raycast_bind_group.as_ref().expect("set above").1,
+        };
         if let Err(e) = self.raycast.encode(
             ctx,
             &mut encoder,
@@ -333,8 +401,8 @@ impl Renderer {
         }
         if kernel == RaycastKernel::Render(DEFERRED_ISO_KERNEL) && !surface_hits_only {
             let key = (self.id, volume.id);
-            if target.deferred_bind_group.as_ref().map(|(k, _)| *k) != Some(key) {
-                let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            let make_deferred_group = || {
+                ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some("lumivox deferred shading"),
                     layout: &self.deferred.bind_group_layout,
                     entries: &[
@@ -358,11 +426,23 @@ impl Renderer {
                             binding: 7,
                             resource: wgpu::BindingResource::TextureView(&target.surface_view),
                         },
+                        wgpu::BindGroupEntry {
+                            binding: 9,
+                            resource: wgpu::BindingResource::TextureView(color_view),
+                        },
                     ],
-                });
-                target.deferred_bind_group = Some((key, bind_group));
+                })
+            };
+            let frame_deferred = geometry_views.as_ref().map(|_| make_deferred_group());
+            if frame_deferred.is_none()
+                && target.deferred_bind_group.as_ref().map(|(k, _)| *k) != Some(key)
+            {
+                target.deferred_bind_group = Some((key, make_deferred_group()));
             }
-            let bg = &target.deferred_bind_group.as_ref().expect("set above").1;
+            let bg = match &frame_deferred {
+                Some(g) => g,
+                None => &target.deferred_bind_group.as_ref().expect("set above").1,
+            };
             self.deferred
                 .encode(ctx, &mut encoder, bg, (target.width, target.height))?;
         }

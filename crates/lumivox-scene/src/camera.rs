@@ -43,7 +43,9 @@ fn default_near() -> f32 {
     1e-3
 }
 
-/// The orthonormal frame of a camera, ready for ray generation.
+/// The orthonormal frame of a camera, ready for ray generation (and, for hosts that
+/// draw geometry with the same camera, [`CameraBasis::view_matrix`] and
+/// [`CameraBasis::projection_matrix`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CameraBasis {
     pub eye: Vec3,
@@ -151,9 +153,58 @@ impl Camera {
     }
 }
 
+impl CameraBasis {
+    /// View matrix (world/scene → camera, right-handed, looking down −Z) of this frame.
+    pub fn view_matrix(&self) -> glam::Mat4 {
+        glam::Mat4::look_to_rh(self.eye, self.forward, self.up)
+    }
+
+    /// Projection to wgpu clip space (depth 0 at `near`, 1 at `far`) that puts every
+    /// pixel's centre exactly where the ray casting shoots its ray: a host that
+    /// rasterises geometry with `projection_matrix · view_matrix` can hand its depth
+    /// buffer to `Renderer::render_with_geometry`.
+    pub fn projection_matrix(&self, near: f32, far: f32) -> glam::Mat4 {
+        let [hw, hh] = self.half_extent;
+        if self.orthographic {
+            glam::Mat4::orthographic_rh(-hw, hw, -hh, hh, near, far)
+        } else {
+            glam::Mat4::frustum_rh(-hw * near, hw * near, -hh * near, hh * near, near, far)
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn projection_puts_pixel_centres_on_their_rays() {
+        for camera in [
+            Camera::orbit(Vec3::ZERO, 3.0, 30.0, 20.0, 40.0),
+            Camera {
+                projection: Projection::Orthographic { height: 1.5 },
+                ..Camera::orbit(Vec3::ZERO, 3.0, -10.0, 5.0, 40.0)
+            },
+        ] {
+            let b = camera.basis(64, 48).unwrap();
+            let clip = b.projection_matrix(0.5, 10.0) * b.view_matrix();
+            // Pixel (x, y): ndc = (2(x+½)/W − 1, 1 − 2(y+½)/H); a point along its ray.
+            let (x, y) = (10.0f32, 40.0f32);
+            let ndc = glam::Vec2::new(2.0 * (x + 0.5) / 64.0 - 1.0, 1.0 - 2.0 * (y + 0.5) / 48.0);
+            let plane = ndc.x * b.half_extent[0] * b.right + ndc.y * b.half_extent[1] * b.up;
+            let point = if b.orthographic {
+                b.eye + plane + 2.0 * b.forward
+            } else {
+                b.eye + 2.0 * (b.forward + plane)
+            };
+            let p = clip.project_point3(point);
+            assert!(
+                (p.x - ndc.x).abs() < 1e-5 && (p.y - ndc.y).abs() < 1e-5,
+                "{p} vs {ndc}"
+            );
+            assert!(p.z > 0.0 && p.z < 1.0);
+        }
+    }
 
     #[test]
     fn basis_is_orthonormal_and_right_handed() {

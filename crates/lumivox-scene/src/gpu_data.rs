@@ -52,8 +52,14 @@ pub struct RaycastUniforms {
     pub deferred: u32,
     /// 1: deferred shading colours by mean curvature.
     pub curvature_color: u32,
+    /// 1: rays stop at the host's geometry depth and composite over its colour.
+    pub geometry: u32,
     pub _pad0: u32,
+    /// The near and far planes the geometry's depth buffer was made with.
+    pub geometry_near: f32,
+    pub geometry_far: f32,
     pub _pad1: u32,
+    pub _pad2: u32,
 }
 
 impl RaycastUniforms {
@@ -134,8 +140,12 @@ impl RaycastUniforms {
             iso_colors,
             deferred: u32::from(settings.raycast_kernel_id() == 6),
             curvature_color: u32::from(settings.curvature_color),
+            geometry: 0,
             _pad0: 0,
+            geometry_near: 0.0,
+            geometry_far: 0.0,
             _pad1: 0,
+            _pad2: 0,
         }
     }
 }

@@ -124,8 +124,12 @@ fn raycast_uniforms_match_wgsl() {
         iso_colors,
         deferred,
         curvature_color,
+        geometry,
         _pad0,
+        geometry_near,
+        geometry_far,
         _pad1,
+        _pad2,
     });
     assert_eq!(host, wgsl);
 }

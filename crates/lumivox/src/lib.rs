@@ -29,7 +29,8 @@ pub mod assets;
 pub mod output;
 
 pub use lumivox_render::{
-    AdapterChoice, Frame, GpuContext, GpuVolume, RenderError, RenderTarget, Renderer, passes,
+    AdapterChoice, Frame, GeometryLayer, GpuContext, GpuVolume, RenderError, RenderTarget,
+    Renderer, passes, wgpu,
 };
 /// The brick grid: layout and apron ([`lumivox_scene::bricks`]) and its GPU side.
 pub mod bricks {
@@ -44,3 +45,5 @@ pub use lumivox_scene::{
 pub use lumivox_shaders as shaders;
 pub use lumivox_volume as volume;
 pub use lumivox_volume::{Volume, VolumeError};
+/// The bytemuck and glam this crate's GPU data and camera types use, for hosts.
+pub use {bytemuck, glam};
