@@ -138,6 +138,7 @@ fn march_surfaces(m: RayMarch) -> SurfaceMarch {
     while i < m.full_steps && state.acc.a < u.ert_threshold {
         var crossed = false;
         var s = 0.0;
+        var t = 0.0;
         while i < m.full_steps && !crossed && state.acc.a < u.ert_threshold {
             let run = brick_run(m, i);
             i = select(run.end, i, run.occupied);
@@ -145,17 +146,30 @@ fn march_surfaces(m: RayMarch) -> SurfaceMarch {
                 state = resample_previous(m, state, i - 1u);
             }
             for (; i < run.end && state.acc.a < u.ert_threshold; i++) {
-                s = normalised_scalar(step_position(m, i));
-                crossed = crosses_a_surface(state, s);
+                // Adaptive sampling: the bricks sampled here are those holding a
+                // surface, and in them the way from the previous sample to step i's
+                // is cut into iso_substeps parts, so that features thinner than a
+                // step are not jumped over (1 for hybrid, whose DVR keeps its steps).
+                let t_i = step_t(m, i);
+                let t_prev = state.prev_t;
+                let parts = select(1u, u.iso_substeps, state.prev_step != NO_STEP);
+                for (var j = 1u; j <= parts; j++) {
+                    t = select(t_prev + (t_i - t_prev) * f32(j) / f32(parts), t_i, j == parts);
+                    s = normalised_scalar(position_at(m, t));
+                    crossed = crosses_a_surface(state, s);
+                    if crossed {
+                        break;
+                    }
+                    state = volume_sample(state, i, t, s, 1.0);
+                }
                 if crossed {
                     break;
                 }
-                state = volume_sample(state, i, step_t(m, i), s, 1.0);
             }
         }
         if crossed {
-            state = composite_surfaces(m, state, step_t(m, i), s);
-            state = volume_sample(state, i, step_t(m, i), s, 1.0);
+            state = composite_surfaces(m, state, t, s);
+            state = volume_sample(state, i, t, s, 1.0);
             i++;
         }
     }

@@ -46,7 +46,8 @@ struct RaycastUniforms {
     curvature_color: u32,
     // 1: rays stop at the host's geometry depth and composite over its colour.
     geometry: u32,
-    _pad0: u32,
+    // Iso mode: parts each step is cut into inside bricks that hold a surface.
+    iso_substeps: u32,
     // The near and far planes of the geometry's depth buffer.
     geometry_near: f32,
     geometry_far: f32,

@@ -579,3 +579,51 @@ fn sphere_curvature_is_one_over_its_radius() {
     }
     assert!(count > 100, "only {count} hits");
 }
+
+/// A shell about 1.2 voxels thick (value 1 − |r − R| / 1.2, cut at 0.5) seen through
+/// 3-voxel steps: plain stepping jumps over it on 15% of the rays (measured on
+/// llvmpipe); adaptive sampling (4 parts per step inside bricks that hold the surface)
+/// finds it on the rays a dense 0.25-voxel march finds, on the GPU and in the twin.
+#[test]
+fn adaptive_sampling_finds_a_shell_thinner_than_a_step() {
+    use lumivox::IsoSurface;
+    let n = 40u32;
+    let centre = Vec3::splat(19.5);
+    let radius = 14.0f32;
+    let volume = volume_from_fn([n, n, n], |x, y, z| {
+        let r = (Vec3::new(x as f32, y as f32, z as f32) - centre).length();
+        (1.0 - (r - radius).abs() / 1.2).max(0.0)
+    });
+    let coverage = |step: f32, substeps: u32| {
+        let case = Case {
+            volume: volume.clone(),
+            tf: TransferFunction::grey_ramp(),
+            camera: ortho_down_z(1.0),
+            settings: RenderSettings {
+                mode: RenderMode::Iso,
+                value_range: lumivox::volume::ValueRange::Explicit([0.0, 1.0]),
+                isosurfaces: vec![IsoSurface {
+                    value: 0.5,
+                    color: [1.0; 3],
+                    opacity: 1.0,
+                }],
+                step_len_voxels: step,
+                iso_substeps: substeps,
+                jitter: false,
+                background: [0.0; 4],
+                ..Default::default()
+            },
+            size: [32, 32],
+        };
+        let (gpu, cpu) = case.surface_hits(lumivox_tests::gpu());
+        let hits = |h: &[[f32; 4]]| h.iter().filter(|p| p[3] >= 0.0).count();
+        assert_eq!(hits(&gpu), hits(&cpu), "GPU and twin find different hits");
+        hits(&gpu)
+    };
+    let dense = coverage(0.25, 1);
+    let (plain, adaptive) = (coverage(3.0, 1), coverage(3.0, 4));
+    assert!(
+        adaptive as f32 >= 0.98 * dense as f32 && (plain as f32) < 0.9 * adaptive as f32,
+        "hits: plain {plain}, adaptive {adaptive}, dense {dense}"
+    );
+}

@@ -50,6 +50,10 @@ pub struct RenderArgs {
     /// instead of one image.
     #[arg(long)]
     pub path: Option<PathBuf>,
+    /// Iso mode, adaptive sampling: parts each step is cut into inside bricks that hold
+    /// a surface (1: off; default 4).
+    #[arg(long)]
+    pub iso_substeps: Option<u32>,
     /// Iso mode: shade the first hit in a separate pass (deferred shading).
     #[arg(long)]
     pub deferred: bool,
@@ -203,6 +207,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     if let Some(crop) = args.crop {
         s.crop = Some(crop);
+    }
+    if let Some(n) = args.iso_substeps {
+        s.iso_substeps = n;
     }
     s.deferred_shading |= args.deferred || args.curvature;
     s.curvature_color |= args.curvature;

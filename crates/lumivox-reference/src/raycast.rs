@@ -464,7 +464,32 @@ pub fn march_surfaces(inp: &Inputs<'_>, m: &RayMarch, mode: RenderMode) -> Surfa
             resample(&mut state, i - 1);
         }
         while i < run.end && state.acc.w < u.ert_threshold {
-            state = surface_sample(inp, m, mode, state, i, step_t(m, i), 1.0);
+            // Adaptive sampling: the way from the previous sample to step i's in
+            // iso_substeps parts; a crossing ends the step.
+            let t_i = step_t(m, i);
+            let t_prev = state.prev_t;
+            let parts = if state.prev_step.is_some() {
+                u.iso_substeps
+            } else {
+                1
+            };
+            for j in 1..=parts {
+                let t = if j == parts {
+                    t_i
+                } else {
+                    t_prev + (t_i - t_prev) * j as f32 / parts as f32
+                };
+                let s = normalised_scalar(inp, position_at(m, t));
+                let crossed = state.prev_step.is_some()
+                    && (0..u.iso_count as usize).any(|k| {
+                        let v = isovalue(u, k);
+                        (state.prev_s < v) != (s < v)
+                    });
+                state = surface_sample(inp, m, mode, state, i, t, 1.0);
+                if crossed {
+                    break;
+                }
+            }
             i += 1;
         }
     }

@@ -54,7 +54,9 @@ pub struct RaycastUniforms {
     pub curvature_color: u32,
     /// 1: rays stop at the host's geometry depth and composite over its colour.
     pub geometry: u32,
-    pub _pad0: u32,
+    /// Iso mode: parts each step is cut into inside bricks that hold a surface (1 for
+    /// other modes).
+    pub iso_substeps: u32,
     /// The near and far planes the geometry's depth buffer was made with.
     pub geometry_near: f32,
     pub geometry_far: f32,
@@ -141,7 +143,11 @@ impl RaycastUniforms {
             deferred: u32::from(settings.raycast_kernel_id() == 6),
             curvature_color: u32::from(settings.curvature_color),
             geometry: 0,
-            _pad0: 0,
+            iso_substeps: if settings.mode == crate::RenderMode::Iso {
+                settings.iso_substeps.max(1)
+            } else {
+                1
+            },
             geometry_near: 0.0,
             geometry_far: 0.0,
             _pad1: 0,

@@ -119,6 +119,9 @@ pub struct RenderSettings {
     pub crop: Option<CropBox>,
     /// The surfaces of the `iso` and `hybrid` modes, at most [`MAX_ISOSURFACES`].
     pub isosurfaces: Vec<IsoSurface>,
+    /// Iso mode, adaptive sampling: inside bricks that hold a surface each step is
+    /// cut into this many parts (1: off), so that thin features are not stepped over.
+    pub iso_substeps: u32,
     /// Iso mode: the ray pass only finds and refines the first hit into a G-buffer,
     /// and a separate pass shades it, once per pixel (tutorial, "Deferred Isosurface
     /// Shading"). Shows the first surface only, opaque over the background.
@@ -221,6 +224,7 @@ impl Default for RenderSettings {
             clip_planes: Vec::new(),
             crop: None,
             isosurfaces: Vec::new(),
+            iso_substeps: 4,
             deferred_shading: false,
             curvature_color: false,
         }
@@ -282,6 +286,12 @@ impl RenderSettings {
             return Err(SceneError::Settings(format!(
                 "mode {} needs isosurfaces (e.g. --iso 0.5, or \"isosurfaces\" in the scene)",
                 self.mode.name()
+            )));
+        }
+        if !(1..=16).contains(&self.iso_substeps) {
+            return Err(SceneError::Settings(format!(
+                "iso_substeps {} must be in 1..=16",
+                self.iso_substeps
             )));
         }
         if self.deferred_shading && self.mode != RenderMode::Iso {

@@ -125,7 +125,7 @@ fn raycast_uniforms_match_wgsl() {
         deferred,
         curvature_color,
         geometry,
-        _pad0,
+        iso_substeps,
         geometry_near,
         geometry_far,
         _pad1,
