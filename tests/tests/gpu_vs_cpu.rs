@@ -301,6 +301,36 @@ fn clipping_and_skipping_match_the_cpu_twin() {
     }
 }
 
+/// Re-shading a G-buffer with new surface colours equals a whole frame with them.
+fn reshading_matches_a_full_frame(case: &Case) {
+    let ctx = lumivox_tests::gpu();
+    let gv = lumivox::GpuVolume::upload(ctx, &case.volume).unwrap();
+    let mut target = lumivox::RenderTarget::new(ctx, case.size[0], case.size[1]).unwrap();
+    let mut r = lumivox_tests::renderer();
+    r.render(
+        ctx,
+        &gv,
+        &case.tf,
+        &case.camera,
+        &case.settings,
+        &mut target,
+    )
+    .unwrap();
+    let mut recoloured = case.settings.clone();
+    for iso in &mut recoloured.isosurfaces {
+        iso.color = [0.2, 0.9, 0.4];
+    }
+    r.reshade(ctx, &gv, &case.camera, &recoloured, &mut target)
+        .unwrap();
+    let reshaded = target.read_linear(ctx).unwrap();
+    r.render(ctx, &gv, &case.tf, &case.camera, &recoloured, &mut target)
+        .unwrap();
+    let full = target.read_linear(ctx).unwrap();
+    let diff = max_abs_diff(&reshaded, &full);
+    assert!(diff < 1e-6, "reshading differs from a full frame by {diff}");
+    assert!(max_abs_diff(&reshaded, &case.cpu()) > 1e-3 || case.settings.curvature_color);
+}
+
 #[test]
 fn deferred_shading_matches_the_cpu_twin() {
     let volume = blobs(40);
@@ -328,6 +358,7 @@ fn deferred_shading_matches_the_cpu_twin() {
                 &format!("camera {ci}, deferred, curvature {curvature}"),
             );
             compare_surface_hits(&case, &format!("camera {ci}, deferred G-buffer"));
+            reshading_matches_a_full_frame(&case);
         }
     }
 }

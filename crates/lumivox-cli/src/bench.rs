@@ -20,8 +20,9 @@
 //! Suite `shading`: iso shading forward vs deferred at step lengths 0.25 to 2 voxels
 //! on the chest CT (or `--volume`, `--iso`), one object per step: `forward_ms`,
 //! `deferred_ms`, `gbuffer_ms` (the deferred ray pass alone,
-//! `Renderer::render_surface_hits`) and `deferred_shading_ms` = deferred − G-buffer,
-//! the cost of shading, which should not depend on the step.
+//! `Renderer::render_surface_hits`) and `reshade_ms` (the deferred shading and display
+//! passes alone over that G-buffer, `Renderer::reshade`): the cost of shading, which
+//! should not depend on the step.
 //!
 //! Suite `skipping`, one object per dataset (bonsai and engine from `--data`, the
 //! embedded chest CT, or `--volume`), with its preset, ERT at 0.99 as by default:
@@ -258,16 +259,18 @@ fn shading(args: &BenchArgs) -> Result<()> {
             ..Default::default()
         };
         let (forward, deferred) = (settings(false), settings(true));
-        let mut times = [Vec::new(), Vec::new(), Vec::new()];
+        let mut times = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
         for round in 0..args.frames + 2 {
             for (k, times) in times.iter_mut().enumerate() {
                 let t = Instant::now();
                 match k {
                     0 => renderer.render(&ctx, &gv, &tf, &camera, &forward, &mut target)?,
                     1 => renderer.render(&ctx, &gv, &tf, &camera, &deferred, &mut target)?,
-                    _ => {
+                    2 => {
                         renderer.render_surface_hits(&ctx, &gv, &camera, &deferred, &mut target)?
                     }
+                    // Shading alone, over the G-buffer the previous case left.
+                    _ => renderer.reshade(&ctx, &gv, &camera, &deferred, &mut target)?,
                 };
                 ctx.wait_idle()?;
                 if round >= 2 {
@@ -275,8 +278,13 @@ fn shading(args: &BenchArgs) -> Result<()> {
                 }
             }
         }
-        let [mut f, mut d, mut g] = times;
-        let (f, d, g) = (median(&mut f), median(&mut d), median(&mut g));
+        let [mut f, mut d, mut g, mut r] = times;
+        let (f, d, g, r) = (
+            median(&mut f),
+            median(&mut d),
+            median(&mut g),
+            median(&mut r),
+        );
         println!(
             "{}",
             json!({
@@ -287,7 +295,7 @@ fn shading(args: &BenchArgs) -> Result<()> {
                 "forward_ms": ms(f),
                 "deferred_ms": ms(d),
                 "gbuffer_ms": ms(g),
-                "deferred_shading_ms": ms(d - g),
+                "reshade_ms": ms(r),
                 "size": [args.size, args.size],
                 "frames": args.frames,
                 "adapter": ctx.adapter_summary(),

@@ -17,6 +17,16 @@ use crate::transfer_table::TransferTable;
 use crate::volume_texture::next_id;
 use crate::{Frame, GpuContext, GpuVolume, RenderError, RenderTarget};
 
+/// Which passes of a frame run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum FramePasses {
+    Full,
+    /// The ray pass only (its first-hit G-buffer), no shading or display.
+    SurfaceHitsOnly,
+    /// Deferred shading and display over the G-buffer already there.
+    ShadeOnly,
+}
+
 #[derive(Debug)]
 pub struct Renderer {
     id: u64,
@@ -114,7 +124,7 @@ impl Renderer {
             settings,
             target,
             RaycastKernel::Render(settings.raycast_kernel_id()),
-            false,
+            FramePasses::Full,
             None,
         )
     }
@@ -141,7 +151,7 @@ impl Renderer {
             settings,
             target,
             RaycastKernel::Render(settings.raycast_kernel_id()),
-            false,
+            FramePasses::Full,
             Some(geometry),
         )
     }
@@ -163,7 +173,7 @@ impl Renderer {
             settings,
             target,
             RaycastKernel::FetchCeiling,
-            false,
+            FramePasses::Full,
             None,
         )
     }
@@ -194,7 +204,36 @@ impl Renderer {
             &deferred,
             target,
             RaycastKernel::Render(DEFERRED_ISO_KERNEL),
-            true,
+            FramePasses::SurfaceHitsOnly,
+            None,
+        )
+    }
+
+    /// Shades the G-buffer the last deferred frame left in `target` again, with new
+    /// surface colours, opacities or curvature colouring, without casting a ray: the
+    /// point of deferred shading. `camera` and the surfaces' values must be those of
+    /// that frame.
+    pub fn reshade(
+        &mut self,
+        ctx: &GpuContext,
+        volume: &GpuVolume,
+        camera: &Camera,
+        settings: &RenderSettings,
+        target: &mut RenderTarget,
+    ) -> Result<wgpu::SubmissionIndex, RenderError> {
+        let deferred = RenderSettings {
+            deferred_shading: true,
+            ..settings.clone()
+        };
+        self.run(
+            ctx,
+            volume,
+            None,
+            camera,
+            &deferred,
+            target,
+            RaycastKernel::Render(DEFERRED_ISO_KERNEL),
+            FramePasses::ShadeOnly,
             None,
         )
     }
@@ -276,7 +315,7 @@ impl Renderer {
         settings: &RenderSettings,
         target: &mut RenderTarget,
         kernel: RaycastKernel,
-        surface_hits_only: bool,
+        passes: FramePasses,
         geometry: Option<&GeometryLayer>,
     ) -> Result<wgpu::SubmissionIndex, RenderError> {
         let size = [target.width, target.height];
@@ -304,7 +343,7 @@ impl Renderer {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("lumivox frame"),
             });
-        if uniforms.skip == 1 {
+        if uniforms.skip == 1 && passes != FramePasses::ShadeOnly {
             self.encode_classification(ctx, &mut encoder, volume, settings);
         }
         // Cached per (renderer, volume); a frame with geometry binds the host's
@@ -384,7 +423,9 @@ impl Renderer {
             Some(g) => g,
             None => &target.raycast_bind_group.as_ref().expect("set above").1,
         };
-        if let Err(e) = self.raycast.encode(
+        if passes == FramePasses::ShadeOnly {
+            // The G-buffer of the last frame stays; only shading and display run.
+        } else if let Err(e) = self.raycast.encode(
             ctx,
             &mut encoder,
             kernel,
@@ -399,7 +440,9 @@ impl Renderer {
                 .unwrap_or_else(|e| e.into_inner()) = None;
             return Err(e);
         }
-        if kernel == RaycastKernel::Render(DEFERRED_ISO_KERNEL) && !surface_hits_only {
+        if kernel == RaycastKernel::Render(DEFERRED_ISO_KERNEL)
+            && passes != FramePasses::SurfaceHitsOnly
+        {
             let key = (self.id, volume.id);
             let make_deferred_group = || {
                 ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -446,7 +489,7 @@ impl Renderer {
             self.deferred
                 .encode(ctx, &mut encoder, bg, (target.width, target.height))?;
         }
-        if kernel != RaycastKernel::FetchCeiling && !surface_hits_only {
+        if kernel != RaycastKernel::FetchCeiling && passes != FramePasses::SurfaceHitsOnly {
             let display_bg = &target.display_bind_group.as_ref().expect("set above").1;
             self.display
                 .encode(&mut encoder, display_bg, (target.width, target.height));
