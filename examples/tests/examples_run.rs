@@ -55,3 +55,31 @@ fn needle_is_drawn_into_the_volume() {
     assert!(hub > 4, "the needle's hub is missing ({hub} pixels)");
     std::fs::remove_file(out).ok();
 }
+
+#[test]
+fn skipping_example_renders_the_same_picture_and_its_bricks() {
+    let dir = std::env::temp_dir().join(format!("lumivox-skipping-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_skipping"))
+        .arg(&dir)
+        .arg("96")
+        .env(
+            "LUMIVOX_ADAPTER",
+            std::env::var("LUMIVOX_ADAPTER").unwrap_or_else(|_| "cpu".into()),
+        )
+        .output()
+        .expect("run the example");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("bricks of 8³ occupied"), "{stdout}");
+    for name in ["skipping_dvr.png", "skipping_bricks.png"] {
+        let img = image::open(dir.join(name)).expect("a PNG").to_rgba8();
+        let lit = img.pixels().filter(|p| p[0] > 100).count();
+        assert!(lit > 96 * 96 / 20, "{name}: only {lit} lit pixels");
+    }
+    std::fs::remove_dir_all(dir).ok();
+}

@@ -22,16 +22,24 @@ fn render_default_with(
     tf: TransferFunction,
     isosurfaces: Vec<lumivox::IsoSurface>,
 ) -> Frame {
+    render_default_settings(
+        lumivox::RenderSettings {
+            mode,
+            isosurfaces,
+            ..lumivox::assets::default_scene()
+                .expect("default scene")
+                .settings
+        },
+        tf,
+    )
+}
+
+fn render_default_settings(settings: lumivox::RenderSettings, tf: TransferFunction) -> Frame {
     let ctx = gpu();
     let scene = lumivox::assets::default_scene().expect("default scene");
     let volume = lumivox::assets::default_volume().expect("default volume");
     let gv = GpuVolume::upload(ctx, &volume).expect("upload");
     let mut target = RenderTarget::new(ctx, 128, 128).expect("target");
-    let settings = lumivox::RenderSettings {
-        mode,
-        isosurfaces,
-        ..scene.settings.clone()
-    };
     renderer()
         .render_frame(ctx, &gv, &tf, &scene.camera(), &settings, &mut target)
         .expect("render")
@@ -101,6 +109,23 @@ fn chest_hybrid() {
                 opacity: 0.4,
             }],
         ),
+    );
+}
+
+#[test]
+fn chest_iso_deferred_curvature() {
+    let settings = lumivox::RenderSettings {
+        mode: RenderMode::Iso,
+        isosurfaces: lumivox::IsoSurface::nested(&[150.0]),
+        deferred_shading: true,
+        curvature_color: true,
+        ..lumivox::assets::default_scene()
+            .expect("default scene")
+            .settings
+    };
+    check(
+        "chest_iso_deferred_curvature",
+        &render_default_settings(settings, Preset::Generic.transfer_function()),
     );
 }
 

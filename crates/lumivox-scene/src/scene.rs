@@ -11,6 +11,13 @@
 //!   "size": [512, 512]
 //! }
 //! ```
+//! `settings` holds every field of [`RenderSettings`], e.g. for surfaces and cuts:
+//! ```json
+//! "settings": { "mode": "hybrid", "skip": true,
+//!   "isosurfaces": [ { "value": 60, "color": [0.9, 0.7, 0.6], "opacity": 0.4 } ],
+//!   "clip_planes": [ { "point": [0, 200, 0], "normal": [0, 1, 0] } ],
+//!   "crop": { "min": [0, 0, 10], "max": [256, 256, 120] } }
+//! ```
 //! `transfer_function` is a preset name, a path to a TF JSON file, or an inline TF.
 //! Relative paths are relative to the scene file. Lights are carried for the shaded
 //! modes; emission–absorption DVR and the projections do not use them.
@@ -178,6 +185,41 @@ mod tests {
             s.transfer_function().unwrap().name.as_deref(),
             Some("ct-skin-bone")
         );
+    }
+
+    #[test]
+    fn surfaces_cuts_and_skipping_come_from_the_settings() {
+        let s = Scene::from_json(
+            r#"{"settings": { "mode": "iso", "skip": false, "iso_substeps": 2,
+                "deferred_shading": true, "curvature_color": true,
+                "isosurfaces": [ { "value": 60, "color": [0.9, 0.7, 0.6], "opacity": 0.4 },
+                                 { "value": 150 } ],
+                "clip_planes": [ { "point": [0, 200, 0], "normal": [0, 1, 0] } ],
+                "crop": { "min": [0, 0, 10], "max": [256, 256, 120] } }}"#,
+            Path::new("."),
+        )
+        .unwrap();
+        let st = &s.settings;
+        assert_eq!(st.mode, crate::RenderMode::Iso);
+        assert!(!st.skip && st.deferred_shading && st.curvature_color);
+        assert_eq!(st.iso_substeps, 2);
+        assert_eq!(st.isosurfaces.len(), 2);
+        assert_eq!(st.isosurfaces[1].opacity, 1.0, "opacity defaults to 1");
+        assert_eq!(st.clip_planes[0].equation(), [0.0, 1.0, 0.0, -200.0]);
+        assert_eq!(st.crop.unwrap().max, [256.0, 256.0, 120.0]);
+        // Round trip.
+        let back: RenderSettings =
+            serde_json::from_str(&serde_json::to_string(st).unwrap()).unwrap();
+        assert_eq!(&back, st);
+        // Inconsistent choices are refused with a reason.
+        for bad in [
+            r#"{"settings": {"mode": "iso"}}"#,
+            r#"{"settings": {"mode": "dvr", "deferred_shading": true}}"#,
+            r#"{"settings": {"clip_planes": [{"point": [0,0,0], "normal": [0,0,0]}]}}"#,
+            r#"{"settings": {"crop": {"min": [5,0,0], "max": [1,1,1]}}}"#,
+        ] {
+            assert!(Scene::from_json(bad, Path::new(".")).is_err(), "{bad}");
+        }
     }
 
     #[test]
