@@ -19,6 +19,8 @@ const MAX_BRICK_DISTANCE: i32 = 16;
 // Pass x reads the occupancy flags; passes y and z the previous pass's distances.
 @group(0) @binding(1) var<storage, read> source: array<u32>;
 @group(0) @binding(2) var<storage, read_write> distance: array<u32>;
+// The ray loop's copy of the result, written by the last pass (z).
+@group(0) @binding(3) var distance_grid: texture_storage_3d<r32uint, write>;
 
 fn brick_index(c: vec3<i32>) -> u32 {
     let g = vec3<i32>(b.brick_grid);
@@ -50,4 +52,7 @@ fn brick_distance_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         d = min(d, max(abs(k - c[AXIS]), source_distance(p)));
     }
     distance[gid.x] = u32(d);
+    if AXIS == 2u {
+        textureStore(distance_grid, c, vec4<u32>(u32(d), 0u, 0u, 0u));
+    }
 }

@@ -27,17 +27,14 @@ fn composite(acc: vec4<f32>, color: vec3<f32>, alpha: f32) -> vec4<f32> {
 
 fn march_dvr(m: RayMarch) -> vec4<f32> {
     var acc = vec4<f32>(0.0);
-    // Early ray termination is part of the loop conditions: the loops already end
-    // per lane, and a separate exit path per sample would cost more. An empty run
-    // starts at its own end, so it is skipped without a branch.
     var i = 0u;
     while i < m.full_steps && acc.a < u.ert_threshold {
-        let run = brick_run(m, i);
-        i = select(run.end, i, run.occupied);
-        for (; i < run.end && acc.a < u.ert_threshold; i++) {
+        let segment = next_segment(m, i);
+        for (i = segment.x; i < segment.y && acc.a < u.ert_threshold; i++) {
             let src = classify(normalised_scalar(step_position(m, i)));
             acc = composite(acc, src.rgb, src.a);
         }
+        i = max(i, segment.y);
     }
     if m.last_fraction > 0.0 && acc.a < u.ert_threshold {
         let src = classify(normalised_scalar(last_step_position(m)));
@@ -124,9 +121,9 @@ fn resample_previous(m: RayMarch, state: SurfaceMarch, step: u32) -> SurfaceMarc
 // Iso (4) and hybrid (5): surfaces in front to back order, composited with their
 // opacity, and for hybrid the unshaded DVR behind the first surface ("virtual
 // colonoscopy": the surface is the DVR's starting position, which then starts with
-// the transmittance 1 − iso opacity). Empty runs are those with
-// no isovalue (and, hybrid, no opacity) in their bricks' ranges; the sample before a
-// run that follows a skip is taken again, so no crossing at its border is missed.
+// the transmittance 1 − iso opacity). Skipped bricks are those with no isovalue (and,
+// hybrid, no opacity) in their ranges; the sample before a segment that follows a
+// skip is taken again, so no crossing at its border is missed.
 //
 // The inner loops only look for the next crossing and leave at it; refinement and
 // shading run after them, once per crossing. (Inside the sample loop they would cost
@@ -140,12 +137,12 @@ fn march_surfaces(m: RayMarch) -> SurfaceMarch {
         var s = 0.0;
         var t = 0.0;
         while i < m.full_steps && !crossed && state.acc.a < u.ert_threshold {
-            let run = brick_run(m, i);
-            i = select(run.end, i, run.occupied);
-            if i < run.end && i > 0u && state.prev_step != i - 1u {
+            let segment = next_segment(m, i);
+            i = segment.x;
+            if i < segment.y && i > 0u && state.prev_step != i - 1u {
                 state = resample_previous(m, state, i - 1u);
             }
-            for (; i < run.end && state.acc.a < u.ert_threshold; i++) {
+            for (; i < segment.y && state.acc.a < u.ert_threshold; i++) {
                 // Adaptive sampling: the bricks sampled here are those holding a
                 // surface, and in them the way from the previous sample to step i's
                 // is cut into iso_substeps parts, so that features thinner than a
@@ -166,6 +163,7 @@ fn march_surfaces(m: RayMarch) -> SurfaceMarch {
                     break;
                 }
             }
+            i = select(max(i, segment.y), i, crossed);
         }
         if crossed {
             state = composite_surfaces(m, state, t, s);

@@ -7,37 +7,80 @@
 //     t_start + (k + offset) · dt ≥ t_exit   ⇔   k = ⌈(t_exit − t_start) / dt − offset⌉,
 // which is one step of a 3D DDA through the grid. An empty brick at distance d from
 // the nearest occupied one (brick_distance.wgsl) sits in the middle of an empty cube
-// of (2d − 1)³ bricks, so its run leaps to the exit of that cube. Empty runs are
-// jumped over whole; the samples that are taken sit exactly where they would
-// without skipping.
+// of (2d − 1)³ bricks, so its run leaps to the exit of that cube. DVR samples whole
+// segments of runs (next_segment); the iso modes go run by run. Either way the
+// samples taken sit exactly where they would without skipping.
 
 #import "common/raycast_bindings.wgsl"
 #import "common/ray.wgsl"
 
+// Empty bricks this close (in bricks) to an occupied one do not end a segment.
+const MERGED_GAP: u32 = 2u;
+
 struct BrickRun {
-    end: u32,       // first step after the run
+    end: u32,         // first step after the run
     occupied: bool,
+    narrow_gap: bool, // empty, within MERGED_GAP bricks of an occupied one
 }
 
 fn brick_run(m: RayMarch, i: u32) -> BrickRun {
     var run: BrickRun;
     run.end = m.full_steps;
     run.occupied = true;
+    run.narrow_gap = false;
     if u.skip == 0u {
         return run;
     }
-    // Bricks per unit of texture space along each axis.
+    // In grid units (one brick = 1) the ray is g(t) = g0 + t · gd.
     let cells = u.volume_dims / f32(u.brick_size);
-    let g = step_position(m, i) * cells;
+    let g0 = m.origin * cells;
+    let gd = m.dir * cells;
+    let g = g0 + gd * step_t(m, i);
     let cell = min(vec3<u32>(max(floor(g), vec3<f32>(0.0))), u.brick_grid - 1u);
-    let d = brick_distance[cell.x + u.brick_grid.x * (cell.y + u.brick_grid.y * cell.z)];
+    let d = textureLoad(brick_distance, vec3<i32>(cell), 0).r;
     run.occupied = d == 0u;
-    // The empty cube around the cell: [cell − (d − 1), cell + d) in bricks.
+    run.narrow_gap = d <= MERGED_GAP;
+    // The far side of the empty cube around the cell, [cell − (d − 1), cell + d):
+    // per axis the face the ray is heading for, t = (face − g0) / gd; the exit is the
+    // nearest of the three. (Zero components are nudged to ±huge.)
     let reach = f32(max(d, 1u) - 1u);
-    let lo = max(vec3<f32>(cell) - reach, vec3<f32>(0.0)) / cells;
-    let hi = min((vec3<f32>(cell) + 1.0 + reach) / cells, vec3<f32>(1.0));
-    let t_exit = intersect_box(m.origin, m.dir, lo, hi).y;
+    let lo = max(vec3<f32>(cell) - reach, vec3<f32>(0.0));
+    let hi = min(vec3<f32>(cell) + 1.0 + reach, cells);
+    let safe = select(gd, vec3<f32>(1e-20), abs(gd) < vec3<f32>(1e-20));
+    let face = select(lo, hi, safe > vec3<f32>(0.0));
+    let t_face = (face - g0) / safe;
+    let t_exit = min(min(t_face.x, t_face.y), t_face.z);
     let k = ceil((t_exit - m.t_start) / m.dt - m.offset);
     run.end = clamp(u32(clamp(k, 0.0, MAX_STEPS)), i + 1u, m.full_steps);
     return run;
+}
+
+// The next segment of steps worth sampling from step `first_step`: it starts at the
+// next occupied run and goes on through occupied runs and narrow gaps (empty bricks
+// within MERGED_GAP of an occupied one), ending after its last occupied run, before
+// the first wider gap. Its empty steps contribute nothing, but one plain sample loop
+// per segment costs far less in lockstep than one loop per brick (measured: with
+// every brick occupied, a loop per brick was 1.7× slower than no skipping).
+// [x, y), with x = y = full_steps when nothing is left.
+fn next_segment(m: RayMarch, first_step: u32) -> vec2<u32> {
+    var i = first_step;
+    var start = m.full_steps;
+    while i < m.full_steps {
+        let run = brick_run(m, i);
+        if run.occupied {
+            start = i;
+            break;
+        }
+        i = run.end;
+    }
+    var end = start;
+    while i < m.full_steps {
+        let run = brick_run(m, i);
+        if !run.occupied && !run.narrow_gap {
+            break;
+        }
+        end = select(end, run.end, run.occupied);
+        i = run.end;
+    }
+    return vec2<u32>(start, end);
 }

@@ -10,10 +10,10 @@
 // holding entries i and i + 1 as pack2x16float words (r|g, b|a, r'|g', b'|a').
 @group(0) @binding(3) var<storage, read> tf_pairs: array<vec4<u32>, TF_TABLE_LEN>;
 @group(0) @binding(4) var output_linear: texture_storage_2d<rgba32float, write>;
-// One word per brick, x fastest: 0 where the current TF (or isovalue) may give a
+// One texel per brick: 0 where the current TF (or isovalue) may give a
 // sample inside the brick any opacity (brick_classify.wgsl), else the Chebyshev
 // distance in bricks to the nearest such brick (brick_distance.wgsl).
-@group(0) @binding(5) var<storage, read> brick_distance: array<u32>;
+@group(0) @binding(5) var brick_distance: texture_3d<u32>;
 // The first surface hit per pixel (iso, hybrid): texture-space position and ray t;
 // t = −1 where there is none. Deferred shading reads it back as its G-buffer.
 @group(0) @binding(6) var surface_hits: texture_storage_2d<rgba32float, write>;

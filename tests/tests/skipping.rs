@@ -94,6 +94,26 @@ fn skipping_does_not_change_the_image() {
         let scene = Scene::default();
         let tf = preset.transfer_function();
         let mut target = RenderTarget::new(ctx, 192, 192).unwrap();
+        let iso = |skip| RenderSettings {
+            skip,
+            mode: lumivox::RenderMode::Iso,
+            isosurfaces: lumivox::IsoSurface::nested(&[60.0, 140.0]),
+            ..RenderSettings::default()
+        };
+        let mut render_with = |settings: RenderSettings| {
+            let frame = renderer()
+                .render_frame(ctx, &gv, &tf, &scene.camera(), &settings, &mut target)
+                .unwrap();
+            lumivox::output::display_image(&frame)
+        };
+        // Iso surfaces: the same crossings are found with and without skipping.
+        let (iso_on, iso_off) = (render_with(iso(true)), render_with(iso(false)));
+        let d = delta_e(&iso_on, &iso_off);
+        let max = d.iter().copied().fold(0.0, f32::max);
+        assert!(
+            max <= 3.0,
+            "{name}: skipping changes the iso image: max ΔE {max}"
+        );
         let mut render = |skip| {
             let settings = RenderSettings {
                 skip,

@@ -217,6 +217,34 @@ pub fn last_step_position(m: &RayMarch) -> Vec3 {
 pub struct BrickRun {
     pub end: u32,
     pub occupied: bool,
+    pub narrow_gap: bool,
+}
+
+const MERGED_GAP: u32 = 2;
+
+pub fn next_segment(inp: &Inputs<'_>, m: &RayMarch, first_step: u32) -> (u32, u32) {
+    let mut i = first_step;
+    let mut start = m.full_steps;
+    while i < m.full_steps {
+        let run = brick_run(inp, m, i);
+        if run.occupied {
+            start = i;
+            break;
+        }
+        i = run.end;
+    }
+    let mut end = start;
+    while i < m.full_steps {
+        let run = brick_run(inp, m, i);
+        if !run.occupied && !run.narrow_gap {
+            break;
+        }
+        if run.occupied {
+            end = run.end;
+        }
+        i = run.end;
+    }
+    (start, end)
 }
 
 pub fn brick_run(inp: &Inputs<'_>, m: &RayMarch, i: u32) -> BrickRun {
@@ -224,20 +252,27 @@ pub fn brick_run(inp: &Inputs<'_>, m: &RayMarch, i: u32) -> BrickRun {
     let mut run = BrickRun {
         end: m.full_steps,
         occupied: true,
+        narrow_gap: false,
     };
     if u.skip == 0 {
         return run;
     }
     let grid = UVec3::from(u.brick_grid);
     let cells = Vec3::from(u.volume_dims) / u.brick_size as f32;
-    let g = step_position(m, i) * cells;
+    let g0 = m.origin * cells;
+    let gd = m.dir * cells;
+    let g = g0 + gd * step_t(m, i);
     let cell = g.floor().max(Vec3::ZERO).as_uvec3().min(grid - 1);
     let d = inp.brick_distance[(cell.x + grid.x * (cell.y + grid.y * cell.z)) as usize];
     run.occupied = d == 0;
+    run.narrow_gap = d <= MERGED_GAP;
     let reach = (d.max(1) - 1) as f32;
-    let lo = (cell.as_vec3() - reach).max(Vec3::ZERO) / cells;
-    let hi = ((cell.as_vec3() + 1.0 + reach) / cells).min(Vec3::ONE);
-    let t_exit = intersect_box(m.origin, m.dir, lo, hi).y;
+    let lo = (cell.as_vec3() - reach).max(Vec3::ZERO);
+    let hi = (cell.as_vec3() + 1.0 + reach).min(cells);
+    let safe = Vec3::select(gd.abs().cmplt(Vec3::splat(1e-20)), Vec3::splat(1e-20), gd);
+    let face = Vec3::select(safe.cmpgt(Vec3::ZERO), hi, lo);
+    let t_face = (face - g0) / safe;
+    let t_exit = t_face.x.min(t_face.y).min(t_face.z);
     let k = ((t_exit - m.t_start) / m.dt - m.offset).ceil();
     run.end = (k.clamp(0.0, MAX_STEPS) as u32).clamp(i + 1, m.full_steps);
     run
@@ -357,13 +392,14 @@ pub fn march_dvr(inp: &Inputs<'_>, m: &RayMarch) -> Vec4 {
     let mut acc = Vec4::ZERO;
     let mut i = 0;
     while i < m.full_steps && acc.w < u.ert_threshold {
-        let run = brick_run(inp, m, i);
-        i = if run.occupied { i } else { run.end };
-        while i < run.end && acc.w < u.ert_threshold {
+        let (start, end) = next_segment(inp, m, i);
+        i = start;
+        while i < end && acc.w < u.ert_threshold {
             let src = classify(inp, normalised_scalar(inp, step_position(m, i)));
             acc = composite(acc, src.truncate(), src.w);
             i += 1;
         }
+        i = i.max(end);
     }
     if m.last_fraction > 0.0 && acc.w < u.ert_threshold {
         let src = classify(inp, normalised_scalar(inp, last_step_position(m)));
@@ -458,12 +494,12 @@ pub fn march_surfaces(inp: &Inputs<'_>, m: &RayMarch, mode: RenderMode) -> Surfa
     };
     let mut i = 0;
     while i < m.full_steps && state.acc.w < u.ert_threshold {
-        let run = brick_run(inp, m, i);
-        i = if run.occupied { i } else { run.end };
-        if i < run.end && i > 0 && state.prev_step != Some(i - 1) {
+        let (start, end) = next_segment(inp, m, i);
+        i = start;
+        if i < end && i > 0 && state.prev_step != Some(i - 1) {
             resample(&mut state, i - 1);
         }
-        while i < run.end && state.acc.w < u.ert_threshold {
+        while i < end && state.acc.w < u.ert_threshold {
             // Adaptive sampling: the way from the previous sample to step i's in
             // iso_substeps parts; a crossing ends the step.
             let t_i = step_t(m, i);
@@ -492,6 +528,7 @@ pub fn march_surfaces(inp: &Inputs<'_>, m: &RayMarch, mode: RenderMode) -> Surfa
             }
             i += 1;
         }
+        i = i.max(end);
     }
     if m.last_fraction > 0.0 && state.acc.w < u.ert_threshold {
         if m.full_steps > 0 && state.prev_step != Some(m.full_steps - 1) {
@@ -609,7 +646,8 @@ pub fn count_samples(u: &RaycastUniforms) -> u64 {
 }
 
 /// Samples a DVR frame takes with skipping, early termination aside: the full
-/// steps of occupied runs plus the last partial step, summed over pixels.
+/// steps of its segments (occupied runs and the narrow gaps between them) plus the
+/// last partial step, summed over pixels.
 pub fn count_samples_skipping(inp: &Inputs<'_>) -> u64 {
     let [w, h] = inp.u.image_size;
     let mut total = 0u64;
@@ -618,11 +656,9 @@ pub fn count_samples_skipping(inp: &Inputs<'_>) -> u64 {
             let m = setup_march(inp.u, [x, y]);
             let mut i = 0;
             while i < m.full_steps {
-                let run = brick_run(inp, &m, i);
-                if run.occupied {
-                    total += u64::from(run.end - i);
-                }
-                i = run.end;
+                let (start, end) = next_segment(inp, &m, i);
+                total += u64::from(end - start);
+                i = end.max(start);
             }
             total += u64::from(m.last_fraction > 0.0);
         }

@@ -40,6 +40,10 @@ pub struct BrickGrid {
     pub(crate) distance: wgpu::Buffer,
     /// Between the distance passes.
     scratch: wgpu::Buffer,
+    /// The distance map again, as the 3D `R32Uint` texture the ray loop reads (a
+    /// texel fetch is vectorised where a storage-buffer load is not); written by the
+    /// last distance pass.
+    pub(crate) distance_texture: wgpu::TextureView,
     pub(crate) classified: Mutex<Option<ClassifyKey>>,
 }
 
@@ -111,6 +115,23 @@ impl BrickGrid {
         let occupancy = buffer("lumivox brick occupancy", count * 4, flags);
         let distance = buffer("lumivox brick distance", count * 4, flags);
         let scratch = buffer("lumivox brick distance scratch", count * 4, flags);
+        let distance_texture = ctx
+            .device
+            .create_texture(&wgpu::TextureDescriptor {
+                label: Some("lumivox brick distance grid"),
+                size: wgpu::Extent3d {
+                    width: layout.grid[0],
+                    height: layout.grid[1],
+                    depth_or_array_layers: layout.grid[2],
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D3,
+                format: wgpu::TextureFormat::R32Uint,
+                usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            })
+            .create_view(&Default::default());
 
         let bind_group_layout =
             ctx.device
@@ -181,6 +202,7 @@ impl BrickGrid {
             occupancy,
             distance,
             scratch,
+            distance_texture,
             classified: Mutex::new(None),
         })
     }
@@ -246,6 +268,14 @@ impl BrickClassifier {
                         entry(0, UNIFORM),
                         entry(1, storage(true)),
                         entry(2, storage(false)),
+                        entry(
+                            3,
+                            wgpu::BindingType::StorageTexture {
+                                access: wgpu::StorageTextureAccess::WriteOnly,
+                                format: wgpu::TextureFormat::R32Uint,
+                                view_dimension: wgpu::TextureViewDimension::D3,
+                            },
+                        ),
                     ],
                 });
         let distance_pipeline_layout =
@@ -314,6 +344,13 @@ impl BrickClassifier {
                             resource: b.as_entire_binding(),
                         }),
                 );
+                // The distance passes also see the grid texture (only z writes it).
+                if buffers.len() == 2 {
+                    entries.push(wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: wgpu::BindingResource::TextureView(&grid.distance_texture),
+                    });
+                }
                 ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some(label),
                     layout,

@@ -380,7 +380,9 @@ impl Renderer {
                     },
                     wgpu::BindGroupEntry {
                         binding: 5,
-                        resource: volume.bricks.distance.as_entire_binding(),
+                        resource: wgpu::BindingResource::TextureView(
+                            &volume.bricks.distance_texture,
+                        ),
                     },
                     wgpu::BindGroupEntry {
                         binding: 6,

@@ -92,10 +92,10 @@ impl RaycastPass {
                         ),
                         entry(
                             5,
-                            wgpu::BindingType::Buffer {
-                                ty: wgpu::BufferBindingType::Storage { read_only: true },
-                                has_dynamic_offset: false,
-                                min_binding_size: None,
+                            wgpu::BindingType::Texture {
+                                sample_type: wgpu::TextureSampleType::Uint,
+                                view_dimension: wgpu::TextureViewDimension::D3,
+                                multisampled: false,
                             },
                         ),
                     ],
