@@ -29,8 +29,9 @@
 //! - `skip_on_ms`, `skip_off_ms`, `skip_speedup`: DVR frame times, the cases
 //!   interleaved frame by frame;
 //! - `occupied_fraction`: occupied bricks / all bricks;
-//! - `sample_fraction`: samples in occupied bricks / all samples (CPU twin count,
-//!   without early termination), the speed-up skipping could give on its own;
+//! - `sample_fraction`: samples in the segments the DVR loop walks (occupied bricks
+//!   and the narrow gaps between them) / all samples (CPU twin count, without early
+//!   termination): 1 / the speed-up skipping could give on its own;
 //! - `classify_ms`: median wall time of reclassifying the bricks after a TF change
 //!   (submit and wait), alternating between the preset and a shifted copy;
 //! - `iso_ms`, `iso_vs_dvr`: the iso mode at the dataset's isovalue (skipping on),
