@@ -73,8 +73,8 @@ impl Case {
             .expect("render")
     }
 
-    /// The CPU twin, fed exactly what the GPU gets.
-    pub fn cpu(&self) -> Vec<[f32; 4]> {
+    /// Runs `f` on the CPU twin's inputs: exactly what the GPU gets for this case.
+    pub fn with_twin<R>(&self, f: impl FnOnce(&lumivox_reference::raycast::Inputs<'_>) -> R) -> R {
         let ctx = gpu();
         let gv = GpuVolume::upload(ctx, &self.volume).expect("upload");
         let texels = Texels::encode(
@@ -90,14 +90,18 @@ impl Case {
             &table,
             self.settings.mode,
         );
-        let inputs = lumivox_reference::raycast::Inputs {
+        f(&lumivox_reference::raycast::Inputs {
             texels: &texels,
             tf_table: &table,
             u: &u,
             brick_distance: &distance,
             geometry: None,
-        };
-        lumivox_reference::raycast::render(&inputs, self.settings.mode)
+        })
+    }
+
+    /// The CPU twin's image.
+    pub fn cpu(&self) -> Vec<[f32; 4]> {
+        self.with_twin(|inputs| lumivox_reference::raycast::render(inputs, self.settings.mode))
     }
 
     /// The first-surface-hit images (`RenderTarget::surface`) of the GPU and the twin.
@@ -115,34 +119,16 @@ impl Case {
             )
             .expect("render");
         let gpu = target.read_surface(ctx).expect("read surface hits");
-        let texels = Texels::encode(
-            &self.volume,
-            TexelFormat::choose(&self.volume, ctx.texel_caps()),
-        );
-        let table = Renderer::transfer_table(&self.tf, &self.settings);
-        let u = Renderer::uniforms(&gv, &self.camera, &self.settings, self.size).expect("uniforms");
-        let (_, distance) = lumivox_reference::bricks::frame_bricks(
-            &texels,
-            &gv.bricks.layout,
-            &u,
-            &table,
-            self.settings.mode,
-        );
-        let inputs = lumivox_reference::raycast::Inputs {
-            texels: &texels,
-            tf_table: &table,
-            u: &u,
-            brick_distance: &distance,
-            geometry: None,
-        };
         let [w, h] = self.size;
-        let cpu = (0..h)
-            .flat_map(|y| (0..w).map(move |x| [x, y]))
-            .map(|p| {
-                lumivox_reference::raycast::first_surface_hit(&inputs, self.settings.mode, p)
-                    .to_array()
-            })
-            .collect();
+        let cpu = self.with_twin(|inputs| {
+            (0..h)
+                .flat_map(|y| (0..w).map(move |x| [x, y]))
+                .map(|p| {
+                    lumivox_reference::raycast::first_surface_hit(inputs, self.settings.mode, p)
+                        .to_array()
+                })
+                .collect()
+        });
         (gpu, cpu)
     }
 

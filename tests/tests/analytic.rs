@@ -430,49 +430,48 @@ fn a_crop_box_leaves_the_cropped_part_empty() {
 /// 60 bisections of the twin's own field), and on the analytic sphere to within the
 /// interpolation error of a distance field on a unit grid (< 0.03 voxels; 0.018
 /// measured on llvmpipe, Mesa 22.3.6).
-#[test]
-fn sphere_iso_hits_are_refined_to_a_thousandth_of_a_voxel() {
-    use lumivox::IsoSurface;
-    use lumivox::texels::{TexelFormat, Texels};
-    use lumivox_reference::raycast as twin;
-    let n = 40u32;
-    let centre = Vec3::splat(19.5);
-    let radius = 14.0;
+const SPHERE_DIMS: u32 = 40;
+const SPHERE_CENTRE: f32 = 19.5;
+const SPHERE_RADIUS: f32 = 14.0;
+
+/// The sphere of radius 14 voxels as a linear distance field, 0.5 + (R − r) / 20,
+/// cut at 0.5 by one opaque isosurface and seen from an orbit camera at 24².
+fn sphere_case(settings: RenderSettings) -> Case {
+    let centre = Vec3::splat(SPHERE_CENTRE);
+    let n = SPHERE_DIMS;
     let volume = volume_from_fn([n, n, n], |x, y, z| {
         let r = (Vec3::new(x as f32, y as f32, z as f32) - centre).length();
-        0.5 + (radius - r) / 20.0
+        0.5 + (SPHERE_RADIUS - r) / 20.0
     });
-    let camera = Camera::orbit(Vec3::ZERO, 2.2, 25.0, 15.0, 30.0);
-    let settings = RenderSettings {
-        mode: RenderMode::Iso,
-        value_range: lumivox::volume::ValueRange::Explicit([0.0, 1.0]),
-        isosurfaces: vec![IsoSurface {
-            value: 0.5,
-            color: [1.0; 3],
-            opacity: 1.0,
-        }],
+    Case {
+        volume,
+        tf: TransferFunction::grey_ramp(),
+        camera: Camera::orbit(Vec3::ZERO, 2.2, 25.0, 15.0, 30.0),
+        settings: RenderSettings {
+            mode: RenderMode::Iso,
+            value_range: lumivox::volume::ValueRange::Explicit([0.0, 1.0]),
+            isosurfaces: vec![lumivox::IsoSurface {
+                value: 0.5,
+                color: [1.0; 3],
+                opacity: 1.0,
+            }],
+            ..settings
+        },
+        size: [24, 24],
+    }
+}
+
+#[test]
+fn sphere_iso_hits_are_refined_to_a_thousandth_of_a_voxel() {
+    use lumivox_reference::raycast as twin;
+    let case = sphere_case(RenderSettings {
         step_len_voxels: 0.8,
         ..Default::default()
-    };
-    let case = Case {
-        volume: volume.clone(),
-        tf: TransferFunction::grey_ramp(),
-        camera,
-        settings: settings.clone(),
-        size: [24, 24],
-    };
-    let ctx = lumivox_tests::gpu();
-    let (gpu_hits, _) = case.surface_hits(ctx);
-    let gv = lumivox::GpuVolume::upload(ctx, &volume).unwrap();
-    let u = lumivox::Renderer::uniforms(&gv, &camera, &settings, case.size).unwrap();
-    let texels = Texels::encode(&volume, TexelFormat::choose(&volume, ctx.texel_caps()));
-    let inputs = twin::Inputs {
-        texels: &texels,
-        tf_table: &[],
-        u: &u,
-        brick_distance: &[],
-        geometry: None,
-    };
+    });
+    let (n, centre, radius) = (SPHERE_DIMS, Vec3::splat(SPHERE_CENTRE), SPHERE_RADIUS);
+    let (gpu_hits, _) = case.surface_hits(lumivox_tests::gpu());
+    case.with_twin(|inputs| {
+    let u = inputs.u;
     let voxels_per_tex = Vec3::splat(n as f32);
     let (mut hits, mut worst_root, mut worst_sphere) = (0, 0.0f32, 0.0f32);
     for (index, hit) in gpu_hits.iter().enumerate() {
@@ -481,8 +480,8 @@ fn sphere_iso_hits_are_refined_to_a_thousandth_of_a_voxel() {
         }
         hits += 1;
         let pixel = [index as u32 % case.size[0], index as u32 / case.size[0]];
-        let m = twin::setup_march(&u, pixel);
-        let f = |t: f32| twin::normalised_scalar(&inputs, twin::position_at(&m, t)) - 0.5;
+        let m = twin::setup_march(u, pixel);
+        let f = |t: f32| twin::normalised_scalar(inputs, twin::position_at(&m, t)) - 0.5;
         // The bracketing step: the first sample past the surface.
         let mut k = 0;
         while f(twin::step_t(&m, k)) < 0.0 {
@@ -511,6 +510,7 @@ fn sphere_iso_hits_are_refined_to_a_thousandth_of_a_voxel() {
     eprintln!(
         "sphere: {hits} hits, root error {worst_root:.2e}, sphere error {worst_sphere:.2e} voxels"
     );
+    });
 }
 
 /// On a sphere of radius R both principal curvatures are 1/R. Measured at the GPU's
@@ -519,65 +519,32 @@ fn sphere_iso_hits_are_refined_to_a_thousandth_of_a_voxel() {
 /// R = 14 voxels.
 #[test]
 fn sphere_curvature_is_one_over_its_radius() {
-    use lumivox::IsoSurface;
-    use lumivox::texels::{TexelFormat, Texels};
     use lumivox_reference::deferred::{
         principal_curvatures, scene_voxel_size, surface_differentials,
     };
-    use lumivox_reference::raycast as twin;
-    let n = 40u32;
-    let centre = Vec3::splat(19.5);
-    let radius = 14.0;
-    let volume = volume_from_fn([n, n, n], |x, y, z| {
-        let r = (Vec3::new(x as f32, y as f32, z as f32) - centre).length();
-        0.5 + (radius - r) / 20.0
-    });
-    let camera = Camera::orbit(Vec3::ZERO, 2.2, 25.0, 15.0, 30.0);
-    let settings = RenderSettings {
-        mode: RenderMode::Iso,
-        value_range: lumivox::volume::ValueRange::Explicit([0.0, 1.0]),
-        isosurfaces: vec![IsoSurface {
-            value: 0.5,
-            color: [1.0; 3],
-            opacity: 1.0,
-        }],
+    let case = sphere_case(RenderSettings {
         deferred_shading: true,
         curvature_color: true,
         ..Default::default()
-    };
-    let case = Case {
-        volume: volume.clone(),
-        tf: TransferFunction::grey_ramp(),
-        camera,
-        settings: settings.clone(),
-        size: [24, 24],
-    };
-    let ctx = lumivox_tests::gpu();
-    let (hits, _) = case.surface_hits(ctx);
-    let gv = lumivox::GpuVolume::upload(ctx, &volume).unwrap();
-    let u = lumivox::Renderer::uniforms(&gv, &camera, &settings, case.size).unwrap();
-    let texels = Texels::encode(&volume, TexelFormat::choose(&volume, ctx.texel_caps()));
-    let inputs = twin::Inputs {
-        texels: &texels,
-        tf_table: &[],
-        u: &u,
-        brick_distance: &[],
-        geometry: None,
-    };
-    let voxel = scene_voxel_size(&inputs);
-    let mut count = 0;
-    for hit in hits.iter().filter(|h| h[3] >= 0.0) {
-        let d = surface_differentials(&inputs, Vec3::from_slice(&hit[..3]));
-        let k = principal_curvatures(&d) * voxel;
-        for kappa in [k.x, k.y] {
-            assert!(
-                (kappa * radius - 1.0).abs() < 0.1,
-                "curvature {kappa} per voxel, expected 1/{radius}"
-            );
+    });
+    let radius = SPHERE_RADIUS;
+    let (hits, _) = case.surface_hits(lumivox_tests::gpu());
+    case.with_twin(|inputs| {
+        let voxel = scene_voxel_size(inputs);
+        let mut count = 0;
+        for hit in hits.iter().filter(|h| h[3] >= 0.0) {
+            let d = surface_differentials(inputs, Vec3::from_slice(&hit[..3]));
+            let k = principal_curvatures(&d) * voxel;
+            for kappa in [k.x, k.y] {
+                assert!(
+                    (kappa * radius - 1.0).abs() < 0.1,
+                    "curvature {kappa} per voxel, expected 1/{radius}"
+                );
+            }
+            count += 1;
         }
-        count += 1;
-    }
-    assert!(count > 100, "only {count} hits");
+        assert!(count > 100, "only {count} hits");
+    });
 }
 
 /// A shell about 1.2 voxels thick (value 1 − |r − R| / 1.2, cut at 0.5) seen through
