@@ -13,7 +13,7 @@
 
 override AXIS: u32 = 0u;
 // Keep equal to lumivox_scene::bricks::MAX_BRICK_DISTANCE.
-const MAX_BRICK_DISTANCE: i32 = 16;
+const MAX_BRICK_DISTANCE: i32 = 8;
 
 @group(0) @binding(0) var<uniform> b: BrickUniforms;
 // Pass x reads the occupancy flags; passes y and z the previous pass's distances.

@@ -143,7 +143,7 @@ mod tests {
                         .abs()
                         .max((y as i32 - 1).abs())
                         .max(z as i32)
-                        .min(16);
+                        .min(MAX_BRICK_DISTANCE as i32);
                     assert_eq!(d[layout.index([x, y, z])], want as u32, "{x} {y} {z}");
                 }
             }
@@ -152,7 +152,7 @@ mod tests {
         assert!(
             brick_distance(&layout, &vec![0; layout.count()])
                 .iter()
-                .all(|&v| v == 16)
+                .all(|&v| v == MAX_BRICK_DISTANCE)
         );
     }
 }

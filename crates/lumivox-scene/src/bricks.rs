@@ -10,8 +10,8 @@
 //! transfer function maps to zero opacity can be jumped over without changing a pixel.
 
 /// The brick distance map is capped here (`brick_distance.wgsl`): a ray leaps over
-/// at most a cube of `2·16 − 1` bricks at once.
-pub const MAX_BRICK_DISTANCE: u32 = 16;
+/// at most a cube of `2·8 − 1` bricks at once.
+pub const MAX_BRICK_DISTANCE: u32 = 8;
 
 /// Voxels per brick edge when none is chosen.
 pub const DEFAULT_BRICK_SIZE: u32 = 8;
