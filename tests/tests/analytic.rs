@@ -516,7 +516,8 @@ fn sphere_iso_hits_are_refined_to_a_thousandth_of_a_voxel() {
 /// On a sphere of radius R both principal curvatures are 1/R. Measured at the GPU's
 /// deferred G-buffer hits with the twin's differentials (the GPU's own curvature
 /// colouring is compared with the twin in gpu_vs_cpu.rs): within 10% of 1/R, for
-/// R = 14 voxels.
+/// R = 14 voxels (bound set on llvmpipe, Mesa 22.3.6; the error is the finite
+/// differences over a trilinear field, the same on any device).
 #[test]
 fn sphere_curvature_is_one_over_its_radius() {
     use lumivox_reference::deferred::{

@@ -72,7 +72,8 @@ fn flat_geometry(size: [u32; 2], depth: f32, color: [f64; 4]) -> (wgpu::Texture,
 
 /// A 24³ homogeneous cube (scene extent 1, so z ∈ [−½, ½]) seen down −Z from z = 3,
 /// behind it a red wall at view distance v: what is left of the cube in front of the
-/// wall, (1 − a)^(voxels), over red.
+/// wall, (1 − a)^(voxels), over red. Tolerances set on llvmpipe (Mesa 22.3.6), where
+/// the GPU is 9e-5 from the closed form and 6e-8 from the twin.
 #[test]
 fn rays_stop_at_the_geometry_in_orthographic_and_perspective_views() {
     let ctx = gpu();
@@ -157,6 +158,12 @@ fn rays_stop_at_the_geometry_in_orthographic_and_perspective_views() {
         };
         let cpu = lumivox_reference::raycast::render(&inputs, settings.mode);
         let diff = lumivox_tests::max_abs_diff(&image, &cpu);
+        eprintln!(
+            "{projection:?}: closed form off by {:.1e}, twin by {diff:.1e}",
+            (0..3)
+                .map(|c| (centre[c] - want[c]).abs())
+                .fold(0.0, f32::max)
+        );
         assert!(diff < 1e-3, "{projection:?}: GPU and twin differ by {diff}");
     }
 }

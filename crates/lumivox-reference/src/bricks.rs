@@ -111,16 +111,7 @@ pub fn frame_bricks(
     table: &[[f32; 4]],
     mode: RenderMode,
 ) -> (Vec<u32>, Vec<u32>) {
-    let isovalues: Vec<f32> = (0..u.iso_count as usize)
-        .map(|k| u.iso_values[k / 4][k % 4])
-        .collect();
-    let b = BrickUniforms::new(
-        layout,
-        mode.classify_by(),
-        u.value_scale,
-        u.value_offset,
-        &isovalues,
-    );
+    let b = BrickUniforms::for_frame(layout, mode.classify_by(), u);
     let occupancy = brick_classify(&b, &brick_minmax(texels, layout), &opacity_prefix(table));
     let distance = brick_distance(layout, &occupancy);
     (occupancy, distance)

@@ -271,7 +271,15 @@ impl Renderer {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("lumivox brick classification"),
             });
-        let ran = self.encode_classification(ctx, &mut encoder, volume, settings);
+        let [value_scale, value_offset] = volume.value_map(settings.value_range());
+        let brick_uniforms = BrickUniforms::new(
+            &volume.bricks.layout,
+            settings.mode.classify_by(),
+            value_scale,
+            value_offset,
+            &Self::normalised_isovalues(volume, settings),
+        );
+        let ran = self.encode_classification(ctx, &mut encoder, volume, brick_uniforms);
         ctx.queue.submit([encoder.finish()]);
         ctx.wait_idle()?;
         Ok(ran)
@@ -282,18 +290,11 @@ impl Renderer {
         ctx: &GpuContext,
         encoder: &mut wgpu::CommandEncoder,
         volume: &GpuVolume,
-        settings: &RenderSettings,
+        brick_uniforms: BrickUniforms,
     ) -> bool {
-        let [value_scale, value_offset] = volume.value_map(settings.value_range());
         let key = ClassifyKey {
             table_id: self.tf_table.bake_id,
-            uniforms: BrickUniforms::new(
-                &volume.bricks.layout,
-                settings.mode.classify_by(),
-                value_scale,
-                value_offset,
-                &Self::normalised_isovalues(volume, settings),
-            ),
+            uniforms: brick_uniforms,
         };
         self.classifier.update(
             ctx,
@@ -344,7 +345,13 @@ impl Renderer {
                 label: Some("lumivox frame"),
             });
         if uniforms.skip == 1 && passes != FramePasses::ShadeOnly {
-            self.encode_classification(ctx, &mut encoder, volume, settings);
+            // Derived from the frame's uniforms: nothing is recomputed or allocated.
+            let brick_uniforms = BrickUniforms::for_frame(
+                &volume.bricks.layout,
+                settings.mode.classify_by(),
+                &uniforms,
+            );
+            self.encode_classification(ctx, &mut encoder, volume, brick_uniforms);
         }
         // Cached per (renderer, volume); a frame with geometry binds the host's
         // images in a bind group of its own.

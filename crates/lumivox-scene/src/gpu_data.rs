@@ -186,6 +186,16 @@ pub struct BrickUniforms {
 }
 
 impl BrickUniforms {
+    /// The classification a ray-casting frame with uniforms `u` needs: its value map
+    /// and its (already normalised) isovalues.
+    pub fn for_frame(bricks: &BrickLayout, classify_by: ClassifyBy, u: &RaycastUniforms) -> Self {
+        Self {
+            iso_count: u.iso_count,
+            iso_values: u.iso_values,
+            ..Self::new(bricks, classify_by, u.value_scale, u.value_offset, &[])
+        }
+    }
+
     pub fn new(
         bricks: &BrickLayout,
         classify_by: ClassifyBy,
