@@ -9,12 +9,15 @@
 // scalar along the ray (max, min, length-weighted mean) and classify the result.
 // Finally what is behind shows through: out = C + (1 − A) · behind, with behind the
 // host's geometry over the background where it drew any (rays end at its depth).
+// With SHADING = 1 every composited sample and surface is lit by the frame's lights
+// and shadowed by its shadow mode (common/illumination.wgsl).
 
 #import "common/raycast_bindings.wgsl"
 #import "common/ray.wgsl"
 #import "common/classify.wgsl"
 #import "common/bricks.wgsl"
 #import "common/isosurface.wgsl"
+#import "common/illumination.wgsl"
 
 // 0 DVR, 1 MIP, 2 MinIP, 3 average, 4 iso, 5 hybrid, 6 iso first hit into the
 // G-buffer only, for deferred shading (RenderSettings::raycast_kernel_id); fixed per
@@ -31,16 +34,18 @@ fn march_dvr(m: RayMarch) -> vec4<f32> {
     while i < m.full_steps && acc.a < u.ert_threshold {
         let segment = next_segment(m, i);
         for (i = segment.x; i < segment.y && acc.a < u.ert_threshold; i++) {
-            let src = classify(normalised_scalar(step_position(m, i)));
-            acc = composite(acc, src.rgb, src.a);
+            let p = step_position(m, i);
+            let src = classify(normalised_scalar(p));
+            acc = composite(acc, sample_color(p, src, m), src.a);
         }
         i = max(i, segment.y);
     }
     if m.last_fraction > 0.0 && acc.a < u.ert_threshold {
-        let src = classify(normalised_scalar(last_step_position(m)));
+        let p = last_step_position(m);
+        let src = classify(normalised_scalar(p));
         // a' = 1 − (1 − a_Δ)^f for a step of f·Δ voxels.
         let alpha = 1.0 - pow(max(1.0 - src.a, 0.0), m.last_fraction);
-        acc = composite(acc, src.rgb, alpha);
+        acc = composite(acc, sample_color(p, src, m), alpha);
     }
     return acc;
 }
@@ -86,8 +91,13 @@ fn composite_surfaces(m: RayMarch, state: SurfaceMarch, t: f32, s: f32) -> Surfa
                 return next;
             }
             let surface = u.iso_colors[k];
-            let n = scene_gradient(p);
-            next.acc = composite(next.acc, shade_surface(surface.rgb, n, m.view_dir), surface.a);
+            var lit: vec3<f32>;
+            if SHADING == 1u {
+                lit = illuminate(p, surface.rgb, m.view_dir, m.rotation);
+            } else {
+                lit = shade_surface(surface.rgb, scene_gradient(p), m.view_dir);
+            }
+            next.acc = composite(next.acc, lit, surface.a);
         }
     }
     return next;
@@ -96,13 +106,17 @@ fn composite_surfaces(m: RayMarch, state: SurfaceMarch, t: f32, s: f32) -> Surfa
 // The sample (t, s) of step `step` after its surfaces: for hybrid, once a surface
 // has been hit, the unshaded DVR sample, its opacity corrected for a step of
 // `fraction` · Δ; then it becomes the previous sample.
-fn volume_sample(state: SurfaceMarch, step: u32, t: f32, s: f32, fraction: f32) -> SurfaceMarch {
+fn volume_sample(m: RayMarch, state: SurfaceMarch, step: u32, t: f32, s: f32, fraction: f32) -> SurfaceMarch {
     var next = state;
     if RENDER_MODE == 5u {
         let src = classify(s);
         let corrected = select(1.0 - pow(max(1.0 - src.a, 0.0), fraction), src.a, fraction == 1.0);
         let alpha = select(0.0, corrected, state.first_hit.w >= 0.0);
-        next.acc = composite(next.acc, src.rgb, alpha);
+        var rgb = src.rgb;
+        if SHADING == 1u && alpha > 0.0 {
+            rgb = sample_color(position_at(m, t), src, m);
+        }
+        next.acc = composite(next.acc, rgb, alpha);
     }
     next.prev_t = t;
     next.prev_s = s;
@@ -157,7 +171,7 @@ fn march_surfaces(m: RayMarch) -> SurfaceMarch {
                     if crossed {
                         break;
                     }
-                    state = volume_sample(state, i, t, s, 1.0);
+                    state = volume_sample(m, state, i, t, s, 1.0);
                 }
                 if crossed {
                     break;
@@ -167,7 +181,7 @@ fn march_surfaces(m: RayMarch) -> SurfaceMarch {
         }
         if crossed {
             state = composite_surfaces(m, state, t, s);
-            state = volume_sample(state, i, t, s, 1.0);
+            state = volume_sample(m, state, i, t, s, 1.0);
             i++;
         }
     }
@@ -180,7 +194,7 @@ fn march_surfaces(m: RayMarch) -> SurfaceMarch {
         if state.prev_step != NO_STEP {
             state = composite_surfaces(m, state, t, s_last);
         }
-        state = volume_sample(state, m.full_steps, t, s_last, m.last_fraction);
+        state = volume_sample(m, state, m.full_steps, t, s_last, m.last_fraction);
     }
     return state;
 }

@@ -61,6 +61,7 @@ struct RayMarch {
     full_steps: u32,
     last_fraction: f32,   // length of the last step / Δ, in [0, 1)
     offset: f32,          // where in its step a sample sits, in [0, 1)
+    rotation: f32,        // per-pixel angle that turns the light-disc samples
 }
 
 // The ray parameter where `ray` meets the host's geometry (tutorial, "Intersect
@@ -132,6 +133,7 @@ fn setup_march(pixel: vec2<u32>) -> RayMarch {
     if u.jitter == 1u {
         m.offset = pixel_random(pixel, u.frame_index);
     }
+    m.rotation = 6.2831853 * pixel_random(pixel, u.frame_index ^ 0x5bd1e995u);
     return m;
 }
 

@@ -90,12 +90,35 @@ impl Case {
             &table,
             self.settings.mode,
         );
-        f(&lumivox_reference::raycast::Inputs {
+        let base = lumivox_reference::raycast::Inputs {
             texels: &texels,
             tf_table: &table,
             u: &u,
             brick_distance: &distance,
             geometry: None,
+            light: None,
+        };
+        let variant = lumivox::passes::raycast::RaycastVariant::of(&self.settings);
+        if variant.shading == 0 {
+            return f(&base);
+        }
+        // The lit pipeline: the twin builds the caches the frame reads itself.
+        let l = Renderer::lighting_uniforms(&gv, &self.camera, &self.settings, self.size)
+            .expect("lighting uniforms");
+        let lighting = &self.settings.lighting;
+        let caches = TwinCaches::build(&base, &l, &texels, variant, lighting);
+        f(&lumivox_reference::raycast::Inputs {
+            light: Some(lumivox_reference::lighting::LightInputs {
+                l: &l,
+                shading: variant.shading,
+                gradient: variant.gradient,
+                shadows: variant.shadows,
+                gradients: caches.gradients.as_deref(),
+                shadow_volume: caches.shadow_volume.as_deref(),
+                shadow_map: caches.shadow_map.as_deref(),
+                deep_shadow_map: caches.deep_shadow_map.as_deref(),
+            }),
+            ..base
         })
     }
 
@@ -134,6 +157,40 @@ impl Case {
 
     pub fn pixel(frame: &Frame, x: u32, y: u32) -> [f32; 4] {
         frame.linear[(y * frame.width + x) as usize]
+    }
+}
+
+/// The light caches a lit frame reads, built by the CPU twins of their kernels.
+#[derive(Debug, Default)]
+pub struct TwinCaches {
+    pub gradients: Option<Vec<[f32; 4]>>,
+    pub shadow_volume: Option<Vec<[f32; 4]>>,
+    pub shadow_map: Option<Vec<f32>>,
+    pub deep_shadow_map: Option<Vec<[f32; 4]>>,
+}
+
+impl TwinCaches {
+    pub fn build(
+        inp: &lumivox_reference::raycast::Inputs<'_>,
+        l: &lumivox::gpu_data::LightingUniforms,
+        texels: &Texels<'_>,
+        variant: lumivox::passes::raycast::RaycastVariant,
+        lighting: &lumivox::Lighting,
+    ) -> Self {
+        use lumivox_reference::shadows;
+        let sobel = lighting.gradient == lumivox::GradientFilter::Sobel;
+        Self {
+            gradients: (variant.gradient == 2).then(|| shadows::gradient_volume(texels, sobel)),
+            shadow_volume: (variant.shadows == 3).then(|| {
+                if lighting.sweeps_shadow_volume() {
+                    shadows::shadow_volume_sweep(inp, l)
+                } else {
+                    shadows::shadow_volume_rays(inp, l)
+                }
+            }),
+            shadow_map: (variant.shadows == 4).then(|| shadows::shadow_map(inp, l)),
+            deep_shadow_map: (variant.shadows == 5).then(|| shadows::deep_shadow_map(inp, l)),
+        }
     }
 }
 

@@ -155,6 +155,7 @@ fn rays_stop_at_the_geometry_in_orthographic_and_perspective_views() {
                 depth: &depths,
                 color: &colors,
             }),
+            light: None,
         };
         let cpu = lumivox_reference::raycast::render(&inputs, settings.mode);
         let diff = lumivox_tests::max_abs_diff(&image, &cpu);

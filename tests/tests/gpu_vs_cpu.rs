@@ -245,6 +245,7 @@ fn display_and_fetch_ceiling_kernels_match_their_twins() {
         u: &u,
         brick_distance: &[],
         geometry: None,
+        light: None,
     };
     let cpu: Vec<[f32; 4]> = (0..36)
         .flat_map(|y| (0..40).map(move |x| [x, y]))

@@ -13,6 +13,16 @@ const TOLERANCE: Tolerance = Tolerance {
     outlier_delta_e: 10.0,
 };
 
+/// The default scene's settings without its lighting: the unshaded pipelines.
+fn unlit_settings() -> lumivox::RenderSettings {
+    lumivox::RenderSettings {
+        lighting: lumivox::Lighting::default(),
+        ..lumivox::assets::default_scene()
+            .expect("default scene")
+            .settings
+    }
+}
+
 fn render_default(mode: RenderMode, tf: TransferFunction) -> Frame {
     render_default_with(mode, tf, Vec::new())
 }
@@ -26,9 +36,7 @@ fn render_default_with(
         lumivox::RenderSettings {
             mode,
             isosurfaces,
-            ..lumivox::assets::default_scene()
-                .expect("default scene")
-                .settings
+            ..unlit_settings()
         },
         tf,
     )
@@ -119,9 +127,7 @@ fn chest_iso_deferred_curvature() {
         isosurfaces: lumivox::IsoSurface::nested(&[150.0]),
         deferred_shading: true,
         curvature_color: true,
-        ..lumivox::assets::default_scene()
-            .expect("default scene")
-            .settings
+        ..unlit_settings()
     };
     check(
         "chest_iso_deferred_curvature",
@@ -145,7 +151,7 @@ fn chest_dvr_clipped() {
             min: [0.0, 0.0, 10.0],
             max: [256.0, 256.0, 120.0],
         }),
-        ..scene.settings.clone()
+        ..unlit_settings()
     };
     let frame = renderer()
         .render_frame(
@@ -158,6 +164,44 @@ fn chest_dvr_clipped() {
         )
         .expect("render");
     check("chest_dvr_clipped", &frame);
+}
+
+/// The default scene as the README's first command renders it: Blinn–Phong with a
+/// key light and a headlight, the key light's shadows from the shadow volume.
+#[test]
+fn chest_dvr_phong_shadow_volume() {
+    let scene = lumivox::assets::default_scene().expect("default scene");
+    check(
+        "chest_dvr_phong_shadow_volume",
+        &render_default_settings(scene.settings.clone(), scene.transfer_function().unwrap()),
+    );
+}
+
+#[test]
+fn chest_dvr_phong_deep_shadows() {
+    let scene = lumivox::assets::default_scene().expect("default scene");
+    let mut settings = scene.settings.clone();
+    settings.lighting.shadows = lumivox::ShadowMode::Deep;
+    check(
+        "chest_dvr_phong_deep_shadows",
+        &render_default_settings(settings, Preset::CtBone.transfer_function()),
+    );
+}
+
+#[test]
+fn chest_iso_phong_shadow_rays() {
+    let mut settings = lumivox::RenderSettings {
+        mode: RenderMode::Iso,
+        isosurfaces: lumivox::IsoSurface::nested(&[150.0]),
+        ..lumivox::assets::default_scene()
+            .expect("default scene")
+            .settings
+    };
+    settings.lighting.shadows = lumivox::ShadowMode::Rays;
+    check(
+        "chest_iso_phong_shadow_rays",
+        &render_default_settings(settings, Preset::CtBone.transfer_function()),
+    );
 }
 
 #[test]

@@ -180,6 +180,7 @@ fn skipping(args: &BenchArgs) -> Result<()> {
             u: &uniforms,
             brick_distance: &distance,
             geometry: None,
+            light: None,
         };
         let all = lumivox_reference::raycast::count_samples(&uniforms);
         let taken = lumivox_reference::raycast::count_samples_skipping(&inputs);

@@ -3,6 +3,7 @@
 mod bench;
 mod convert;
 mod info;
+mod light_args;
 mod load_args;
 mod render;
 
@@ -22,7 +23,7 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Render a scene or a volume to an image (no input: the embedded chest CT).
-    Render(render::RenderArgs),
+    Render(Box<render::RenderArgs>),
     /// Print a volume's dims, type, geometry, value range and histogram.
     Info(info::InfoArgs),
     /// Measure kernel throughput; prints one JSON object per case.
@@ -33,7 +34,7 @@ enum Command {
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
-        Command::Render(args) => render::run(args),
+        Command::Render(args) => render::run(*args),
         Command::Info(args) => info::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Convert(args) => convert::run(args),

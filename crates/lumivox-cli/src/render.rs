@@ -1,5 +1,6 @@
 //! `lumivox render [SCENE.json | VOLUME] [--tf FILE|PRESET] [--size WxH] [--mode M]
-//! [--iso V,..] [--skip on|off] [--clip P,N] [--crop BOX] [--out F]`
+//! [--iso V,..] [--skip on|off] [--clip P,N] [--crop BOX] [--shading phong]
+//! [--shadows MODE] [--light L].. [--out F]`
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -32,6 +33,8 @@ pub struct RenderArgs {
     pub range: Option<lumivox::volume::ValueRange>,
     #[command(flatten)]
     pub load: crate::load_args::LoadArgs,
+    #[command(flatten)]
+    pub light: crate::light_args::LightArgs,
     /// Disable ray-start jitter.
     #[arg(long)]
     pub no_jitter: bool,
@@ -71,7 +74,7 @@ pub struct RenderArgs {
     pub frames: u32,
 }
 
-fn parse_on_off(s: &str) -> Result<bool, String> {
+pub(crate) fn parse_on_off(s: &str) -> Result<bool, String> {
     match s {
         "on" | "true" | "1" => Ok(true),
         "off" | "false" | "0" => Ok(false),
@@ -213,6 +216,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     s.deferred_shading |= args.deferred || args.curvature;
     s.curvature_color |= args.curvature;
+    args.light.apply(&mut s.lighting);
     s.validate()?;
     let tf = scene.transfer_function()?;
     let camera = scene.camera();

@@ -10,6 +10,8 @@
 //! | module | WGSL |
 //! |---|---|
 //! | [`raycast`] | `shaders/raycast.wgsl`, `common/ray.wgsl`, `common/bricks.wgsl`, `common/classify.wgsl`, `common/hash.wgsl`; `fetch_ceiling.wgsl` |
+//! | [`lighting`] | `common/gradients.wgsl`, `common/shadow_rays.wgsl`, `common/light_space.wgsl`, `common/illumination.wgsl` |
+//! | [`shadows`] | `shadow_volume_rays.wgsl`, `shadow_volume_sweep.wgsl`, `shadow_map.wgsl`, `deep_shadow_map.wgsl`, `gradient_volume.wgsl` |
 //! | [`deferred`] | `shaders/shade_deferred.wgsl`, `common/curvature.wgsl` |
 //! | [`bricks`] | `shaders/brick_minmax.wgsl`, `shaders/brick_classify.wgsl` |
 //! | [`display`] | `shaders/display.wgsl` |
@@ -17,6 +19,8 @@
 pub mod bricks;
 pub mod deferred;
 pub mod display;
+pub mod lighting;
 pub mod raycast;
+pub mod shadows;
 
 pub use lumivox_scene::gpu_data::RaycastUniforms;

@@ -5,6 +5,8 @@ use lumivox_scene::RenderMode;
 use lumivox_scene::gpu_data::RaycastUniforms;
 use lumivox_scene::texels::Texels;
 
+use crate::lighting::sample_color;
+
 /// The GPU's inputs, as the CPU sees them.
 #[derive(Debug, Clone, Copy)]
 pub struct Inputs<'a> {
@@ -16,6 +18,8 @@ pub struct Inputs<'a> {
     pub brick_distance: &'a [u32],
     /// The host's geometry images; read only when `u.geometry == 1`.
     pub geometry: Option<GeometryImages<'a>>,
+    /// Lights, shading and shadow caches; `None` is the unshaded pipeline.
+    pub light: Option<crate::lighting::LightInputs<'a>>,
 }
 
 /// What `geometry_depth` and `geometry_color` hold, row-major from the top.
@@ -95,9 +99,10 @@ pub struct RayMarch {
     pub full_steps: u32,
     pub last_fraction: f32,
     pub offset: f32,
+    pub rotation: f32,
 }
 
-const MAX_STEPS: f32 = 1048576.0;
+pub const MAX_STEPS: f32 = 1048576.0;
 
 pub fn geometry_t(
     u: &RaycastUniforms,
@@ -188,6 +193,7 @@ pub fn setup_march_with(
         full_steps: steps.floor() as u32,
         last_fraction: steps - steps.floor(),
         offset,
+        rotation: std::f32::consts::TAU * pixel_random(pixel, u.frame_index ^ 0x5bd1_e995),
     }
 }
 
@@ -395,16 +401,18 @@ pub fn march_dvr(inp: &Inputs<'_>, m: &RayMarch) -> Vec4 {
         let (start, end) = next_segment(inp, m, i);
         i = start;
         while i < end && acc.w < u.ert_threshold {
-            let src = classify(inp, normalised_scalar(inp, step_position(m, i)));
-            acc = composite(acc, src.truncate(), src.w);
+            let p = step_position(m, i);
+            let src = classify(inp, normalised_scalar(inp, p));
+            acc = composite(acc, sample_color(inp, p, src, m), src.w);
             i += 1;
         }
         i = i.max(end);
     }
     if m.last_fraction > 0.0 && acc.w < u.ert_threshold {
-        let src = classify(inp, normalised_scalar(inp, last_step_position(m)));
+        let p = last_step_position(m);
+        let src = classify(inp, normalised_scalar(inp, p));
         let alpha = 1.0 - (1.0 - src.w).max(0.0).powf(m.last_fraction);
-        acc = composite(acc, src.truncate(), alpha);
+        acc = composite(acc, sample_color(inp, p, src, m), alpha);
     }
     acc
 }
@@ -446,13 +454,19 @@ pub fn surface_sample(
                     next.acc = Vec4::new(0.0, 0.0, 0.0, 1.0);
                     return next;
                 }
-                let n = scene_gradient(inp, p);
                 let surface = Vec4::from(u.iso_colors[k]);
-                next.acc = composite(
-                    next.acc,
-                    shade_surface(surface.truncate(), n, m.view_dir),
-                    surface.w,
-                );
+                let lit = match inp.light {
+                    Some(li) if li.shading == 1 => crate::lighting::illuminate(
+                        inp,
+                        &li,
+                        p,
+                        surface.truncate(),
+                        m.view_dir,
+                        m.rotation,
+                    ),
+                    _ => shade_surface(surface.truncate(), scene_gradient(inp, p), m.view_dir),
+                };
+                next.acc = composite(next.acc, lit, surface.w);
             }
         }
     }
@@ -469,7 +483,13 @@ pub fn surface_sample(
         } else {
             0.0
         };
-        next.acc = composite(next.acc, src.truncate(), alpha);
+        let shaded = matches!(inp.light, Some(li) if li.shading == 1);
+        let rgb = if shaded && alpha > 0.0 {
+            sample_color(inp, position_at(m, t), src, m)
+        } else {
+            src.truncate()
+        };
+        next.acc = composite(next.acc, rgb, alpha);
     }
     next.prev_t = t;
     next.prev_s = s;

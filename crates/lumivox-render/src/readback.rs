@@ -1,4 +1,5 @@
-//! Copies a 2D texture (removing the 256-byte row padding) or a buffer into CPU memory.
+//! Copies a 2D or 3D texture (removing the 256-byte row padding) or a buffer into CPU
+//! memory.
 
 use crate::{GpuContext, RenderError};
 
@@ -8,12 +9,13 @@ pub(crate) fn read_texture(
     bytes_per_pixel: u32,
 ) -> Result<Vec<u8>, RenderError> {
     let (width, height) = (texture.width(), texture.height());
+    let depth = texture.depth_or_array_layers();
     let row = width * bytes_per_pixel;
     let padded =
         row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
     let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("lumivox readback"),
-        size: u64::from(padded) * u64::from(height),
+        size: u64::from(padded) * u64::from(height) * u64::from(depth),
         usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
         mapped_at_creation: false,
     });
@@ -35,13 +37,13 @@ pub(crate) fn read_texture(
         wgpu::Extent3d {
             width,
             height,
-            depth_or_array_layers: 1,
+            depth_or_array_layers: depth,
         },
     );
     ctx.queue.submit([encoder.finish()]);
     let mapped = map_read(ctx, &buffer)?;
-    let mut out = Vec::with_capacity((row * height) as usize);
-    for y in 0..height as usize {
+    let mut out = Vec::with_capacity((row * height * depth) as usize);
+    for y in 0..(height * depth) as usize {
         let start = y * padded as usize;
         out.extend_from_slice(&mapped[start..start + row as usize]);
     }

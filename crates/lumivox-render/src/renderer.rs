@@ -1,18 +1,21 @@
 //! The long-lived renderer: pipelines, sampler and the baked TF table.
 //!
 //! A frame is: validate → bake the TF table if its key changed → write uniforms →
-//! reclassify the volume's bricks if the TF, range or mode changed → ray-cast pass
-//! → display pass → submit. Nothing is rebuilt per frame except the
+//! reclassify the volume's bricks if the TF, range or mode changed → rebuild the
+//! light caches the frame reads if their inputs changed (`passes::lighting`) →
+//! ray-cast pass → display pass → submit. Nothing is rebuilt per frame except the
 //! uniform contents; bind groups are cached on the target by what they reference.
 
-use lumivox_scene::gpu_data::{BrickUniforms, RaycastUniforms};
+use lumivox_scene::gpu_data::{BrickUniforms, LightingUniforms, RaycastUniforms};
 use lumivox_scene::{Camera, RenderSettings, TransferFunction};
 
 use crate::bricks::{BrickClassifier, ClassifyKey};
 use crate::geometry::{GeometryLayer, NoGeometry};
 use crate::passes::deferred::DeferredShadePass;
 use crate::passes::display::DisplayPass;
-use crate::passes::raycast::{DEFERRED_ISO_KERNEL, RaycastKernel, RaycastPass};
+use crate::passes::lighting::{CacheBuilds, CacheInputs, LightingPass};
+use crate::passes::raycast::{DEFERRED_ISO_KERNEL, RaycastKernel, RaycastPass, RaycastVariant};
+use crate::readback::{read_buffer, read_texture};
 use crate::transfer_table::TransferTable;
 use crate::volume_texture::next_id;
 use crate::{Frame, GpuContext, GpuVolume, RenderError, RenderTarget};
@@ -33,6 +36,7 @@ pub struct Renderer {
     raycast: RaycastPass,
     display: DisplayPass,
     deferred: DeferredShadePass,
+    lighting: LightingPass,
     sampler: wgpu::Sampler,
     tf_table: TransferTable,
     classifier: BrickClassifier,
@@ -51,9 +55,16 @@ impl Renderer {
             mipmap_filter: wgpu::MipmapFilterMode::Nearest,
             ..Default::default()
         });
+        let raycast = RaycastPass::new(ctx);
+        let lighting = LightingPass::new(
+            ctx,
+            &raycast.bind_group_layout,
+            raycast.lighting_layout.clone(),
+        );
         Ok(Self {
             id: next_id(),
-            raycast: RaycastPass::new(ctx),
+            raycast,
+            lighting,
             display: DisplayPass::new(ctx)?,
             deferred: DeferredShadePass::new(ctx),
             sampler,
@@ -96,6 +107,50 @@ impl Renderer {
         ))
     }
 
+    /// The lighting uniforms a frame of `volume` with these parameters uses.
+    pub fn lighting_uniforms(
+        volume: &GpuVolume,
+        camera: &Camera,
+        settings: &RenderSettings,
+        size: [u32; 2],
+    ) -> Result<LightingUniforms, RenderError> {
+        let basis = camera.basis(size[0], size[1])?;
+        Ok(LightingUniforms::new(settings, &volume.geometry, &basis)?)
+    }
+
+    /// How many times each light cache has been built by this renderer.
+    pub fn cache_builds(&self) -> CacheBuilds {
+        self.lighting.builds
+    }
+
+    /// The shadow volume the last frame with `shadows: volume` read: RGB
+    /// transmittance per shadow-volume voxel, x fastest.
+    pub fn read_shadow_volume(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>, RenderError> {
+        read_half4(ctx, self.lighting.shadow_volume_texture())
+    }
+
+    /// The precomputed gradients (per voxel: ∇ of the raw texel value, and its length).
+    pub fn read_gradients(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>, RenderError> {
+        read_half4(ctx, self.lighting.gradient_texture())
+    }
+
+    /// The shadow map's first-hit depths, row by row.
+    pub fn read_shadow_map(&self, ctx: &GpuContext) -> Result<Vec<f32>, RenderError> {
+        let texture = self.lighting.shadow_map_texture().ok_or_else(no_cache)?;
+        Ok(bytemuck::pod_collect_to_vec(&read_texture(
+            ctx, texture, 4,
+        )?))
+    }
+
+    /// The deep shadow map's keys, (depth, RGB transmittance), `dsm_keys` per texel.
+    pub fn read_deep_shadow_map(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>, RenderError> {
+        let buffer = self
+            .lighting
+            .deep_shadow_map_buffer()
+            .ok_or_else(no_cache)?;
+        Ok(bytemuck::pod_collect_to_vec(&read_buffer(ctx, buffer)?))
+    }
+
     fn normalised_isovalues(volume: &GpuVolume, settings: &RenderSettings) -> Vec<f32> {
         settings
             .isosurfaces
@@ -123,7 +178,7 @@ impl Renderer {
             camera,
             settings,
             target,
-            RaycastKernel::Render(settings.raycast_kernel_id()),
+            RaycastKernel::Render(RaycastVariant::of(settings)),
             FramePasses::Full,
             None,
         )
@@ -150,7 +205,7 @@ impl Renderer {
             camera,
             settings,
             target,
-            RaycastKernel::Render(settings.raycast_kernel_id()),
+            RaycastKernel::Render(RaycastVariant::of(settings)),
             FramePasses::Full,
             Some(geometry),
         )
@@ -203,7 +258,7 @@ impl Renderer {
             camera,
             &deferred,
             target,
-            RaycastKernel::Render(DEFERRED_ISO_KERNEL),
+            RaycastKernel::Render(RaycastVariant::unshaded(DEFERRED_ISO_KERNEL)),
             FramePasses::SurfaceHitsOnly,
             None,
         )
@@ -232,7 +287,7 @@ impl Renderer {
             camera,
             &deferred,
             target,
-            RaycastKernel::Render(DEFERRED_ISO_KERNEL),
+            RaycastKernel::Render(RaycastVariant::unshaded(DEFERRED_ISO_KERNEL)),
             FramePasses::ShadeOnly,
             None,
         )
@@ -321,6 +376,7 @@ impl Renderer {
     ) -> Result<wgpu::SubmissionIndex, RenderError> {
         let size = [target.width, target.height];
         let mut uniforms = Self::uniforms(volume, camera, settings, size)?;
+        let lighting_uniforms = Self::lighting_uniforms(volume, camera, settings, size)?;
         let geometry_views = match geometry {
             Some(g) => {
                 g.validate(size)?;
@@ -432,15 +488,33 @@ impl Renderer {
             Some(g) => g,
             None => &target.raycast_bind_group.as_ref().expect("set above").1,
         };
-        if passes == FramePasses::ShadeOnly {
+        let encoded = if passes == FramePasses::ShadeOnly {
             // The G-buffer of the last frame stays; only shading and display run.
-        } else if let Err(e) = self.raycast.encode(
-            ctx,
-            &mut encoder,
-            kernel,
-            raycast_bg,
-            (target.width, target.height),
-        ) {
+            Ok(())
+        } else {
+            let inputs = CacheInputs {
+                settings,
+                volume_id: volume.id,
+                volume_dims: volume.geometry.dims,
+                table_bake: self.tf_table.bake_id,
+                raycast_uniforms: &uniforms,
+                lighting_uniforms: &lighting_uniforms,
+                raycast_group: raycast_bg,
+            };
+            self.lighting
+                .prepare(ctx, &mut encoder, &inputs)
+                .and_then(|lighting_group| {
+                    self.raycast.encode(
+                        ctx,
+                        &mut encoder,
+                        kernel,
+                        raycast_bg,
+                        &lighting_group,
+                        (target.width, target.height),
+                    )
+                })
+        };
+        if let Err(e) = encoded {
             // The classification encoded above is never submitted.
             *volume
                 .bricks
@@ -449,7 +523,7 @@ impl Renderer {
                 .unwrap_or_else(|e| e.into_inner()) = None;
             return Err(e);
         }
-        if kernel == RaycastKernel::Render(DEFERRED_ISO_KERNEL)
+        if matches!(kernel, RaycastKernel::Render(v) if v.mode == DEFERRED_ISO_KERNEL)
             && passes != FramePasses::SurfaceHitsOnly
         {
             let key = (self.id, volume.id);
@@ -505,4 +579,20 @@ impl Renderer {
         }
         Ok(ctx.queue.submit([encoder.finish()]))
     }
+}
+
+fn no_cache() -> RenderError {
+    RenderError::Readback("no frame has built this cache yet".into())
+}
+
+fn read_half4(
+    ctx: &GpuContext,
+    texture: Option<&wgpu::Texture>,
+) -> Result<Vec<[f32; 4]>, RenderError> {
+    let texture = texture.ok_or_else(no_cache)?;
+    let halves: Vec<half::f16> = bytemuck::pod_collect_to_vec(&read_texture(ctx, texture, 8)?);
+    Ok(halves
+        .chunks_exact(4)
+        .map(|c| [c[0].to_f32(), c[1].to_f32(), c[2].to_f32(), c[3].to_f32()])
+        .collect())
 }

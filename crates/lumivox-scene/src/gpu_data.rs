@@ -6,6 +6,8 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
 
+pub use crate::light_data::{GpuLight, LightingUniforms, perpendicular_basis};
+
 use crate::bricks::BrickLayout;
 use crate::{CameraBasis, MAX_CLIP_PLANES, MAX_ISOSURFACES, RenderSettings, VolumeGeometry};
 

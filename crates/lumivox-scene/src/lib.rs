@@ -3,7 +3,8 @@
 //! - [`Camera`]: perspective or orthographic, from eye, target and up;
 //! - [`TransferFunction`]: piecewise-linear `[v, r, g, b, a]` control points, baked
 //!   into a table with opacity correction for the step length;
-//! - [`RenderSettings`] and the JSON [`Scene`] file;
+//! - [`RenderSettings`] (with [`Lighting`]: lights, shading, shadows) and the JSON
+//!   [`Scene`] file;
 //! - [`CameraPath`]: keyframed fly-throughs (virtual endoscopy);
 //! - [`bricks`]: the brick grid behind empty-space skipping;
 //! - [`VolumeGeometry`]: where the volume sits in the scene's world frame;
@@ -18,6 +19,8 @@ mod camera;
 mod error;
 mod frame;
 pub mod gpu_data;
+mod light_data;
+pub mod lighting;
 mod path;
 mod scene;
 mod settings;
@@ -27,8 +30,11 @@ mod transfer;
 pub use camera::{Camera, CameraBasis, Projection};
 pub use error::SceneError;
 pub use frame::VolumeGeometry;
+pub use lighting::{
+    GradientFilter, Light, Lighting, MAX_LIGHTS, Shading, ShadowMode, ShadowVolumeBuild,
+};
 pub use path::{CameraPath, Keyframe, PathSpace};
-pub use scene::{DirectionalLight, Scene, TransferFunctionSource};
+pub use scene::{Scene, TransferFunctionSource};
 pub use settings::{
     ClipPlane, CropBox, IsoSurface, MAX_CLIP_PLANES, MAX_ISOSURFACES, RenderMode, RenderSettings,
 };

@@ -6,8 +6,9 @@
 //!   "transfer_function": "ct-skin-bone",
 //!   "camera": { "projection": { "kind": "perspective", "vfov_deg": 30 },
 //!               "eye": [0.9, 3.2, 0.9], "target": [0, 0, 0], "up": [0, 0, 1] },
-//!   "lights": [ { "direction": [-0.3, -1, -0.5], "color": [1, 1, 1], "intensity": 1 } ],
-//!   "settings": { "mode": "dvr", "step_len_voxels": 0.5 },
+//!   "settings": { "mode": "dvr", "step_len_voxels": 0.5,
+//!     "lighting": { "shading": "phong", "shadows": "volume",
+//!       "lights": [ { "kind": "directional", "direction": [-0.3, -1, -0.5] } ] } },
 //!   "size": [512, 512]
 //! }
 //! ```
@@ -19,8 +20,8 @@
 //!   "crop": { "min": [0, 0, 10], "max": [256, 256, 120] } }
 //! ```
 //! `transfer_function` is a preset name, a path to a TF JSON file, or an inline TF.
-//! Relative paths are relative to the scene file. Lights are carried for the shaded
-//! modes; emission–absorption DVR and the projections do not use them.
+//! Relative paths are relative to the scene file. `settings.lighting` holds the lights,
+//! shading and shadows ([`crate::Lighting`]); the projections do not use them.
 
 use std::path::{Path, PathBuf};
 
@@ -63,25 +64,6 @@ impl TransferFunctionSource {
     }
 }
 
-/// A directional light: `direction` is where the light travels (towards the scene).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct DirectionalLight {
-    pub direction: [f32; 3],
-    #[serde(default = "white")]
-    pub color: [f32; 3],
-    #[serde(default = "unit")]
-    pub intensity: f32,
-}
-
-fn white() -> [f32; 3] {
-    [1.0; 3]
-}
-
-fn unit() -> f32 {
-    1.0
-}
-
 fn default_size() -> [u32; 2] {
     [512, 512]
 }
@@ -98,8 +80,6 @@ pub struct Scene {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub camera: Option<Camera>,
     #[serde(default)]
-    pub lights: Vec<DirectionalLight>,
-    #[serde(default)]
     pub settings: RenderSettings,
     #[serde(default = "default_size")]
     pub size: [u32; 2],
@@ -111,7 +91,6 @@ impl Default for Scene {
             volume: None,
             transfer_function: TransferFunctionSource::default(),
             camera: None,
-            lights: Vec::new(),
             settings: RenderSettings::default(),
             size: default_size(),
         }
@@ -171,8 +150,9 @@ mod tests {
           "transfer_function": "ct-skin-bone",
           "camera": { "projection": { "kind": "perspective", "vfov_deg": 30 },
                       "eye": [0.9, 3.2, 0.9], "target": [0, 0, 0], "up": [0, 0, 1] },
-          "lights": [ { "direction": [-0.3, -1, -0.5], "color": [1, 1, 1], "intensity": 1 } ],
-          "settings": { "mode": "mip", "step_len_voxels": 0.25 },
+          "settings": { "mode": "mip", "step_len_voxels": 0.25,
+            "lighting": { "shading": "phong", "shadows": "deep",
+              "lights": [ { "kind": "directional", "direction": [-0.3, -1, -0.5] } ] } },
           "size": [320, 200]
         }"#;
         let s = Scene::from_json(text, Path::new("/data")).unwrap();
@@ -180,7 +160,8 @@ mod tests {
         assert_eq!(s.settings.mode, crate::RenderMode::Mip);
         assert_eq!(s.settings.step_len_voxels, 0.25);
         assert_eq!(s.size, [320, 200]);
-        assert_eq!(s.lights.len(), 1);
+        assert_eq!(s.settings.lighting.lights.len(), 1);
+        assert_eq!(s.settings.lighting.shadows, crate::ShadowMode::Deep);
         assert_eq!(
             s.transfer_function().unwrap().name.as_deref(),
             Some("ct-skin-bone")

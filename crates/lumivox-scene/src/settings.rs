@@ -4,6 +4,7 @@ use lumivox_volume::ValueRange;
 use serde::{Deserialize, Serialize};
 
 use crate::SceneError;
+use crate::lighting::Lighting;
 
 /// How samples along a ray become a pixel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
@@ -129,6 +130,8 @@ pub struct RenderSettings {
     /// With deferred shading: colour the surface by its mean curvature (from the
     /// Hessian), blue concave, white flat, red convex.
     pub curvature_color: bool,
+    /// Shading, lights and shadows ([`Lighting`]).
+    pub lighting: Lighting,
 }
 
 /// Most isosurfaces a frame may have.
@@ -227,6 +230,7 @@ impl Default for RenderSettings {
             iso_substeps: 4,
             deferred_shading: false,
             curvature_color: false,
+            lighting: Lighting::default(),
         }
     }
 }
@@ -305,6 +309,7 @@ impl RenderSettings {
                 "curvature colouring needs deferred shading (--deferred)".into(),
             ));
         }
+        self.lighting.validate()?;
         for iso in &self.isosurfaces {
             if !(iso.value.is_finite()
                 && (0.0..=1.0).contains(&iso.opacity)

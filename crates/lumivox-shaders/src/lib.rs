@@ -70,6 +70,37 @@ pub const BRICK_DISTANCE: Kernel = Kernel {
     workgroup_size: [64, 1, 1],
 };
 
+/// One thread per voxel, 4³ per group; override `FILTER` (0 central, 1 Sobel).
+pub const GRADIENT_VOLUME: Kernel = Kernel {
+    file: "gradient_volume.wgsl",
+    entry_point: "gradient_volume_main",
+    workgroup_size: [4, 4, 4],
+};
+/// One thread per shadow-volume voxel, 4³ per group.
+pub const SHADOW_VOLUME_RAYS: Kernel = Kernel {
+    file: "shadow_volume_rays.wgsl",
+    entry_point: "shadow_volume_rays_main",
+    workgroup_size: [4, 4, 4],
+};
+/// One thread per texel of one slice; one dispatch per slice.
+pub const SHADOW_VOLUME_SWEEP: Kernel = Kernel {
+    file: "shadow_volume_sweep.wgsl",
+    entry_point: "shadow_volume_sweep_main",
+    workgroup_size: IMAGE_GROUP,
+};
+/// One thread per shadow-map texel.
+pub const SHADOW_MAP: Kernel = Kernel {
+    file: "shadow_map.wgsl",
+    entry_point: "shadow_map_main",
+    workgroup_size: IMAGE_GROUP,
+};
+/// One thread per deep-shadow-map texel.
+pub const DEEP_SHADOW_MAP: Kernel = Kernel {
+    file: "deep_shadow_map.wgsl",
+    entry_point: "deep_shadow_map_main",
+    workgroup_size: IMAGE_GROUP,
+};
+
 /// Every kernel the renderer builds pipelines for.
 pub const KERNELS: &[Kernel] = &[
     RAYCAST,
@@ -79,6 +110,11 @@ pub const KERNELS: &[Kernel] = &[
     BRICK_MINMAX,
     BRICK_CLASSIFY,
     BRICK_DISTANCE,
+    GRADIENT_VOLUME,
+    SHADOW_VOLUME_RAYS,
+    SHADOW_VOLUME_SWEEP,
+    SHADOW_MAP,
+    DEEP_SHADOW_MAP,
 ];
 
 #[derive(Debug, thiserror::Error)]

@@ -135,6 +135,55 @@ fn raycast_uniforms_match_wgsl() {
 }
 
 #[test]
+fn lighting_uniforms_match_wgsl() {
+    use lumivox_scene::gpu_data::{GpuLight, LightingUniforms};
+    for file in [
+        "raycast.wgsl",
+        "shadow_volume_rays.wgsl",
+        "shadow_volume_sweep.wgsl",
+        "shadow_map.wgsl",
+        "deep_shadow_map.wgsl",
+    ] {
+        let (module, _) = validate(file).unwrap();
+        let host = host_layout!(GpuLight { vector, radiance });
+        assert_eq!(host, wgsl_layout(&module, "GpuLight"), "{file}");
+        let host = host_layout!(LightingUniforms {
+            lights,
+            scene_from_tex,
+            light_count,
+            two_sided,
+            soft_samples,
+            shadow_skip,
+            ambient,
+            diffuse,
+            specular,
+            shininess,
+            gradient_threshold,
+            shadow_step_voxels,
+            opaque_alpha,
+            colored_shadows,
+            light_origin,
+            light_perspective,
+            light_u,
+            light_extent,
+            light_v,
+            map_size,
+            light_w,
+            dsm_keys,
+            shadow_volume_scale,
+            pcf_radius,
+            shadow_volume_dims,
+            sweep_axis,
+            shadow_volume_downsample,
+            map_bias,
+            dsm_epsilon,
+            opaque_bias_voxels,
+        });
+        assert_eq!(host, wgsl_layout(&module, "LightingUniforms"), "{file}");
+    }
+}
+
+#[test]
 fn brick_uniforms_match_wgsl() {
     use lumivox_scene::gpu_data::BrickUniforms;
     for file in [

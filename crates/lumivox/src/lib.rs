@@ -27,6 +27,7 @@
 
 pub mod assets;
 pub mod output;
+pub mod shadow_scene;
 
 pub use lumivox_render::{
     AdapterChoice, Frame, GeometryLayer, GpuContext, GpuVolume, RenderError, RenderTarget,
@@ -38,9 +39,10 @@ pub mod bricks {
     pub use lumivox_scene::bricks::*;
 }
 pub use lumivox_scene::{
-    Camera, CameraBasis, CameraPath, ClipPlane, CropBox, DirectionalLight, IsoSurface, Keyframe,
-    PathSpace, Preset, Projection, RenderMode, RenderSettings, Scene, SceneError, TransferFunction,
-    TransferFunctionSource, VolumeGeometry, gpu_data, texels,
+    Camera, CameraBasis, CameraPath, ClipPlane, CropBox, GradientFilter, IsoSurface, Keyframe,
+    Light, Lighting, PathSpace, Preset, Projection, RenderMode, RenderSettings, Scene, SceneError,
+    Shading, ShadowMode, ShadowVolumeBuild, TransferFunction, TransferFunctionSource,
+    VolumeGeometry, gpu_data, lighting, texels,
 };
 pub use lumivox_shaders as shaders;
 pub use lumivox_volume as volume;

@@ -4,10 +4,13 @@
 //! - [`raycast`]: single-pass ray casting into the linear image (and the
 //!   fetch-only ceiling kernel that bounds its speed);
 //! - [`deferred`]: shading of the iso mode's first-hit G-buffer;
+//! - [`lighting`]: the lighting uniforms and the caches the lit modes read
+//!   (gradient volume, shadow volume, shadow map, deep shadow map);
 //! - [`display`]: linear image → sRGB 8-bit image.
 
 pub mod deferred;
 pub mod display;
+pub mod lighting;
 pub mod raycast;
 
 use crate::{GpuContext, RenderError};

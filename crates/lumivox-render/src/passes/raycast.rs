@@ -1,11 +1,12 @@
 //! The ray-casting pass (`shaders/raycast.wgsl`) and its fetch-only ceiling
 //! (`shaders/fetch_ceiling.wgsl`). One pipeline per render mode, specialised with
-//! the `RENDER_MODE` override so that no per-sample branch on the mode remains;
-//! each is built the first time its mode is used.
+//! the `RENDER_MODE`, `SHADING`, `GRADIENT` and `SHADOWS` overrides
+//! ([`RaycastVariant`]) so that no per-sample branch on them remains; each is built
+//! the first time it is used. Group 1 is the lighting (`passes::lighting`).
 
 use std::collections::HashMap;
 
-use lumivox_scene::RenderMode;
+use lumivox_scene::{RenderMode, RenderSettings, Shading};
 
 use super::{compute_pipeline, workgroups};
 use crate::{GpuContext, RenderError};
@@ -13,14 +14,33 @@ use crate::{GpuContext, RenderError};
 #[derive(Debug)]
 pub struct RaycastPass {
     pub(crate) bind_group_layout: wgpu::BindGroupLayout,
+    pub(crate) lighting_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
-    /// By `RENDER_MODE` (`RenderSettings::raycast_kernel_id`).
-    pipelines: HashMap<u32, wgpu::ComputePipeline>,
+    pipelines: HashMap<RaycastVariant, wgpu::ComputePipeline>,
     ceiling: Option<wgpu::ComputePipeline>,
 }
 
 impl RaycastPass {
     pub fn new(ctx: &GpuContext) -> Self {
+        let bind_group_layout = Self::group0_layout(ctx);
+        let lighting_layout = super::lighting::bind_group_layout(ctx);
+        let layout = ctx
+            .device
+            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("lumivox raycast"),
+                bind_group_layouts: &[Some(&bind_group_layout), Some(&lighting_layout)],
+                immediate_size: 0,
+            });
+        Self {
+            bind_group_layout,
+            lighting_layout,
+            layout,
+            pipelines: HashMap::new(),
+            ceiling: None,
+        }
+    }
+
+    fn group0_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
         let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
@@ -32,104 +52,95 @@ impl RaycastPass {
             view_dimension: dim,
             multisampled: false,
         };
-        let bind_group_layout =
-            ctx.device
-                .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                    label: Some("lumivox raycast"),
-                    entries: &[
-                        entry(
-                            0,
-                            wgpu::BindingType::Buffer {
-                                ty: wgpu::BufferBindingType::Uniform,
-                                has_dynamic_offset: false,
-                                min_binding_size: None,
-                            },
-                        ),
-                        entry(1, texture(wgpu::TextureViewDimension::D3)),
-                        entry(
-                            2,
-                            wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                        ),
-                        entry(
-                            3,
-                            wgpu::BindingType::Buffer {
-                                ty: wgpu::BufferBindingType::Storage { read_only: true },
-                                has_dynamic_offset: false,
-                                min_binding_size: None,
-                            },
-                        ),
-                        entry(
-                            4,
-                            wgpu::BindingType::StorageTexture {
-                                access: wgpu::StorageTextureAccess::WriteOnly,
-                                format: wgpu::TextureFormat::Rgba32Float,
-                                view_dimension: wgpu::TextureViewDimension::D2,
-                            },
-                        ),
-                        entry(
-                            6,
-                            wgpu::BindingType::StorageTexture {
-                                access: wgpu::StorageTextureAccess::WriteOnly,
-                                format: wgpu::TextureFormat::Rgba32Float,
-                                view_dimension: wgpu::TextureViewDimension::D2,
-                            },
-                        ),
-                        entry(
-                            8,
-                            wgpu::BindingType::Texture {
-                                sample_type: wgpu::TextureSampleType::Depth,
-                                view_dimension: wgpu::TextureViewDimension::D2,
-                                multisampled: false,
-                            },
-                        ),
-                        entry(
-                            9,
-                            wgpu::BindingType::Texture {
-                                sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                                view_dimension: wgpu::TextureViewDimension::D2,
-                                multisampled: false,
-                            },
-                        ),
-                        entry(
-                            5,
-                            wgpu::BindingType::Texture {
-                                sample_type: wgpu::TextureSampleType::Uint,
-                                view_dimension: wgpu::TextureViewDimension::D3,
-                                multisampled: false,
-                            },
-                        ),
-                    ],
-                });
-        let layout = ctx
-            .device
-            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        ctx.device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("lumivox raycast"),
-                bind_group_layouts: &[Some(&bind_group_layout)],
-                immediate_size: 0,
-            });
-        Self {
-            bind_group_layout,
-            layout,
-            pipelines: HashMap::new(),
-            ceiling: None,
-        }
+                entries: &[
+                    entry(
+                        0,
+                        wgpu::BindingType::Buffer {
+                            ty: wgpu::BufferBindingType::Uniform,
+                            has_dynamic_offset: false,
+                            min_binding_size: None,
+                        },
+                    ),
+                    entry(1, texture(wgpu::TextureViewDimension::D3)),
+                    entry(
+                        2,
+                        wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    ),
+                    entry(
+                        3,
+                        wgpu::BindingType::Buffer {
+                            ty: wgpu::BufferBindingType::Storage { read_only: true },
+                            has_dynamic_offset: false,
+                            min_binding_size: None,
+                        },
+                    ),
+                    entry(
+                        4,
+                        wgpu::BindingType::StorageTexture {
+                            access: wgpu::StorageTextureAccess::WriteOnly,
+                            format: wgpu::TextureFormat::Rgba32Float,
+                            view_dimension: wgpu::TextureViewDimension::D2,
+                        },
+                    ),
+                    entry(
+                        6,
+                        wgpu::BindingType::StorageTexture {
+                            access: wgpu::StorageTextureAccess::WriteOnly,
+                            format: wgpu::TextureFormat::Rgba32Float,
+                            view_dimension: wgpu::TextureViewDimension::D2,
+                        },
+                    ),
+                    entry(
+                        8,
+                        wgpu::BindingType::Texture {
+                            sample_type: wgpu::TextureSampleType::Depth,
+                            view_dimension: wgpu::TextureViewDimension::D2,
+                            multisampled: false,
+                        },
+                    ),
+                    entry(
+                        9,
+                        wgpu::BindingType::Texture {
+                            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                            view_dimension: wgpu::TextureViewDimension::D2,
+                            multisampled: false,
+                        },
+                    ),
+                    entry(
+                        5,
+                        wgpu::BindingType::Texture {
+                            sample_type: wgpu::TextureSampleType::Uint,
+                            view_dimension: wgpu::TextureViewDimension::D3,
+                            multisampled: false,
+                        },
+                    ),
+                ],
+            })
     }
 
     fn pipeline(
         &mut self,
         ctx: &GpuContext,
-        kernel_id: u32,
+        variant: RaycastVariant,
     ) -> Result<&wgpu::ComputePipeline, RenderError> {
-        if !self.pipelines.contains_key(&kernel_id) {
+        if !self.pipelines.contains_key(&variant) {
             let p = compute_pipeline(
                 ctx,
                 &self.layout,
                 lumivox_shaders::RAYCAST,
-                &[("RENDER_MODE", f64::from(kernel_id))],
+                &[
+                    ("RENDER_MODE", f64::from(variant.mode)),
+                    ("SHADING", f64::from(variant.shading)),
+                    ("GRADIENT", f64::from(variant.gradient)),
+                    ("SHADOWS", f64::from(variant.shadows)),
+                ],
             )?;
-            self.pipelines.insert(kernel_id, p);
+            self.pipelines.insert(variant, p);
         }
-        Ok(&self.pipelines[&kernel_id])
+        Ok(&self.pipelines[&variant])
     }
 
     fn ceiling_pipeline(
@@ -147,12 +158,13 @@ impl RaycastPass {
         Ok(self.ceiling.as_ref().expect("just built"))
     }
 
-    /// Builds every pipeline now rather than on first use (e.g. before timing).
+    /// Builds every unshaded pipeline now rather than on first use (e.g. before
+    /// timing); lit variants are built by their first frame.
     pub fn prepare_all(&mut self, ctx: &GpuContext) -> Result<(), RenderError> {
         for mode in RenderMode::ALL {
-            self.pipeline(ctx, mode.shader_id())?;
+            self.pipeline(ctx, RaycastVariant::unshaded(mode.shader_id()))?;
         }
-        self.pipeline(ctx, DEFERRED_ISO_KERNEL)?;
+        self.pipeline(ctx, RaycastVariant::unshaded(DEFERRED_ISO_KERNEL))?;
         self.ceiling_pipeline(ctx)?;
         Ok(())
     }
@@ -163,6 +175,7 @@ impl RaycastPass {
         encoder: &mut wgpu::CommandEncoder,
         kernel: RaycastKernel,
         bind_group: &wgpu::BindGroup,
+        lighting_group: &wgpu::BindGroup,
         size: (u32, u32),
     ) -> Result<(), RenderError> {
         let pipeline = match kernel {
@@ -175,6 +188,7 @@ impl RaycastPass {
         });
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, bind_group, &[]);
+        pass.set_bind_group(1, lighting_group, &[]);
         let (x, y) = workgroups(size.0, size.1);
         pass.dispatch_workgroups(x, y, 1);
         Ok(())
@@ -184,11 +198,52 @@ impl RaycastPass {
 /// `RENDER_MODE` of the G-buffer pass of deferred iso shading.
 pub const DEFERRED_ISO_KERNEL: u32 = 6;
 
+/// The specialisation constants of one ray-casting pipeline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct RaycastVariant {
+    /// `RENDER_MODE` (`RenderSettings::raycast_kernel_id`).
+    pub mode: u32,
+    /// `SHADING`: 0 none, 1 Blinn–Phong.
+    pub shading: u32,
+    /// `GRADIENT`: 0 central differences, 1 Sobel, 2 the precomputed volume.
+    pub gradient: u32,
+    /// `SHADOWS` (`ShadowMode::shader_id`).
+    pub shadows: u32,
+}
+
+impl RaycastVariant {
+    pub fn unshaded(mode: u32) -> Self {
+        Self {
+            mode,
+            shading: 0,
+            gradient: 0,
+            shadows: 0,
+        }
+    }
+
+    /// The variant a frame with `settings` runs.
+    pub fn of(settings: &RenderSettings) -> Self {
+        let l = &settings.lighting;
+        if l.shading == Shading::None {
+            return Self::unshaded(settings.raycast_kernel_id());
+        }
+        Self {
+            mode: settings.raycast_kernel_id(),
+            shading: 1,
+            gradient: match (l.precomputed_gradients, l.gradient) {
+                (true, _) => 2,
+                (false, lumivox_scene::GradientFilter::Central) => 0,
+                (false, lumivox_scene::GradientFilter::Sobel) => 1,
+            },
+            shadows: l.shadows.shader_id(),
+        }
+    }
+}
+
 /// Which ray-casting kernel a frame runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RaycastKernel {
-    /// `RENDER_MODE` (`RenderSettings::raycast_kernel_id`).
-    Render(u32),
+    Render(RaycastVariant),
     /// Same rays and fetches, nothing else: the speed limit for `Render`.
     FetchCeiling,
 }

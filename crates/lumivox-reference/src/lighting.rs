@@ -1,0 +1,474 @@
+//! Twin of `common/gradients.wgsl`, `common/shadow_rays.wgsl`,
+//! `common/light_space.wgsl` and `common/illumination.wgsl`. Keep in step with the WGSL.
+
+use glam::{Mat3, Mat4, Vec2, Vec3, Vec4, Vec4Swizzles};
+use lumivox_scene::gpu_data::LightingUniforms;
+
+use crate::raycast::{
+    Inputs, MAX_STEPS, RayMarch, classify, clip_segment, intersect_box, last_step_position,
+    next_segment, normalised_scalar, step_position,
+};
+
+/// The lit pipeline's inputs: the uniform block, the specialisation constants and
+/// the caches the frame reads (each `None` where its mode does not read it).
+#[derive(Debug, Clone, Copy)]
+pub struct LightInputs<'a> {
+    pub l: &'a LightingUniforms,
+    /// `SHADING`, `GRADIENT`, `SHADOWS` (`RaycastVariant`).
+    pub shading: u32,
+    pub gradient: u32,
+    pub shadows: u32,
+    /// The precomputed gradient volume (volume dims).
+    pub gradients: Option<&'a [[f32; 4]]>,
+    /// The shadow volume (`l.shadow_volume_dims`).
+    pub shadow_volume: Option<&'a [[f32; 4]]>,
+    /// The shadow map's depths (`l.map_size`²).
+    pub shadow_map: Option<&'a [f32]>,
+    /// The deep shadow map's keys (`l.map_size`² × `l.dsm_keys`).
+    pub deep_shadow_map: Option<&'a [[f32; 4]]>,
+}
+
+/// Trilinear, clamp-to-edge interpolation of a 4-channel texture at `p`.
+pub fn sample4(data: &[[f32; 4]], dims: [u32; 3], p: Vec3) -> Vec4 {
+    let n = [dims[0] as i64, dims[1] as i64, dims[2] as i64];
+    let x = p * Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32) - 0.5;
+    let base = x.floor();
+    let f = x - base;
+    let i0 = [base.x as i64, base.y as i64, base.z as i64];
+    let at = |dx: i64, dy: i64, dz: i64| {
+        let c = |i: i64, d: usize| (i0[d] + i).clamp(0, n[d] - 1) as usize;
+        Vec4::from(data[c(dx, 0) + n[0] as usize * (c(dy, 1) + n[1] as usize * c(dz, 2))])
+    };
+    let x00 = at(0, 0, 0).lerp(at(1, 0, 0), f.x);
+    let x10 = at(0, 1, 0).lerp(at(1, 1, 0), f.x);
+    let x01 = at(0, 0, 1).lerp(at(1, 0, 1), f.x);
+    let x11 = at(0, 1, 1).lerp(at(1, 1, 1), f.x);
+    x00.lerp(x10, f.y).lerp(x01.lerp(x11, f.y), f.z)
+}
+
+fn tex_from_scene3(inp: &Inputs<'_>) -> Mat3 {
+    Mat3::from_mat4(Mat4::from_cols_array_2d(&inp.u.tex_from_scene))
+}
+
+// ---- common/gradients.wgsl ----
+
+pub fn central_gradient(inp: &Inputs<'_>, p: Vec3) -> Vec3 {
+    let h = 1.0 / Vec3::from(inp.u.volume_dims);
+    let s = |q: Vec3| normalised_scalar(inp, q);
+    let (dx, dy, dz) = (
+        Vec3::new(h.x, 0.0, 0.0),
+        Vec3::new(0.0, h.y, 0.0),
+        Vec3::new(0.0, 0.0, h.z),
+    );
+    0.5 * Vec3::new(
+        s(p + dx) - s(p - dx),
+        s(p + dy) - s(p - dy),
+        s(p + dz) - s(p - dz),
+    )
+}
+
+fn sobel_weight(offset: i32) -> f32 {
+    if offset == 0 { 2.0 } else { 1.0 }
+}
+
+pub fn sobel_gradient(inp: &Inputs<'_>, p: Vec3) -> Vec3 {
+    let h = 1.0 / Vec3::from(inp.u.volume_dims);
+    let mut g = Vec3::ZERO;
+    for k in -1..=1 {
+        for j in -1..=1 {
+            for i in -1..=1 {
+                if i == 0 && j == 0 && k == 0 {
+                    continue;
+                }
+                let s = normalised_scalar(inp, p + Vec3::new(i as f32, j as f32, k as f32) * h);
+                g += s * Vec3::new(
+                    i as f32 * sobel_weight(j) * sobel_weight(k),
+                    j as f32 * sobel_weight(i) * sobel_weight(k),
+                    k as f32 * sobel_weight(i) * sobel_weight(j),
+                );
+            }
+        }
+    }
+    g / 32.0
+}
+
+pub fn voxel_gradient(inp: &Inputs<'_>, li: &LightInputs<'_>, p: Vec3) -> Vec3 {
+    match li.gradient {
+        2 => {
+            let data = li.gradients.expect("GRADIENT 2 reads the gradient volume");
+            sample4(data, inp.texels.dims, p).truncate() * inp.u.value_scale
+        }
+        1 => sobel_gradient(inp, p),
+        _ => central_gradient(inp, p),
+    }
+}
+
+pub fn scene_gradient_from_voxel(inp: &Inputs<'_>, g: Vec3) -> Vec3 {
+    tex_from_scene3(inp).transpose() * (g * Vec3::from(inp.u.volume_dims))
+}
+
+// ---- common/shadow_rays.wgsl ----
+
+pub const OPAQUE_DEPTH: f32 = 4.6;
+const GOLDEN_ANGLE: f32 = 2.399_963_2;
+
+pub fn to_light(l: &LightingUniforms, j: usize, x: Vec3, k: u32, n: u32, rotation: f32) -> Vec4 {
+    let light = &l.lights[j];
+    let vector = Vec4::from(light.vector);
+    let point = vector.w > 0.5;
+    let mut d = vector.truncate();
+    let mut dist = 3.4e38;
+    if point {
+        d = vector.truncate() - x;
+        dist = d.length();
+        d /= dist.max(1e-20);
+    }
+    let size = light.radiance[3];
+    if n > 1 && size > 0.0 {
+        let r = ((k as f32 + 0.5) / n as f32).sqrt();
+        let phi = k as f32 * GOLDEN_ANGLE + rotation;
+        let helper = if d.x.abs() > 0.7 { Vec3::Y } else { Vec3::X };
+        let e1 = d.cross(helper).normalize();
+        let e2 = d.cross(e1);
+        let disc = size * r * (phi.cos() * e1 + phi.sin() * e2);
+        if point {
+            let towards = vector.truncate() + disc - x;
+            dist = towards.length();
+            d = towards / dist.max(1e-20);
+        } else {
+            d = (d + disc).normalize();
+        }
+    }
+    d.extend(dist)
+}
+
+fn chroma_factors(l: &LightingUniforms, c: Vec3) -> Vec3 {
+    let mean = (c.x + c.y + c.z) / 3.0;
+    Vec3::ONE + l.colored_shadows * (Vec3::splat(mean) - c)
+}
+
+pub fn step_optical_depth(
+    inp: &Inputs<'_>,
+    l: &LightingUniforms,
+    p: Vec3,
+    voxels: f32,
+    opaque: bool,
+) -> Vec3 {
+    let src = classify(inp, normalised_scalar(inp, p));
+    if opaque {
+        return if src.w >= l.opaque_alpha {
+            Vec3::splat(1e30)
+        } else {
+            Vec3::ZERO
+        };
+    }
+    let tau = -(1.0 - src.w).max(1e-6).ln() * voxels / inp.u.step_len_voxels;
+    tau * chroma_factors(l, src.truncate())
+}
+
+pub fn shadow_march(
+    inp: &Inputs<'_>,
+    l: &LightingUniforms,
+    p: Vec3,
+    dir: Vec3,
+    t_far: f32,
+    skip_voxels: f32,
+) -> RayMarch {
+    let u = inp.u;
+    let mut seg = clip_segment(
+        u,
+        p,
+        dir,
+        intersect_box(p, dir, Vec3::from(u.crop_min), Vec3::from(u.crop_max)),
+    );
+    let voxels_per_t = (dir * Vec3::from(u.volume_dims)).length();
+    seg.x = seg.x.max(skip_voxels / voxels_per_t);
+    seg.y = seg.y.min(t_far);
+    let steps = ((seg.y - seg.x).max(0.0) * voxels_per_t / l.shadow_step_voxels).min(MAX_STEPS);
+    RayMarch {
+        origin: p,
+        dir,
+        view_dir: dir,
+        t_start: seg.x,
+        dt: l.shadow_step_voxels / voxels_per_t,
+        full_steps: steps.floor() as u32,
+        last_fraction: steps - steps.floor(),
+        offset: 0.5,
+        rotation: 0.0,
+    }
+}
+
+fn min3(v: Vec3) -> f32 {
+    v.min_element()
+}
+
+pub fn shadow_transmittance(
+    inp: &Inputs<'_>,
+    l: &LightingUniforms,
+    p: Vec3,
+    to: Vec4,
+    opaque: bool,
+) -> Vec3 {
+    let skip = if opaque { l.opaque_bias_voxels } else { 0.0 };
+    let m = shadow_march(inp, l, p, tex_from_scene3(inp) * to.truncate(), to.w, skip);
+    let mut depth = Vec3::ZERO;
+    let mut i = 0;
+    while i < m.full_steps && min3(depth) < OPAQUE_DEPTH {
+        let (start, end) = if l.shadow_skip == 1 {
+            next_segment(inp, &m, i)
+        } else {
+            (i, m.full_steps)
+        };
+        i = start;
+        while i < end && min3(depth) < OPAQUE_DEPTH {
+            depth += step_optical_depth(inp, l, step_position(&m, i), l.shadow_step_voxels, opaque);
+            i += 1;
+        }
+        i = i.max(end);
+    }
+    if m.last_fraction > 0.0 && min3(depth) < OPAQUE_DEPTH {
+        depth += step_optical_depth(
+            inp,
+            l,
+            last_step_position(&m),
+            l.shadow_step_voxels * m.last_fraction,
+            opaque,
+        );
+    }
+    (-depth).exp()
+}
+
+pub fn soft_transmittance(
+    inp: &Inputs<'_>,
+    l: &LightingUniforms,
+    j: usize,
+    p: Vec3,
+    x: Vec3,
+    rotation: f32,
+    opaque: bool,
+) -> Vec3 {
+    let n = if l.lights[j].radiance[3] > 0.0 {
+        l.soft_samples
+    } else {
+        1
+    };
+    let mut sum = Vec3::ZERO;
+    for k in 0..n {
+        sum += shadow_transmittance(inp, l, p, to_light(l, j, x, k, n, rotation), opaque);
+    }
+    sum / n as f32
+}
+
+// ---- common/light_space.wgsl ----
+
+pub fn light_texel_ray(l: &LightingUniforms, texel: [u32; 2]) -> (Vec3, Vec3) {
+    let ab = 2.0 * (Vec2::new(texel[0] as f32, texel[1] as f32) + 0.5) / l.map_size as f32 - 1.0;
+    let across = l.light_extent * (ab.x * Vec3::from(l.light_u) + ab.y * Vec3::from(l.light_v));
+    if l.light_perspective == 1 {
+        (
+            Vec3::from(l.light_origin),
+            (Vec3::from(l.light_w) + across).normalize(),
+        )
+    } else {
+        (Vec3::from(l.light_origin) + across, Vec3::from(l.light_w))
+    }
+}
+
+pub fn light_texel_march(inp: &Inputs<'_>, l: &LightingUniforms, texel: [u32; 2]) -> RayMarch {
+    let u = inp.u;
+    let (origin, dir) = light_texel_ray(l, texel);
+    let seg = clip_segment(
+        u,
+        origin,
+        dir,
+        intersect_box(origin, dir, Vec3::from(u.crop_min), Vec3::from(u.crop_max)),
+    );
+    let voxels_per_t = (dir * Vec3::from(u.volume_dims)).length();
+    let dt = l.shadow_step_voxels / voxels_per_t;
+    let first = (seg.x.max(0.0) / dt - 0.5).ceil();
+    let last = (seg.y / dt - 0.5).floor();
+    RayMarch {
+        origin,
+        dir,
+        view_dir: dir,
+        t_start: first * dt,
+        dt,
+        full_steps: (last - first + 1.0).clamp(0.0, MAX_STEPS) as u32,
+        last_fraction: 0.0,
+        offset: 0.5,
+        rotation: 0.0,
+    }
+}
+
+pub fn light_coords(l: &LightingUniforms, p: Vec3) -> Vec3 {
+    let d = p - Vec3::from(l.light_origin);
+    let (lu, lv, lw) = (
+        Vec3::from(l.light_u),
+        Vec3::from(l.light_v),
+        Vec3::from(l.light_w),
+    );
+    let (ab, t) = if l.light_perspective == 1 {
+        (
+            Vec2::new(d.dot(lu), d.dot(lv)) / (d.dot(lw).max(1e-20) * l.light_extent),
+            d.length(),
+        )
+    } else {
+        (Vec2::new(d.dot(lu), d.dot(lv)) / l.light_extent, d.dot(lw))
+    };
+    let size = l.map_size as f32;
+    ((ab + 1.0) * 0.5 * size - 0.5).extend(t)
+}
+
+fn clamp_texel(l: &LightingUniforms, x: [i32; 2]) -> usize {
+    let last = l.map_size as i32 - 1;
+    let (cx, cy) = (x[0].clamp(0, last), x[1].clamp(0, last));
+    (cy as u32 * l.map_size + cx as u32) as usize
+}
+
+pub fn shadow_map_visibility(l: &LightingUniforms, map: &[f32], p: Vec3) -> f32 {
+    let c = light_coords(l, p);
+    let centre = [(c.x + 0.5).floor() as i32, (c.y + 0.5).floor() as i32];
+    let r = l.pcf_radius as i32;
+    let mut lit = 0.0;
+    for y in -r..=r {
+        for x in -r..=r {
+            let first_hit = map[clamp_texel(l, [centre[0] + x, centre[1] + y])];
+            if c.z <= first_hit + l.map_bias {
+                lit += 1.0;
+            }
+        }
+    }
+    let side = (2 * r + 1) as f32;
+    lit / (side * side)
+}
+
+/// One texel's transmittance at depth `t` from its keys.
+pub fn dsm_texel(keys: &[[f32; 4]], t: f32) -> Vec3 {
+    let mut prev = Vec4::from(keys[0]);
+    if t <= prev.x {
+        return Vec3::ONE;
+    }
+    for key in &keys[1..] {
+        let key = Vec4::from(*key);
+        if key.x >= 3.0e38 {
+            break;
+        }
+        if t <= key.x {
+            let w = (t - prev.x) / (key.x - prev.x).max(1e-20);
+            return prev.yzw().lerp(key.yzw(), w).clamp(Vec3::ZERO, Vec3::ONE);
+        }
+        prev = key;
+    }
+    prev.yzw().clamp(Vec3::ZERO, Vec3::ONE)
+}
+
+pub fn deep_shadow_transmittance(l: &LightingUniforms, dsm: &[[f32; 4]], p: Vec3) -> Vec3 {
+    let c = light_coords(l, p);
+    let base = Vec2::new(c.x.floor(), c.y.floor());
+    let f = Vec2::new(c.x, c.y) - base;
+    let i = [base.x as i32, base.y as i32];
+    let n = l.dsm_keys as usize;
+    let texel = |dx: i32, dy: i32| {
+        let at = clamp_texel(l, [i[0] + dx, i[1] + dy]) * n;
+        dsm_texel(&dsm[at..at + n], c.z)
+    };
+    let (t00, t10, t01, t11) = (texel(0, 0), texel(1, 0), texel(0, 1), texel(1, 1));
+    t00.lerp(t10, f.x).lerp(t01.lerp(t11, f.x), f.y)
+}
+
+// ---- common/illumination.wgsl ----
+
+pub fn light_visibility(
+    inp: &Inputs<'_>,
+    li: &LightInputs<'_>,
+    j: usize,
+    p: Vec3,
+    x: Vec3,
+    rotation: f32,
+) -> Vec3 {
+    let l = li.l;
+    if li.shadows == 1 || li.shadows == 2 {
+        return soft_transmittance(inp, l, j, p, x, rotation, li.shadows == 2);
+    }
+    if j != 0 || li.shadows == 0 {
+        return Vec3::ONE;
+    }
+    match li.shadows {
+        3 => {
+            let data = li.shadow_volume.expect("SHADOWS 3 reads the shadow volume");
+            sample4(
+                data,
+                l.shadow_volume_dims,
+                p * Vec3::from(l.shadow_volume_scale),
+            )
+            .truncate()
+        }
+        4 => Vec3::splat(shadow_map_visibility(
+            l,
+            li.shadow_map.expect("SHADOWS 4 reads the shadow map"),
+            p,
+        )),
+        _ => deep_shadow_transmittance(
+            l,
+            li.deep_shadow_map
+                .expect("SHADOWS 5 reads the deep shadow map"),
+            p,
+        ),
+    }
+}
+
+pub fn illuminate(
+    inp: &Inputs<'_>,
+    li: &LightInputs<'_>,
+    p: Vec3,
+    base: Vec3,
+    view_dir: Vec3,
+    rotation: f32,
+) -> Vec3 {
+    let l = li.l;
+    let g_voxel = voxel_gradient(inp, li, p);
+    let g = scene_gradient_from_voxel(inp, g_voxel);
+    let len = g.length();
+    let mut n = if len > 1e-12 {
+        -g / len.max(1e-30)
+    } else {
+        -view_dir
+    };
+    if l.two_sided == 1 && n.dot(view_dir) > 0.0 {
+        n = -n;
+    }
+    let w = if l.gradient_threshold > 0.0 {
+        (g_voxel.length() / l.gradient_threshold.max(1e-30)).clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
+    let x = Mat4::from_cols_array_2d(&l.scene_from_tex).transform_point3(p);
+    let mut c = l.ambient * base;
+    for j in 0..l.light_count as usize {
+        let to = to_light(l, j, x, 0, 1, 0.0).truncate();
+        let n_dot_l = n.dot(to).max(0.0);
+        let h = (to - view_dir).normalize();
+        let specular = if n_dot_l > 0.0 {
+            n.dot(h).max(0.0).powf(l.shininess)
+        } else {
+            0.0
+        };
+        let visibility = light_visibility(inp, li, j, p, x, rotation);
+        let radiance = Vec3::from_slice(&l.lights[j].radiance[..3]);
+        c += visibility
+            * radiance
+            * (l.diffuse * (1.0 + (n_dot_l - 1.0) * w) * base
+                + Vec3::splat(l.specular * w * specular));
+    }
+    c
+}
+
+/// `sample_color`: lit when the frame is shaded and the sample has opacity.
+pub fn sample_color(inp: &Inputs<'_>, p: Vec3, src: Vec4, m: &RayMarch) -> Vec3 {
+    match inp.light {
+        Some(li) if li.shading == 1 && src.w > 0.0 => {
+            illuminate(inp, &li, p, src.truncate(), m.view_dir, m.rotation)
+        }
+        _ => src.truncate(),
+    }
+}

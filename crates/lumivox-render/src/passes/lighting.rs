@@ -1,0 +1,776 @@
+//! Light for the ray caster: the lighting uniforms (bind group 1) and the caches
+//! that the shaded modes read, each built by its own kernel only when what it
+//! depends on changed:
+//!
+//! | cache | kernel | rebuilt when |
+//! |---|---|---|
+//! | gradient volume (rgba16float) | `gradient_volume.wgsl` | the volume or the filter |
+//! | shadow volume (rgba16float, RGB transmittance) | `shadow_volume_sweep.wgsl` / `shadow_volume_rays.wgsl` | the key light, the TF, the value range, the cuts, the volume or its settings |
+//! | shadow map (r32float first-hit depth) | `shadow_map.wgsl` | the same |
+//! | deep shadow map (N keys per texel, storage buffer) | `deep_shadow_map.wgsl` | the same |
+//!
+//! The cache kernels take the ray caster's bind group 0 (volume, TF, bricks,
+//! uniforms), the lighting uniforms alone as group 1, and their output as group 2.
+
+use lumivox_scene::gpu_data::{LightingUniforms, RaycastUniforms};
+use lumivox_scene::{GradientFilter, RenderSettings, Shading, ShadowMode};
+
+use super::compute_pipeline;
+use crate::{GpuContext, RenderError};
+
+/// How many times each cache was (re)built by a renderer: to check that caches are
+/// reused, and to time rebuilding.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct CacheBuilds {
+    pub gradients: u64,
+    pub shadow_volume: u64,
+    pub shadow_map: u64,
+    pub deep_shadow_map: u64,
+}
+
+/// What a shadow cache was built from: the volume, the TF table's bake, and every
+/// uniform the cache kernels read except those of other lights and of shading.
+#[derive(Debug, Clone, PartialEq)]
+struct ShadowKey {
+    volume: u64,
+    table: u64,
+    sweep: bool,
+    bytes: Vec<u8>,
+}
+
+impl ShadowKey {
+    fn new(
+        volume: u64,
+        table: u64,
+        sweep: bool,
+        u: &RaycastUniforms,
+        l: &LightingUniforms,
+    ) -> Self {
+        let mut key_light = *l;
+        for other in key_light.lights.iter_mut().skip(1) {
+            *other = bytemuck::Zeroable::zeroed();
+        }
+        key_light.lights[0].radiance[..3].fill(0.0);
+        key_light.light_count = 0;
+        key_light.two_sided = 0;
+        key_light.shadow_skip = 0;
+        key_light.ambient = 0.0;
+        key_light.diffuse = 0.0;
+        key_light.specular = 0.0;
+        key_light.shininess = 0.0;
+        key_light.gradient_threshold = 0.0;
+        key_light.pcf_radius = 0;
+        key_light.map_bias = 0.0;
+        let mut bytes = bytemuck::bytes_of(&key_light).to_vec();
+        for part in [
+            bytemuck::bytes_of(&u.tex_from_scene),
+            bytemuck::bytes_of(&u.step_len_voxels),
+            bytemuck::bytes_of(&u.value_scale),
+            bytemuck::bytes_of(&u.value_offset),
+            bytemuck::bytes_of(&u.crop_min),
+            bytemuck::bytes_of(&u.crop_max),
+            bytemuck::bytes_of(&u.clip_count),
+            bytemuck::bytes_of(&u.clip_planes),
+        ] {
+            bytes.extend_from_slice(part);
+        }
+        Self {
+            volume,
+            table,
+            sweep,
+            bytes,
+        }
+    }
+}
+
+#[derive(Debug)]
+struct Cached<K, R> {
+    key: K,
+    resource: R,
+}
+
+#[derive(Debug)]
+struct Texture {
+    _texture: wgpu::Texture,
+    view: wgpu::TextureView,
+}
+
+/// One frame's inputs to the caches.
+pub(crate) struct CacheInputs<'a> {
+    pub settings: &'a RenderSettings,
+    pub volume_id: u64,
+    pub volume_dims: [u32; 3],
+    pub table_bake: u64,
+    pub raycast_uniforms: &'a RaycastUniforms,
+    pub lighting_uniforms: &'a LightingUniforms,
+    pub raycast_group: &'a wgpu::BindGroup,
+}
+
+#[derive(Debug)]
+pub struct LightingPass {
+    /// Group 1 of the ray caster: uniforms and every cache.
+    pub(crate) bind_group_layout: wgpu::BindGroupLayout,
+    uniform_buffer: wgpu::Buffer,
+    /// Group 1 of the cache kernels: the uniforms only.
+    uniform_group: wgpu::BindGroup,
+    gradient_out: wgpu::BindGroupLayout,
+    volume_out: wgpu::BindGroupLayout,
+    sweep_out: wgpu::BindGroupLayout,
+    map_out: wgpu::BindGroupLayout,
+    dsm_out: wgpu::BindGroupLayout,
+    gradient_layout: wgpu::PipelineLayout,
+    volume_layout: wgpu::PipelineLayout,
+    sweep_layout: wgpu::PipelineLayout,
+    map_layout: wgpu::PipelineLayout,
+    dsm_layout: wgpu::PipelineLayout,
+    pipelines: std::collections::HashMap<&'static str, wgpu::ComputePipeline>,
+    dummy_3d: Texture,
+    dummy_map: Texture,
+    dummy_dsm: wgpu::Buffer,
+    gradients: Option<Cached<(u64, GradientFilter), Texture>>,
+    shadow_volume: Option<Cached<ShadowKey, Texture>>,
+    shadow_map: Option<Cached<ShadowKey, Texture>>,
+    deep_shadow_map: Option<Cached<ShadowKey, wgpu::Buffer>>,
+    pub(crate) builds: CacheBuilds,
+}
+
+fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty,
+        count: None,
+    }
+}
+
+fn storage_texture(
+    format: wgpu::TextureFormat,
+    dim: wgpu::TextureViewDimension,
+) -> wgpu::BindingType {
+    wgpu::BindingType::StorageTexture {
+        access: wgpu::StorageTextureAccess::WriteOnly,
+        format,
+        view_dimension: dim,
+    }
+}
+
+fn buffer(ty: wgpu::BufferBindingType, dynamic: bool) -> wgpu::BindingType {
+    wgpu::BindingType::Buffer {
+        ty,
+        has_dynamic_offset: dynamic,
+        min_binding_size: None,
+    }
+}
+
+fn texture(
+    ctx: &GpuContext,
+    label: &'static str,
+    size: [u32; 3],
+    dimension: wgpu::TextureDimension,
+    format: wgpu::TextureFormat,
+) -> Result<Texture, RenderError> {
+    let texture = ctx.scoped(label, |device| {
+        device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d {
+                width: size[0],
+                height: size[1],
+                depth_or_array_layers: size[2],
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension,
+            format,
+            usage: wgpu::TextureUsages::STORAGE_BINDING
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        })
+    })?;
+    let view = texture.create_view(&Default::default());
+    Ok(Texture {
+        _texture: texture,
+        view,
+    })
+}
+
+fn check_limit(what: &'static str, bytes: u64, limit: u64) -> Result<(), RenderError> {
+    if bytes > limit {
+        return Err(RenderError::OverLimit { what, bytes, limit });
+    }
+    Ok(())
+}
+
+/// Bytes between the sweep's per-slice uniforms (the dynamic-offset alignment).
+const SWEEP_STRIDE: u64 = 256;
+
+/// Group 1 of the ray caster (`shaders/common/lighting_bindings.wgsl`).
+pub(crate) fn bind_group_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
+    use wgpu::BufferBindingType as B;
+    use wgpu::TextureViewDimension as D;
+    let float3d = wgpu::BindingType::Texture {
+        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+        view_dimension: D::D3,
+        multisampled: false,
+    };
+    ctx.device
+        .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("lumivox lighting"),
+            entries: &[
+                entry(0, buffer(B::Uniform, false)),
+                entry(1, float3d),
+                entry(2, float3d),
+                entry(
+                    3,
+                    wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: D::D2,
+                        multisampled: false,
+                    },
+                ),
+                entry(4, buffer(B::Storage { read_only: true }, false)),
+            ],
+        })
+}
+
+impl LightingPass {
+    pub fn new(
+        ctx: &GpuContext,
+        raycast_layout: &wgpu::BindGroupLayout,
+        bind_group_layout: wgpu::BindGroupLayout,
+    ) -> Self {
+        let device = &ctx.device;
+        use wgpu::BufferBindingType as B;
+        use wgpu::TextureViewDimension as D;
+        let uniform_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("lumivox lighting uniforms"),
+            entries: &[entry(0, buffer(B::Uniform, false))],
+        });
+        let uniform_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("lumivox lighting uniforms"),
+            size: std::mem::size_of::<LightingUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let uniform_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lumivox lighting uniforms"),
+            layout: &uniform_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniform_buffer.as_entire_binding(),
+            }],
+        });
+        let out_layout = |label, entries: &[wgpu::BindGroupLayoutEntry]| {
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some(label),
+                entries,
+            })
+        };
+        let rgba16_3d = storage_texture(wgpu::TextureFormat::Rgba16Float, D::D3);
+        let gradient_out = out_layout("lumivox gradient out", &[entry(0, rgba16_3d)]);
+        let volume_out = out_layout("lumivox shadow volume out", &[entry(0, rgba16_3d)]);
+        let sweep_out = out_layout(
+            "lumivox shadow sweep out",
+            &[
+                entry(0, rgba16_3d),
+                entry(1, buffer(B::Storage { read_only: false }, false)),
+                entry(2, buffer(B::Uniform, true)),
+            ],
+        );
+        let map_out = out_layout(
+            "lumivox shadow map out",
+            &[entry(
+                0,
+                storage_texture(wgpu::TextureFormat::R32Float, D::D2),
+            )],
+        );
+        let dsm_out = out_layout(
+            "lumivox deep shadow map out",
+            &[entry(0, buffer(B::Storage { read_only: false }, false))],
+        );
+        let layout = |out: &wgpu::BindGroupLayout| {
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("lumivox light cache"),
+                bind_group_layouts: &[Some(raycast_layout), Some(&uniform_layout), Some(out)],
+                immediate_size: 0,
+            })
+        };
+        let dummy_3d = texture(
+            ctx,
+            "lumivox unused 3D",
+            [1, 1, 1],
+            wgpu::TextureDimension::D3,
+            wgpu::TextureFormat::Rgba16Float,
+        )
+        .expect("a 1-texel texture");
+        let dummy_map = texture(
+            ctx,
+            "lumivox unused shadow map",
+            [1, 1, 1],
+            wgpu::TextureDimension::D2,
+            wgpu::TextureFormat::R32Float,
+        )
+        .expect("a 1-texel texture");
+        let dummy_dsm = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("lumivox unused deep shadow map"),
+            size: 16,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        Self {
+            gradient_layout: layout(&gradient_out),
+            volume_layout: layout(&volume_out),
+            sweep_layout: layout(&sweep_out),
+            map_layout: layout(&map_out),
+            dsm_layout: layout(&dsm_out),
+            bind_group_layout,
+            uniform_buffer,
+            uniform_group,
+            gradient_out,
+            volume_out,
+            sweep_out,
+            map_out,
+            dsm_out,
+            pipelines: Default::default(),
+            dummy_3d,
+            dummy_map,
+            dummy_dsm,
+            gradients: None,
+            shadow_volume: None,
+            shadow_map: None,
+            deep_shadow_map: None,
+            builds: CacheBuilds::default(),
+        }
+    }
+
+    fn pipeline(
+        &mut self,
+        ctx: &GpuContext,
+        name: &'static str,
+        kernel: lumivox_shaders::Kernel,
+        constants: &[(&str, f64)],
+    ) -> Result<&wgpu::ComputePipeline, RenderError> {
+        if !self.pipelines.contains_key(name) {
+            let layout = match kernel.file {
+                "gradient_volume.wgsl" => &self.gradient_layout,
+                "shadow_volume_rays.wgsl" => &self.volume_layout,
+                "shadow_volume_sweep.wgsl" => &self.sweep_layout,
+                "shadow_map.wgsl" => &self.map_layout,
+                _ => &self.dsm_layout,
+            };
+            let p = compute_pipeline(ctx, layout, kernel, constants)?;
+            self.pipelines.insert(name, p);
+        }
+        Ok(&self.pipelines[name])
+    }
+
+    /// Writes the frame's lighting uniforms, brings the caches the frame reads up to
+    /// date (encoding their kernels before the ray pass), and returns group 1.
+    pub(crate) fn prepare(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        inp: &CacheInputs<'_>,
+    ) -> Result<wgpu::BindGroup, RenderError> {
+        ctx.queue.write_buffer(
+            &self.uniform_buffer,
+            0,
+            bytemuck::bytes_of(inp.lighting_uniforms),
+        );
+        let lighting = &inp.settings.lighting;
+        let shaded = lighting.shading == Shading::Phong;
+        if shaded && lighting.precomputed_gradients {
+            self.update_gradients(ctx, encoder, inp)?;
+        }
+        if shaded {
+            match lighting.shadows {
+                ShadowMode::Volume => self.update_shadow_volume(ctx, encoder, inp)?,
+                ShadowMode::Map => self.update_shadow_map(ctx, encoder, inp)?,
+                ShadowMode::Deep => self.update_deep_shadow_map(ctx, encoder, inp)?,
+                _ => {}
+            }
+        }
+        fn view_of<K>(
+            c: &Option<Cached<K, Texture>>,
+            fallback: &wgpu::TextureView,
+        ) -> wgpu::TextureView {
+            c.as_ref()
+                .map_or_else(|| fallback.clone(), |c| c.resource.view.clone())
+        }
+        let gradient_view = view_of(&self.gradients, &self.dummy_3d.view);
+        let volume_view = view_of(&self.shadow_volume, &self.dummy_3d.view);
+        let map_view = view_of(&self.shadow_map, &self.dummy_map.view);
+        let dsm = self
+            .deep_shadow_map
+            .as_ref()
+            .map(|c| &c.resource)
+            .unwrap_or(&self.dummy_dsm);
+        Ok(ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lumivox lighting"),
+            layout: &self.bind_group_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.uniform_buffer.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&gradient_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(&volume_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::TextureView(&map_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: dsm.as_entire_binding(),
+                },
+            ],
+        }))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn dispatch(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        name: &'static str,
+        kernel: lumivox_shaders::Kernel,
+        constants: &[(&str, f64)],
+        groups: (&wgpu::BindGroup, &wgpu::BindGroup),
+        threads: [u32; 3],
+    ) -> Result<(), RenderError> {
+        let uniform_group = self.uniform_group.clone();
+        let pipeline = self.pipeline(ctx, name, kernel, constants)?;
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(name),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, groups.0, &[]);
+        pass.set_bind_group(1, &uniform_group, &[]);
+        pass.set_bind_group(2, groups.1, &[]);
+        let w = kernel.workgroup_size;
+        pass.dispatch_workgroups(
+            threads[0].div_ceil(w[0]),
+            threads[1].div_ceil(w[1]),
+            threads[2].div_ceil(w[2]),
+        );
+        Ok(())
+    }
+
+    fn update_gradients(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        inp: &CacheInputs<'_>,
+    ) -> Result<(), RenderError> {
+        let filter = inp.settings.lighting.gradient;
+        let key = (inp.volume_id, filter);
+        if self.gradients.as_ref().is_some_and(|c| c.key == key) {
+            return Ok(());
+        }
+        self.gradients = None;
+        let out = texture(
+            ctx,
+            "precomputing gradients (8 bytes per voxel; set precomputed_gradients to false \
+             if the GPU has too little memory)",
+            inp.volume_dims,
+            wgpu::TextureDimension::D3,
+            wgpu::TextureFormat::Rgba16Float,
+        )?;
+        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lumivox gradient out"),
+            layout: &self.gradient_out,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&out.view),
+            }],
+        });
+        let (name, f) = match filter {
+            GradientFilter::Central => ("gradients central", 0.0),
+            GradientFilter::Sobel => ("gradients sobel", 1.0),
+        };
+        self.dispatch(
+            ctx,
+            encoder,
+            name,
+            lumivox_shaders::GRADIENT_VOLUME,
+            &[("FILTER", f)],
+            (inp.raycast_group, &group),
+            inp.volume_dims,
+        )?;
+        self.gradients = Some(Cached { key, resource: out });
+        self.builds.gradients += 1;
+        Ok(())
+    }
+
+    fn shadow_key(&self, inp: &CacheInputs<'_>, sweep: bool) -> ShadowKey {
+        ShadowKey::new(
+            inp.volume_id,
+            inp.table_bake,
+            sweep,
+            inp.raycast_uniforms,
+            inp.lighting_uniforms,
+        )
+    }
+
+    fn update_shadow_volume(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        inp: &CacheInputs<'_>,
+    ) -> Result<(), RenderError> {
+        let sweep = inp.settings.lighting.sweeps_shadow_volume();
+        let key = self.shadow_key(inp, sweep);
+        if self.shadow_volume.as_ref().is_some_and(|c| c.key == key) {
+            return Ok(());
+        }
+        self.shadow_volume = None;
+        let l = inp.lighting_uniforms;
+        let dims = l.shadow_volume_dims;
+        let out = texture(
+            ctx,
+            "creating the shadow volume (8 bytes per shadow voxel; raise \
+             shadow_volume_downsample if the GPU has too little memory)",
+            dims,
+            wgpu::TextureDimension::D3,
+            wgpu::TextureFormat::Rgba16Float,
+        )?;
+        if sweep {
+            self.sweep(ctx, encoder, inp, &out)?;
+        } else {
+            let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("lumivox shadow volume out"),
+                layout: &self.volume_out,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&out.view),
+                }],
+            });
+            self.dispatch(
+                ctx,
+                encoder,
+                "shadow volume rays",
+                lumivox_shaders::SHADOW_VOLUME_RAYS,
+                &[],
+                (inp.raycast_group, &group),
+                dims,
+            )?;
+        }
+        self.shadow_volume = Some(Cached { key, resource: out });
+        self.builds.shadow_volume += 1;
+        Ok(())
+    }
+
+    fn sweep(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        inp: &CacheInputs<'_>,
+        out: &Texture,
+    ) -> Result<(), RenderError> {
+        let l = inp.lighting_uniforms;
+        let axis = l.sweep_axis as usize;
+        let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+        let dims = l.shadow_volume_dims;
+        let slices = dims[axis];
+        let directions = if l.lights[0].radiance[3] > 0.0 {
+            l.soft_samples
+        } else {
+            1
+        };
+        let slice_bytes = 2 * u64::from(directions) * u64::from(dims[a]) * u64::from(dims[b]) * 16;
+        let limits = ctx.device.limits();
+        check_limit(
+            "the shadow-volume sweep's slices (fewer soft_samples or a larger \
+             shadow_volume_downsample)",
+            slice_bytes,
+            limits
+                .max_storage_buffer_binding_size
+                .min(limits.max_buffer_size),
+        )?;
+        let slice_buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("lumivox shadow sweep slices"),
+            size: slice_bytes,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        let mut steps = vec![0u8; (u64::from(slices) * SWEEP_STRIDE) as usize];
+        for k in 0..slices {
+            let at = (u64::from(k) * SWEEP_STRIDE) as usize;
+            steps[at..at + 4].copy_from_slice(&k.to_le_bytes());
+        }
+        let step_buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("lumivox shadow sweep steps"),
+            size: steps.len() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        ctx.queue.write_buffer(&step_buffer, 0, &steps);
+        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lumivox shadow sweep out"),
+            layout: &self.sweep_out,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&out.view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: slice_buffer.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &step_buffer,
+                        offset: 0,
+                        size: std::num::NonZeroU64::new(16),
+                    }),
+                },
+            ],
+        });
+        let uniform_group = self.uniform_group.clone();
+        let kernel = lumivox_shaders::SHADOW_VOLUME_SWEEP;
+        let pipeline = self.pipeline(ctx, "shadow volume sweep", kernel, &[])?;
+        // One pass; each dispatch sees the slice the one before wrote.
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("lumivox shadow volume sweep"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, inp.raycast_group, &[]);
+        pass.set_bind_group(1, &uniform_group, &[]);
+        let w = kernel.workgroup_size;
+        for k in 0..slices {
+            pass.set_bind_group(2, &group, &[(u64::from(k) * SWEEP_STRIDE) as u32]);
+            pass.dispatch_workgroups(dims[a].div_ceil(w[0]), dims[b].div_ceil(w[1]), 1);
+        }
+        Ok(())
+    }
+
+    fn check_map_size(ctx: &GpuContext, size: u32) -> Result<(), RenderError> {
+        let max = ctx.device.limits().max_texture_dimension_2d;
+        if size > max {
+            return Err(RenderError::Scene(lumivox_scene::SceneError::Settings(
+                format!("shadow_map_size {size} exceeds this GPU's 2D texture limit of {max}"),
+            )));
+        }
+        Ok(())
+    }
+
+    fn update_shadow_map(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        inp: &CacheInputs<'_>,
+    ) -> Result<(), RenderError> {
+        let key = self.shadow_key(inp, false);
+        if self.shadow_map.as_ref().is_some_and(|c| c.key == key) {
+            return Ok(());
+        }
+        self.shadow_map = None;
+        let size = inp.lighting_uniforms.map_size;
+        Self::check_map_size(ctx, size)?;
+        let out = texture(
+            ctx,
+            "creating the shadow map",
+            [size, size, 1],
+            wgpu::TextureDimension::D2,
+            wgpu::TextureFormat::R32Float,
+        )?;
+        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lumivox shadow map out"),
+            layout: &self.map_out,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&out.view),
+            }],
+        });
+        self.dispatch(
+            ctx,
+            encoder,
+            "shadow map",
+            lumivox_shaders::SHADOW_MAP,
+            &[],
+            (inp.raycast_group, &group),
+            [size, size, 1],
+        )?;
+        self.shadow_map = Some(Cached { key, resource: out });
+        self.builds.shadow_map += 1;
+        Ok(())
+    }
+
+    fn update_deep_shadow_map(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        inp: &CacheInputs<'_>,
+    ) -> Result<(), RenderError> {
+        let key = self.shadow_key(inp, false);
+        if self.deep_shadow_map.as_ref().is_some_and(|c| c.key == key) {
+            return Ok(());
+        }
+        self.deep_shadow_map = None;
+        let l = inp.lighting_uniforms;
+        Self::check_map_size(ctx, l.map_size)?;
+        let bytes = u64::from(l.map_size).pow(2) * u64::from(l.dsm_keys) * 16;
+        let limits = ctx.device.limits();
+        check_limit(
+            "the deep shadow map (lower shadow_map_size or dsm_keys)",
+            bytes,
+            limits
+                .max_storage_buffer_binding_size
+                .min(limits.max_buffer_size),
+        )?;
+        let out = ctx.scoped("creating the deep shadow map", |device| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("lumivox deep shadow map"),
+                size: bytes,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            })
+        })?;
+        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lumivox deep shadow map out"),
+            layout: &self.dsm_out,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: out.as_entire_binding(),
+            }],
+        });
+        self.dispatch(
+            ctx,
+            encoder,
+            "deep shadow map",
+            lumivox_shaders::DEEP_SHADOW_MAP,
+            &[],
+            (inp.raycast_group, &group),
+            [l.map_size, l.map_size, 1],
+        )?;
+        self.deep_shadow_map = Some(Cached { key, resource: out });
+        self.builds.deep_shadow_map += 1;
+        Ok(())
+    }
+
+    /// The caches as built, for tests and tools: (texture or buffer, what it is).
+    pub(crate) fn shadow_volume_texture(&self) -> Option<&wgpu::Texture> {
+        self.shadow_volume.as_ref().map(|c| &c.resource._texture)
+    }
+
+    pub(crate) fn shadow_map_texture(&self) -> Option<&wgpu::Texture> {
+        self.shadow_map.as_ref().map(|c| &c.resource._texture)
+    }
+
+    pub(crate) fn deep_shadow_map_buffer(&self) -> Option<&wgpu::Buffer> {
+        self.deep_shadow_map.as_ref().map(|c| &c.resource)
+    }
+
+    pub(crate) fn gradient_texture(&self) -> Option<&wgpu::Texture> {
+        self.gradients.as_ref().map(|c| &c.resource._texture)
+    }
+}

@@ -1,0 +1,72 @@
+// Local illumination with shadows (tutorial, "Light Interaction"). Blinn–Phong per
+// light j, on the normal n = −∇s/|∇s| (facing the viewer when two-sided), with
+// l_j towards the light, h_j = normalize(l_j − view direction):
+//     c = k_a c_s + Σ_j V_j L_j (k_d c_s mix(1, n·l_j, w) + k_s w (n·h_j)^shininess)
+// V_j is the light's transmittance to the sample, by the frame's shadow mode, and
+// w = min(|∇s| / gradient_threshold, 1) fades out the directional terms where the
+// gradient is too weak to be a normal, so homogeneous regions do not sparkle but
+// are still lit and shadowed. The cached modes hold the first light (the key light);
+// the others are unshadowed in them.
+
+#import "common/raycast_bindings.wgsl"
+#import "common/lighting_bindings.wgsl"
+#import "common/gradients.wgsl"
+#import "common/shadow_rays.wgsl"
+#import "common/light_space.wgsl"
+
+// 0: unshaded (emission–absorption), 1: Blinn–Phong with the frame's lights.
+override SHADING: u32 = 0u;
+// ShadowMode::shader_id: 0 none, 1 rays, 2 opaque rays, 3 shadow volume, 4 shadow
+// map, 5 deep shadow map.
+override SHADOWS: u32 = 0u;
+
+fn light_visibility(j: u32, p: vec3<f32>, x: vec3<f32>, rotation: f32) -> vec3<f32> {
+    if SHADOWS == 1u || SHADOWS == 2u {
+        return soft_transmittance(j, p, x, rotation, SHADOWS == 2u);
+    }
+    if j != 0u || SHADOWS == 0u {
+        return vec3<f32>(1.0);
+    }
+    if SHADOWS == 3u {
+        return textureSampleLevel(shadow_volume, linear_clamp, p * light.shadow_volume_scale, 0.0).rgb;
+    } else if SHADOWS == 4u {
+        return vec3<f32>(shadow_map_visibility(p));
+    }
+    return deep_shadow_transmittance(p);
+}
+
+// The lit colour of a sample of colour `base` at texture position p.
+fn illuminate(p: vec3<f32>, base: vec3<f32>, view_dir: vec3<f32>, rotation: f32) -> vec3<f32> {
+    let g_voxel = voxel_gradient(p);
+    let g = scene_gradient_from_voxel(g_voxel);
+    let len = length(g);
+    var n = select(-view_dir, -g / max(len, 1e-30), len > 1e-12);
+    if light.two_sided == 1u && dot(n, view_dir) > 0.0 {
+        n = -n;
+    }
+    let w = select(
+        1.0,
+        clamp(length(g_voxel) / max(light.gradient_threshold, 1e-30), 0.0, 1.0),
+        light.gradient_threshold > 0.0,
+    );
+    let x = (light.scene_from_tex * vec4<f32>(p, 1.0)).xyz;
+    var c = light.ambient * base;
+    for (var j = 0u; j < light.light_count; j++) {
+        let l = to_light(j, x, 0u, 1u, 0.0).xyz;
+        let n_dot_l = max(dot(n, l), 0.0);
+        let h = normalize(l - view_dir);
+        let specular = select(0.0, pow(max(dot(n, h), 0.0), light.shininess), n_dot_l > 0.0);
+        let visibility = light_visibility(j, p, x, rotation);
+        c += visibility * light.lights[j].radiance.rgb
+            * (light.diffuse * mix(1.0, n_dot_l, w) * base + vec3<f32>(light.specular * w * specular));
+    }
+    return c;
+}
+
+// A classified sample's colour: lit when shading is on and it has any opacity.
+fn sample_color(p: vec3<f32>, src: vec4<f32>, m: RayMarch) -> vec3<f32> {
+    if SHADING == 0u || src.a <= 0.0 {
+        return src.rgb;
+    }
+    return illuminate(p, src.rgb, m.view_dir, m.rotation);
+}

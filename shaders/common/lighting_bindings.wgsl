@@ -1,0 +1,14 @@
+// Bind group 1 of the ray-casting kernels: light and its caches. The cache-building
+// kernels bind only binding 0 of it (their outputs are in group 2).
+
+#import "common/lighting_uniforms.wgsl"
+
+@group(1) @binding(0) var<uniform> light: LightingUniforms;
+// ∇ of the raw texel value per voxel (xyz) and its length (w), when precomputed.
+@group(1) @binding(1) var gradient_tex: texture_3d<f32>;
+// The key light's RGB transmittance at shadow-volume voxels (shadow_volume_*.wgsl).
+@group(1) @binding(2) var shadow_volume: texture_3d<f32>;
+// First-hit depth along each shadow-map texel's ray (shadow_map.wgsl).
+@group(1) @binding(3) var shadow_map: texture_2d<f32>;
+// dsm_keys (depth, RGB transmittance) keys per texel (deep_shadow_map.wgsl).
+@group(1) @binding(4) var<storage, read> dsm: array<vec4<f32>>;
