@@ -35,17 +35,19 @@ fn march_dvr(m: RayMarch) -> vec4<f32> {
         let segment = next_segment(m, i);
         for (i = segment.x; i < segment.y && acc.a < u.ert_threshold; i++) {
             let p = step_position(m, i);
-            let src = classify(normalised_scalar(p));
-            acc = composite(acc, sample_color(p, src, m), src.a);
+            let smp = fetch_sample(p);
+            let src = classify(smp.s);
+            acc = composite(acc, sample_color(p, smp, src, m), src.a);
         }
         i = max(i, segment.y);
     }
     if m.last_fraction > 0.0 && acc.a < u.ert_threshold {
         let p = last_step_position(m);
-        let src = classify(normalised_scalar(p));
+        let smp = fetch_sample(p);
+        let src = classify(smp.s);
         // a' = 1 − (1 − a_Δ)^f for a step of f·Δ voxels.
         let alpha = 1.0 - pow(max(1.0 - src.a, 0.0), m.last_fraction);
-        acc = composite(acc, sample_color(p, src, m), alpha);
+        acc = composite(acc, sample_color(p, smp, src, m), alpha);
     }
     return acc;
 }
@@ -93,7 +95,7 @@ fn composite_surfaces(m: RayMarch, state: SurfaceMarch, t: f32, s: f32) -> Surfa
             let surface = u.iso_colors[k];
             var lit: vec3<f32>;
             if SHADING == 1u {
-                lit = illuminate(p, surface.rgb, m.view_dir, m.rotation);
+                lit = illuminate(p, voxel_gradient(p), surface.rgb, m.view_dir, m.rotation);
             } else {
                 lit = shade_surface(surface.rgb, scene_gradient(p), m.view_dir);
             }
@@ -114,7 +116,8 @@ fn volume_sample(m: RayMarch, state: SurfaceMarch, step: u32, t: f32, s: f32, fr
         let alpha = select(0.0, corrected, state.first_hit.w >= 0.0);
         var rgb = src.rgb;
         if SHADING == 1u && alpha > 0.0 {
-            rgb = sample_color(position_at(m, t), src, m);
+            let p = position_at(m, t);
+            rgb = illuminate(p, voxel_gradient(p), src.rgb, m.view_dir, m.rotation);
         }
         next.acc = composite(next.acc, rgb, alpha);
     }

@@ -23,8 +23,7 @@ fn shadow_volume_rays_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let p = shadow_voxel_position(gid);
-    let x = (light.scene_from_tex * vec4<f32>(p, 1.0)).xyz;
     let rotation = 6.2831853 * pixel_random(gid.xy, gid.z);
-    let t = soft_transmittance(0u, p, x, rotation, false);
+    let t = soft_transmittance(0u, p, rotation, false);
     textureStore(shadow_out, gid, vec4<f32>(t, 1.0));
 }

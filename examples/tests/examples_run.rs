@@ -83,3 +83,41 @@ fn skipping_example_renders_the_same_picture_and_its_bricks() {
     }
     std::fs::remove_dir_all(dir).ok();
 }
+
+#[test]
+fn shadows_example_renders_every_mode() {
+    let dir = std::env::temp_dir().join(format!("lumivox-shadows-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_shadows"))
+        .arg(&dir)
+        .arg("64")
+        .env(
+            "LUMIVOX_ADAPTER",
+            std::env::var("LUMIVOX_ADAPTER").unwrap_or_else(|_| "cpu".into()),
+        )
+        .output()
+        .expect("run the example");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let brightness = |name: &str| {
+        let img = image::open(dir.join(name)).expect("a PNG").to_rgba8();
+        img.pixels().map(|p| u64::from(p[1])).sum::<u64>()
+    };
+    // Every shadow mode darkens the scene's floor compared with no shadows.
+    let unshadowed = brightness("shadows_scene_none.png");
+    for mode in ["rays", "rays-opaque", "volume", "map", "deep"] {
+        let b = brightness(&format!("shadows_scene_{mode}.png"));
+        assert!(b < unshadowed, "{mode}: {b} not darker than {unshadowed}");
+        assert!(
+            brightness(&format!("shadows_chest_{mode}.png")) > 0,
+            "{mode}: chest is black"
+        );
+    }
+    for name in ["shadows_scene_colored.png", "shadows_scene_soft.png"] {
+        assert!(brightness(name) > 0, "{name} is black");
+    }
+    std::fs::remove_dir_all(dir).ok();
+}

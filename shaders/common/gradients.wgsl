@@ -6,8 +6,9 @@
 // The 3×3×3 Sobel operator smooths across the other two axes with weights
 // w = (1, 2, 1) (26 fetches):
 //     ∂s/∂x ≈ Σ_{j,k} w_j w_k (s(x + 1, j, k) − s(x − 1, j, k)) / 32
-// A precomputed volume (gradient_volume.wgsl, either filter at voxel centres) costs
-// one trilinear fetch. All three give ∇s in voxel index space: normalised value per
+// A precomputed volume (gradient_volume*.wgsl, either filter at voxel centres) costs
+// one trilinear fetch, which also brings the sample's value (illumination.wgsl's
+// fetch_sample). All three give ∇s in voxel index space: normalised value per
 // voxel; scene_gradient_from_voxel turns it into scene space for the lighting.
 
 #import "common/raycast_bindings.wgsl"
@@ -16,6 +17,24 @@
 
 // 0 central differences, 1 Sobel, 2 the precomputed volume; fixed per pipeline.
 override GRADIENT: u32 = 0u;
+// 0: unshaded (emission–absorption), 1: Blinn–Phong with the frame's lights.
+override SHADING: u32 = 0u;
+
+// A sample's normalised value and, when the pipeline reads precomputed gradients, its
+// gradient per voxel (zero otherwise: computed later, if the sample is lit).
+struct Sample {
+    s: f32,
+    gradient: vec3<f32>,
+}
+
+// One fetch for both where the gradient volume is read: it carries the value in w.
+fn fetch_sample(p: vec3<f32>) -> Sample {
+    if SHADING == 1u && GRADIENT == 2u {
+        let t = textureSampleLevel(gradient_tex, linear_clamp, p, 0.0);
+        return Sample(clamp(t.w * u.value_scale + u.value_offset, 0.0, 1.0), t.xyz * u.value_scale);
+    }
+    return Sample(normalised_scalar(p), vec3<f32>(0.0));
+}
 
 fn central_gradient(p: vec3<f32>) -> vec3<f32> {
     let h = 1.0 / u.volume_dims;
@@ -55,7 +74,8 @@ fn sobel_gradient(p: vec3<f32>) -> vec3<f32> {
     return g / 32.0;
 }
 
-// ∇s per voxel at texture position p.
+// ∇s per voxel at texture position p (a separate fetch; lit DVR samples get theirs
+// with the value from fetch_sample).
 fn voxel_gradient(p: vec3<f32>) -> vec3<f32> {
     if GRADIENT == 2u {
         return textureSampleLevel(gradient_tex, linear_clamp, p, 0.0).xyz * u.value_scale;

@@ -14,15 +14,13 @@
 #import "common/shadow_rays.wgsl"
 #import "common/light_space.wgsl"
 
-// 0: unshaded (emission–absorption), 1: Blinn–Phong with the frame's lights.
-override SHADING: u32 = 0u;
 // ShadowMode::shader_id: 0 none, 1 rays, 2 opaque rays, 3 shadow volume, 4 shadow
 // map, 5 deep shadow map.
 override SHADOWS: u32 = 0u;
 
-fn light_visibility(j: u32, p: vec3<f32>, x: vec3<f32>, rotation: f32) -> vec3<f32> {
+fn light_visibility(j: u32, p: vec3<f32>, rotation: f32) -> vec3<f32> {
     if SHADOWS == 1u || SHADOWS == 2u {
-        return soft_transmittance(j, p, x, rotation, SHADOWS == 2u);
+        return soft_transmittance(j, p, rotation, SHADOWS == 2u);
     }
     if j != 0u || SHADOWS == 0u {
         return vec3<f32>(1.0);
@@ -35,9 +33,13 @@ fn light_visibility(j: u32, p: vec3<f32>, x: vec3<f32>, rotation: f32) -> vec3<f
     return deep_shadow_transmittance(p);
 }
 
-// The lit colour of a sample of colour `base` at texture position p.
-fn illuminate(p: vec3<f32>, base: vec3<f32>, view_dir: vec3<f32>, rotation: f32) -> vec3<f32> {
-    let g_voxel = voxel_gradient(p);
+// The lit colour of a sample of colour `base` at texture position p; `fetched` is
+// its gradient from fetch_sample, used when the pipeline reads precomputed ones.
+fn illuminate(p: vec3<f32>, fetched: vec3<f32>, base: vec3<f32>, view_dir: vec3<f32>, rotation: f32) -> vec3<f32> {
+    var g_voxel = fetched;
+    if GRADIENT != 2u {
+        g_voxel = voxel_gradient(p);
+    }
     let g = scene_gradient_from_voxel(g_voxel);
     let len = length(g);
     var n = select(-view_dir, -g / max(len, 1e-30), len > 1e-12);
@@ -49,14 +51,13 @@ fn illuminate(p: vec3<f32>, base: vec3<f32>, view_dir: vec3<f32>, rotation: f32)
         clamp(length(g_voxel) / max(light.gradient_threshold, 1e-30), 0.0, 1.0),
         light.gradient_threshold > 0.0,
     );
-    let x = (light.scene_from_tex * vec4<f32>(p, 1.0)).xyz;
     var c = light.ambient * base;
     for (var j = 0u; j < light.light_count; j++) {
-        let l = to_light(j, x, 0u, 1u, 0.0).xyz;
+        let l = to_light(j, p, 0u, 1u, 0.0).xyz;
         let n_dot_l = max(dot(n, l), 0.0);
         let h = normalize(l - view_dir);
         let specular = select(0.0, pow(max(dot(n, h), 0.0), light.shininess), n_dot_l > 0.0);
-        let visibility = light_visibility(j, p, x, rotation);
+        let visibility = light_visibility(j, p, rotation);
         c += visibility * light.lights[j].radiance.rgb
             * (light.diffuse * mix(1.0, n_dot_l, w) * base + vec3<f32>(light.specular * w * specular));
     }
@@ -64,9 +65,9 @@ fn illuminate(p: vec3<f32>, base: vec3<f32>, view_dir: vec3<f32>, rotation: f32)
 }
 
 // A classified sample's colour: lit when shading is on and it has any opacity.
-fn sample_color(p: vec3<f32>, src: vec4<f32>, m: RayMarch) -> vec3<f32> {
+fn sample_color(p: vec3<f32>, smp: Sample, src: vec4<f32>, m: RayMarch) -> vec3<f32> {
     if SHADING == 0u || src.a <= 0.0 {
         return src.rgb;
     }
-    return illuminate(p, src.rgb, m.view_dir, m.rotation);
+    return illuminate(p, smp.gradient, src.rgb, m.view_dir, m.rotation);
 }

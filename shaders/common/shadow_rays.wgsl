@@ -25,14 +25,17 @@
 const OPAQUE_DEPTH: f32 = 4.6;
 const GOLDEN_ANGLE: f32 = 2.39996323;
 
-// The unit direction towards light j from scene point x (xyz) and the distance to
-// the light (w; 3.4e38 for directional), for sample k of n on the light's disc.
-fn to_light(j: u32, x: vec3<f32>, k: u32, n: u32, rotation: f32) -> vec4<f32> {
+// The unit direction (scene space) towards light j from texture position p (xyz)
+// and the distance to the light (w; 3.4e38 for directional), for sample k of n on
+// the light's disc. Only point lights need p's scene position.
+fn to_light(j: u32, p: vec3<f32>, k: u32, n: u32, rotation: f32) -> vec4<f32> {
     let l = light.lights[j];
     let point = l.vector.w > 0.5;
     var d = l.vector.xyz;
     var dist = 3.4e38;
+    var x = vec3<f32>(0.0);
     if point {
+        x = (light.scene_from_tex * vec4<f32>(p, 1.0)).xyz;
         d = l.vector.xyz - x;
         dist = length(d);
         d = d / max(dist, 1e-20);
@@ -125,11 +128,11 @@ fn shadow_transmittance(p: vec3<f32>, to: vec4<f32>, opaque: bool) -> vec3<f32> 
 }
 
 // The mean transmittance towards light j over its disc samples.
-fn soft_transmittance(j: u32, p: vec3<f32>, x: vec3<f32>, rotation: f32, opaque: bool) -> vec3<f32> {
+fn soft_transmittance(j: u32, p: vec3<f32>, rotation: f32, opaque: bool) -> vec3<f32> {
     let n = select(1u, light.soft_samples, light.lights[j].radiance.a > 0.0);
     var sum = vec3<f32>(0.0);
     for (var k = 0u; k < n; k++) {
-        sum += shadow_transmittance(p, to_light(j, x, k, n, rotation), opaque);
+        sum += shadow_transmittance(p, to_light(j, p, k, n, rotation), opaque);
     }
     return sum / f32(n);
 }

@@ -53,8 +53,11 @@ fn precomputed_gradients_equal_the_twin() {
         let cpu_grad =
             lumivox_reference::shadows::gradient_volume(&texels, filter == GradientFilter::Sobel);
         let diff = max_abs_diff(&gpu_grad, &cpu_grad);
-        let largest = cpu_grad.iter().map(|g| g[3]).fold(0.0, f32::max);
-        eprintln!("{filter:?}: max |GPU − twin| {diff:.2e} (largest |∇| {largest:.3})");
+        let largest = cpu_grad
+            .iter()
+            .map(|g| g[0].abs().max(g[1].abs()).max(g[2].abs()).max(g[3]))
+            .fold(0.0, f32::max);
+        eprintln!("{filter:?}: max |GPU − twin| {diff:.2e} (largest component {largest:.3})");
         // rgba16float keeps 11 significant bits; llvmpipe rounds towards zero, so up
         // to one unit in the last place: ≤ 2^-10 of the largest value.
         assert!(diff <= largest / 1024.0 + 1e-6, "{filter:?}: {diff}");

@@ -24,6 +24,9 @@
 //! passes alone over that G-buffer, `Renderer::reshade`): the cost of shading, which
 //! should not depend on the step.
 //!
+//! Suite `shadows`: see `bench_light` (per lighting and shadow mode, static and
+//! moving light).
+//!
 //! Suite `skipping`, one object per dataset (bonsai and engine from `--data`, the
 //! embedded chest CT, or `--volume`), with its preset, ERT at 0.99 as by default:
 //! - `skip_on_ms`, `skip_off_ms`, `skip_speedup`: DVR frame times, the cases
@@ -72,7 +75,7 @@ pub struct BenchArgs {
     /// Isovalue (data units) for `--volume` in the `skipping` suite; default: mid-range.
     #[arg(long)]
     pub iso: Option<f32>,
-    /// Transfer-function preset for `--volume` in the `skipping` suite.
+    /// Transfer-function preset for `--volume` in the `skipping` and `shadows` suites.
     #[arg(long, default_value = "generic")]
     pub tf: String,
 }
@@ -89,17 +92,18 @@ pub fn run(args: BenchArgs) -> Result<()> {
         "basic" => basic(&args),
         "skipping" => skipping(&args),
         "shading" => shading(&args),
-        other => bail!("unknown suite {other:?} (available: basic, skipping, shading)"),
+        "shadows" => crate::bench_light::shadows(&args),
+        other => bail!("unknown suite {other:?} (available: basic, skipping, shading, shadows)"),
     }
 }
 
 /// Median of `times` (sorted in place).
-fn median(times: &mut [f64]) -> f64 {
+pub(crate) fn median(times: &mut [f64]) -> f64 {
     times.sort_by(f64::total_cmp);
     times[times.len() / 2]
 }
 
-fn ms(seconds: f64) -> f64 {
+pub(crate) fn ms(seconds: f64) -> f64 {
     (seconds * 1e4).round() / 10.0
 }
 

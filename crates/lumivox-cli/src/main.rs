@@ -1,6 +1,7 @@
 //! `lumivox`: render volumes to PNG/EXR, inspect them, and benchmark the kernels.
 
 mod bench;
+mod bench_light;
 mod convert;
 mod info;
 mod light_args;

@@ -227,6 +227,71 @@ fn iso_clip_and_crop_flags_render_and_bad_ones_are_refused() {
 }
 
 #[test]
+fn lighting_flags_render_and_bad_ones_are_refused() {
+    let dir = temp_dir("lighting");
+    for (shadows, out) in [("deep", "deep.png"), ("rays-opaque", "opaque.png")] {
+        let ok = lumivox(
+            &[
+                "render",
+                "--size",
+                "40x40",
+                "--frames",
+                "1",
+                "--shadows",
+                shadows,
+                "--light",
+                "dir:-0.4,-1,-0.6",
+                "--light",
+                "point:0,400,0:1,0.8,0.6:0.5:20",
+                "--light",
+                "headlight::0.3",
+                "--gradient",
+                "sobel",
+                "--colored-shadows",
+                "0.5",
+                "--out",
+                out,
+            ],
+            &dir,
+        );
+        assert!(
+            ok.status.success(),
+            "{}",
+            String::from_utf8_lossy(&ok.stderr)
+        );
+        assert!(dir.join(out).is_file());
+    }
+    for bad in [
+        &["render", "--light", "spot:1,2,3", "--size", "8x8"][..],
+        &["render", "--shadows", "soft", "--size", "8x8"][..],
+        &[
+            "render",
+            "--shading",
+            "none",
+            "--shadows",
+            "rays",
+            "--size",
+            "8x8",
+        ][..],
+        &[
+            "render",
+            "--shadows",
+            "deep",
+            "--dsm-keys",
+            "40",
+            "--size",
+            "8x8",
+        ][..],
+        &["render", "--light", "dir:0,0,0", "--size", "8x8"][..],
+    ] {
+        let out = lumivox(bad, &dir);
+        assert!(!out.status.success(), "{bad:?} should fail");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "{bad:?}: {err}");
+    }
+}
+
+#[test]
 fn a_camera_path_renders_numbered_frames() {
     let dir = temp_dir("path");
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -103,6 +103,27 @@ pub fn voxel_gradient(inp: &Inputs<'_>, li: &LightInputs<'_>, p: Vec3) -> Vec3 {
     }
 }
 
+#[derive(Debug, Clone, Copy)]
+pub struct Sample {
+    pub s: f32,
+    pub gradient: Vec3,
+}
+
+pub fn fetch_sample(inp: &Inputs<'_>, p: Vec3) -> Sample {
+    if let Some(li) = inp.light.filter(|li| li.shading == 1 && li.gradient == 2) {
+        let data = li.gradients.expect("GRADIENT 2 reads the gradient volume");
+        let t = sample4(data, inp.texels.dims, p);
+        return Sample {
+            s: (t.w * inp.u.value_scale + inp.u.value_offset).clamp(0.0, 1.0),
+            gradient: t.truncate() * inp.u.value_scale,
+        };
+    }
+    Sample {
+        s: normalised_scalar(inp, p),
+        gradient: Vec3::ZERO,
+    }
+}
+
 pub fn scene_gradient_from_voxel(inp: &Inputs<'_>, g: Vec3) -> Vec3 {
     tex_from_scene3(inp).transpose() * (g * Vec3::from(inp.u.volume_dims))
 }
@@ -112,13 +133,15 @@ pub fn scene_gradient_from_voxel(inp: &Inputs<'_>, g: Vec3) -> Vec3 {
 pub const OPAQUE_DEPTH: f32 = 4.6;
 const GOLDEN_ANGLE: f32 = 2.399_963_2;
 
-pub fn to_light(l: &LightingUniforms, j: usize, x: Vec3, k: u32, n: u32, rotation: f32) -> Vec4 {
+pub fn to_light(l: &LightingUniforms, j: usize, p: Vec3, k: u32, n: u32, rotation: f32) -> Vec4 {
     let light = &l.lights[j];
     let vector = Vec4::from(light.vector);
     let point = vector.w > 0.5;
     let mut d = vector.truncate();
     let mut dist = 3.4e38;
+    let mut x = Vec3::ZERO;
     if point {
+        x = Mat4::from_cols_array_2d(&l.scene_from_tex).transform_point3(p);
         d = vector.truncate() - x;
         dist = d.length();
         d /= dist.max(1e-20);
@@ -243,7 +266,6 @@ pub fn soft_transmittance(
     l: &LightingUniforms,
     j: usize,
     p: Vec3,
-    x: Vec3,
     rotation: f32,
     opaque: bool,
 ) -> Vec3 {
@@ -254,7 +276,7 @@ pub fn soft_transmittance(
     };
     let mut sum = Vec3::ZERO;
     for k in 0..n {
-        sum += shadow_transmittance(inp, l, p, to_light(l, j, x, k, n, rotation), opaque);
+        sum += shadow_transmittance(inp, l, p, to_light(l, j, p, k, n, rotation), opaque);
     }
     sum / n as f32
 }
@@ -383,12 +405,11 @@ pub fn light_visibility(
     li: &LightInputs<'_>,
     j: usize,
     p: Vec3,
-    x: Vec3,
     rotation: f32,
 ) -> Vec3 {
     let l = li.l;
     if li.shadows == 1 || li.shadows == 2 {
-        return soft_transmittance(inp, l, j, p, x, rotation, li.shadows == 2);
+        return soft_transmittance(inp, l, j, p, rotation, li.shadows == 2);
     }
     if j != 0 || li.shadows == 0 {
         return Vec3::ONE;
@@ -421,12 +442,17 @@ pub fn illuminate(
     inp: &Inputs<'_>,
     li: &LightInputs<'_>,
     p: Vec3,
+    fetched: Vec3,
     base: Vec3,
     view_dir: Vec3,
     rotation: f32,
 ) -> Vec3 {
     let l = li.l;
-    let g_voxel = voxel_gradient(inp, li, p);
+    let g_voxel = if li.gradient == 2 {
+        fetched
+    } else {
+        voxel_gradient(inp, li, p)
+    };
     let g = scene_gradient_from_voxel(inp, g_voxel);
     let len = g.length();
     let mut n = if len > 1e-12 {
@@ -442,10 +468,9 @@ pub fn illuminate(
     } else {
         1.0
     };
-    let x = Mat4::from_cols_array_2d(&l.scene_from_tex).transform_point3(p);
     let mut c = l.ambient * base;
     for j in 0..l.light_count as usize {
-        let to = to_light(l, j, x, 0, 1, 0.0).truncate();
+        let to = to_light(l, j, p, 0, 1, 0.0).truncate();
         let n_dot_l = n.dot(to).max(0.0);
         let h = (to - view_dir).normalize();
         let specular = if n_dot_l > 0.0 {
@@ -453,7 +478,7 @@ pub fn illuminate(
         } else {
             0.0
         };
-        let visibility = light_visibility(inp, li, j, p, x, rotation);
+        let visibility = light_visibility(inp, li, j, p, rotation);
         let radiance = Vec3::from_slice(&l.lights[j].radiance[..3]);
         c += visibility
             * radiance
@@ -464,11 +489,17 @@ pub fn illuminate(
 }
 
 /// `sample_color`: lit when the frame is shaded and the sample has opacity.
-pub fn sample_color(inp: &Inputs<'_>, p: Vec3, src: Vec4, m: &RayMarch) -> Vec3 {
+pub fn sample_color(inp: &Inputs<'_>, p: Vec3, smp: Sample, src: Vec4, m: &RayMarch) -> Vec3 {
     match inp.light {
-        Some(li) if li.shading == 1 && src.w > 0.0 => {
-            illuminate(inp, &li, p, src.truncate(), m.view_dir, m.rotation)
-        }
+        Some(li) if li.shading == 1 && src.w > 0.0 => illuminate(
+            inp,
+            &li,
+            p,
+            smp.gradient,
+            src.truncate(),
+            m.view_dir,
+            m.rotation,
+        ),
         _ => src.truncate(),
     }
 }

@@ -5,7 +5,7 @@ use lumivox_scene::RenderMode;
 use lumivox_scene::gpu_data::RaycastUniforms;
 use lumivox_scene::texels::Texels;
 
-use crate::lighting::sample_color;
+use crate::lighting::{fetch_sample, sample_color};
 
 /// The GPU's inputs, as the CPU sees them.
 #[derive(Debug, Clone, Copy)]
@@ -402,17 +402,19 @@ pub fn march_dvr(inp: &Inputs<'_>, m: &RayMarch) -> Vec4 {
         i = start;
         while i < end && acc.w < u.ert_threshold {
             let p = step_position(m, i);
-            let src = classify(inp, normalised_scalar(inp, p));
-            acc = composite(acc, sample_color(inp, p, src, m), src.w);
+            let smp = fetch_sample(inp, p);
+            let src = classify(inp, smp.s);
+            acc = composite(acc, sample_color(inp, p, smp, src, m), src.w);
             i += 1;
         }
         i = i.max(end);
     }
     if m.last_fraction > 0.0 && acc.w < u.ert_threshold {
         let p = last_step_position(m);
-        let src = classify(inp, normalised_scalar(inp, p));
+        let smp = fetch_sample(inp, p);
+        let src = classify(inp, smp.s);
         let alpha = 1.0 - (1.0 - src.w).max(0.0).powf(m.last_fraction);
-        acc = composite(acc, sample_color(inp, p, src, m), alpha);
+        acc = composite(acc, sample_color(inp, p, smp, src, m), alpha);
     }
     acc
 }
@@ -460,6 +462,7 @@ pub fn surface_sample(
                         inp,
                         &li,
                         p,
+                        crate::lighting::voxel_gradient(inp, &li, p),
                         surface.truncate(),
                         m.view_dir,
                         m.rotation,
@@ -483,11 +486,13 @@ pub fn surface_sample(
         } else {
             0.0
         };
-        let shaded = matches!(inp.light, Some(li) if li.shading == 1);
-        let rgb = if shaded && alpha > 0.0 {
-            sample_color(inp, position_at(m, t), src, m)
-        } else {
-            src.truncate()
+        let rgb = match inp.light {
+            Some(li) if li.shading == 1 && alpha > 0.0 => {
+                let p = position_at(m, t);
+                let g = crate::lighting::voxel_gradient(inp, &li, p);
+                crate::lighting::illuminate(inp, &li, p, g, src.truncate(), m.view_dir, m.rotation)
+            }
+            _ => src.truncate(),
         };
         next.acc = composite(next.acc, rgb, alpha);
     }

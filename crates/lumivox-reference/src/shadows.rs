@@ -11,7 +11,7 @@ use crate::raycast::{Inputs, classify, normalised_scalar, pixel_random, position
 
 // ---- gradient_volume.wgsl ----
 
-/// ∇ of the raw texel value per voxel and its length, at every voxel centre;
+/// ∇ of the raw texel value per voxel and the raw value, at every voxel centre;
 /// `sobel` picks the 3×3×3 Sobel operator over central differences.
 pub fn gradient_volume(texels: &Texels<'_>, sobel: bool) -> Vec<[f32; 4]> {
     let [nx, ny, nz] = texels.dims;
@@ -47,7 +47,7 @@ pub fn gradient_volume(texels: &Texels<'_>, sobel: bool) -> Vec<[f32; 4]> {
                             texel(x, y, z + 1) - texel(x, y, z - 1),
                         );
                 }
-                out.push(g.extend(g.length()).to_array());
+                out.push(g.extend(texel(x, y, z)).to_array());
             }
         }
     }
@@ -73,13 +73,11 @@ fn for_each_voxel(dims: [u32; 3], mut f: impl FnMut(UVec3)) {
 
 /// The shadow volume by a soft shadow ray from every shadow-voxel centre, x fastest.
 pub fn shadow_volume_rays(inp: &Inputs<'_>, l: &LightingUniforms) -> Vec<[f32; 4]> {
-    let scene_from_tex = Mat4::from_cols_array_2d(&l.scene_from_tex);
     let mut out = Vec::new();
     for_each_voxel(l.shadow_volume_dims, |v| {
         let p = shadow_voxel_position(inp, l, v);
-        let x = scene_from_tex.transform_point3(p);
         let rotation = std::f32::consts::TAU * pixel_random([v.x, v.y], v.z);
-        let t = soft_transmittance(inp, l, 0, p, x, rotation, false);
+        let t = soft_transmittance(inp, l, 0, p, rotation, false);
         out.push(t.extend(1.0).to_array());
     });
     out

@@ -129,9 +129,16 @@ impl Renderer {
         read_half4(ctx, self.lighting.shadow_volume_texture())
     }
 
-    /// The precomputed gradients (per voxel: ∇ of the raw texel value, and its length).
+    /// The precomputed gradient volume: per voxel ∇ of the raw texel value (xyz) and
+    /// the raw value (w).
     pub fn read_gradients(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>, RenderError> {
-        read_half4(ctx, self.lighting.gradient_texture())
+        let texture = self.lighting.gradient_texture().ok_or_else(no_cache)?;
+        if texture.format() == wgpu::TextureFormat::Rgba32Float {
+            return Ok(bytemuck::pod_collect_to_vec(&read_texture(
+                ctx, texture, 16,
+            )?));
+        }
+        read_half4(ctx, Some(texture))
     }
 
     /// The shadow map's first-hit depths, row by row.
@@ -496,6 +503,7 @@ impl Renderer {
                 settings,
                 volume_id: volume.id,
                 volume_dims: volume.geometry.dims,
+                volume_format: volume.format,
                 table_bake: self.tf_table.bake_id,
                 raycast_uniforms: &uniforms,
                 lighting_uniforms: &lighting_uniforms,

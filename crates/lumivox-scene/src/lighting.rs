@@ -117,8 +117,11 @@ impl Light {
     pub fn parse(text: &str) -> Result<Self, String> {
         let mut parts = text.split(':');
         let kind = parts.next().unwrap_or_default();
+        // An empty field keeps its default: `headlight::0.3`.
         let triple = |s: Option<&str>, what: &str| -> Result<Option<[f32; 3]>, String> {
-            let Some(s) = s else { return Ok(None) };
+            let Some(s) = s.filter(|s| !s.is_empty()) else {
+                return Ok(None);
+            };
             let v: Vec<f32> = s
                 .split(',')
                 .map(|x| x.trim().parse::<f32>())
@@ -129,12 +132,13 @@ impl Light {
                 .map_err(|_| format!("{what} {s:?} in light {text:?} needs three numbers"))
         };
         let scalar = |s: Option<&str>, what: &str| -> Result<Option<f32>, String> {
-            s.map(|s| {
-                s.trim()
-                    .parse::<f32>()
-                    .map_err(|e| format!("{what} {s:?} in light {text:?}: {e}"))
-            })
-            .transpose()
+            s.filter(|s| !s.is_empty())
+                .map(|s| {
+                    s.trim()
+                        .parse::<f32>()
+                        .map_err(|e| format!("{what} {s:?} in light {text:?}: {e}"))
+                })
+                .transpose()
         };
         let light = match kind {
             "dir" | "directional" => {
@@ -542,6 +546,13 @@ mod tests {
             }
         );
         assert_eq!(Light::parse("headlight").unwrap(), Light::headlight());
+        assert_eq!(
+            Light::parse("headlight::0.3").unwrap(),
+            Light::Headlight {
+                color: [1.0; 3],
+                intensity: 0.3
+            }
+        );
         for bad in [
             "dir",
             "dir:1,2",

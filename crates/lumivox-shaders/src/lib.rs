@@ -71,9 +71,16 @@ pub const BRICK_DISTANCE: Kernel = Kernel {
 };
 
 /// One thread per voxel, 4³ per group; override `FILTER` (0 central, 1 Sobel).
+/// Writes rgba16float.
 pub const GRADIENT_VOLUME: Kernel = Kernel {
     file: "gradient_volume.wgsl",
     entry_point: "gradient_volume_main",
+    workgroup_size: [4, 4, 4],
+};
+/// [`GRADIENT_VOLUME`] writing rgba32float.
+pub const GRADIENT_VOLUME_F32: Kernel = Kernel {
+    file: "gradient_volume_f32.wgsl",
+    entry_point: "gradient_volume_f32_main",
     workgroup_size: [4, 4, 4],
 };
 /// One thread per shadow-volume voxel, 4³ per group.
@@ -111,6 +118,7 @@ pub const KERNELS: &[Kernel] = &[
     BRICK_CLASSIFY,
     BRICK_DISTANCE,
     GRADIENT_VOLUME,
+    GRADIENT_VOLUME_F32,
     SHADOW_VOLUME_RAYS,
     SHADOW_VOLUME_SWEEP,
     SHADOW_MAP,

@@ -4,7 +4,7 @@
 //!
 //! | cache | kernel | rebuilt when |
 //! |---|---|---|
-//! | gradient volume (rgba16float) | `gradient_volume.wgsl` | the volume or the filter |
+//! | gradient volume (∇ and value; rgba16float, rgba32float for 16-bit unorm and f32 data) | `gradient_volume.wgsl`, `gradient_volume_f32.wgsl` | the volume or the filter |
 //! | shadow volume (rgba16float, RGB transmittance) | `shadow_volume_sweep.wgsl` / `shadow_volume_rays.wgsl` | the key light, the TF, the value range, the cuts, the volume or its settings |
 //! | shadow map (r32float first-hit depth) | `shadow_map.wgsl` | the same |
 //! | deep shadow map (N keys per texel, storage buffer) | `deep_shadow_map.wgsl` | the same |
@@ -100,6 +100,7 @@ pub(crate) struct CacheInputs<'a> {
     pub settings: &'a RenderSettings,
     pub volume_id: u64,
     pub volume_dims: [u32; 3],
+    pub volume_format: lumivox_scene::texels::TexelFormat,
     pub table_bake: u64,
     pub raycast_uniforms: &'a RaycastUniforms,
     pub lighting_uniforms: &'a LightingUniforms,
@@ -114,11 +115,13 @@ pub struct LightingPass {
     /// Group 1 of the cache kernels: the uniforms only.
     uniform_group: wgpu::BindGroup,
     gradient_out: wgpu::BindGroupLayout,
+    gradient_out_f32: wgpu::BindGroupLayout,
     volume_out: wgpu::BindGroupLayout,
     sweep_out: wgpu::BindGroupLayout,
     map_out: wgpu::BindGroupLayout,
     dsm_out: wgpu::BindGroupLayout,
     gradient_layout: wgpu::PipelineLayout,
+    gradient_layout_f32: wgpu::PipelineLayout,
     volume_layout: wgpu::PipelineLayout,
     sweep_layout: wgpu::PipelineLayout,
     map_layout: wgpu::PipelineLayout,
@@ -268,6 +271,13 @@ impl LightingPass {
         };
         let rgba16_3d = storage_texture(wgpu::TextureFormat::Rgba16Float, D::D3);
         let gradient_out = out_layout("lumivox gradient out", &[entry(0, rgba16_3d)]);
+        let gradient_out_f32 = out_layout(
+            "lumivox gradient out f32",
+            &[entry(
+                0,
+                storage_texture(wgpu::TextureFormat::Rgba32Float, D::D3),
+            )],
+        );
         let volume_out = out_layout("lumivox shadow volume out", &[entry(0, rgba16_3d)]);
         let sweep_out = out_layout(
             "lumivox shadow sweep out",
@@ -319,6 +329,7 @@ impl LightingPass {
         });
         Self {
             gradient_layout: layout(&gradient_out),
+            gradient_layout_f32: layout(&gradient_out_f32),
             volume_layout: layout(&volume_out),
             sweep_layout: layout(&sweep_out),
             map_layout: layout(&map_out),
@@ -327,6 +338,7 @@ impl LightingPass {
             uniform_buffer,
             uniform_group,
             gradient_out,
+            gradient_out_f32,
             volume_out,
             sweep_out,
             map_out,
@@ -353,6 +365,7 @@ impl LightingPass {
         if !self.pipelines.contains_key(name) {
             let layout = match kernel.file {
                 "gradient_volume.wgsl" => &self.gradient_layout,
+                "gradient_volume_f32.wgsl" => &self.gradient_layout_f32,
                 "shadow_volume_rays.wgsl" => &self.volume_layout,
                 "shadow_volume_sweep.wgsl" => &self.sweep_layout,
                 "shadow_map.wgsl" => &self.map_layout,
@@ -475,31 +488,54 @@ impl LightingPass {
             return Ok(());
         }
         self.gradients = None;
+        // The value rides in w: f16 holds 8-bit unorm and f16 texels exactly, 16-bit
+        // unorm and f32 texels need f32 (filterable only with FLOAT32_FILTERABLE).
+        use lumivox_scene::texels::TexelFormat;
+        let exact_in_f16 = matches!(
+            inp.volume_format,
+            TexelFormat::R8Unorm | TexelFormat::R16Float
+        );
+        let wide = !exact_in_f16 && ctx.texel_caps().float32_filterable;
+        let (format, kernel, out_layout) = if wide {
+            (
+                wgpu::TextureFormat::Rgba32Float,
+                lumivox_shaders::GRADIENT_VOLUME_F32,
+                &self.gradient_out_f32,
+            )
+        } else {
+            (
+                wgpu::TextureFormat::Rgba16Float,
+                lumivox_shaders::GRADIENT_VOLUME,
+                &self.gradient_out,
+            )
+        };
         let out = texture(
             ctx,
-            "precomputing gradients (8 bytes per voxel; set precomputed_gradients to false \
-             if the GPU has too little memory)",
+            "precomputing gradients (8 or 16 bytes per voxel; set precomputed_gradients \
+             to false if the GPU has too little memory)",
             inp.volume_dims,
             wgpu::TextureDimension::D3,
-            wgpu::TextureFormat::Rgba16Float,
+            format,
         )?;
         let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("lumivox gradient out"),
-            layout: &self.gradient_out,
+            layout: out_layout,
             entries: &[wgpu::BindGroupEntry {
                 binding: 0,
                 resource: wgpu::BindingResource::TextureView(&out.view),
             }],
         });
-        let (name, f) = match filter {
-            GradientFilter::Central => ("gradients central", 0.0),
-            GradientFilter::Sobel => ("gradients sobel", 1.0),
+        let (name, f) = match (filter, wide) {
+            (GradientFilter::Central, false) => ("gradients central", 0.0),
+            (GradientFilter::Sobel, false) => ("gradients sobel", 1.0),
+            (GradientFilter::Central, true) => ("gradients central f32", 0.0),
+            (GradientFilter::Sobel, true) => ("gradients sobel f32", 1.0),
         };
         self.dispatch(
             ctx,
             encoder,
             name,
-            lumivox_shaders::GRADIENT_VOLUME,
+            kernel,
             &[("FILTER", f)],
             (inp.raycast_group, &group),
             inp.volume_dims,
