@@ -36,8 +36,14 @@ fn shadows(c: &mut Criterion) {
     };
     let mut cases = vec![
         ("unshaded", settings(Shading::None, false, ShadowMode::None)),
-        ("phong_central", settings(Shading::Phong, false, ShadowMode::None)),
-        ("phong_precomputed", settings(Shading::Phong, true, ShadowMode::None)),
+        (
+            "phong_central",
+            settings(Shading::Phong, false, ShadowMode::None),
+        ),
+        (
+            "phong_precomputed",
+            settings(Shading::Phong, true, ShadowMode::None),
+        ),
     ];
     for mode in &ShadowMode::ALL[1..] {
         cases.push((mode.name(), settings(Shading::Phong, true, *mode)));

@@ -77,17 +77,27 @@ fn clamp_texel(x: vec2<i32>) -> vec2<i32> {
     return clamp(x, vec2<i32>(0), vec2<i32>(i32(light.map_size) - 1));
 }
 
-// Percentage-closer filtering: the fraction of the (2r + 1)² texels around p's whose
-// first hit is not in front of p by more than the bias.
+// Texel i's share of a box 2r + 1 texels wide centred at continuous coordinate
+// base + f, over texels base − r … base + r + 1: the end texels are cut by f.
+fn pcf_weight(i: i32, r: i32, f: f32) -> f32 {
+    return select(select(1.0, f, i == r + 1), 1.0 - f, i == -r);
+}
+
+// Percentage-closer filtering: the share of a box of (2r + 1)² texels around p whose
+// first hits are not in front of p by more than the bias, the box's edge texels
+// weighted by how much of them it covers (r = 0: bilinear, 4 texels).
 fn shadow_map_visibility(p: vec3<f32>) -> f32 {
     let c = light_coords(p);
-    let centre = vec2<i32>(floor(c.xy + 0.5));
+    let base = floor(c.xy);
+    let f = c.xy - base;
+    let corner = vec2<i32>(base);
     let r = i32(light.pcf_radius);
     var lit = 0.0;
-    for (var y = -r; y <= r; y++) {
-        for (var x = -r; x <= r; x++) {
-            let first_hit = textureLoad(shadow_map, clamp_texel(centre + vec2<i32>(x, y)), 0).r;
-            lit += select(0.0, 1.0, c.z <= first_hit + light.map_bias);
+    for (var y = -r; y <= r + 1; y++) {
+        for (var x = -r; x <= r + 1; x++) {
+            let first_hit = textureLoad(shadow_map, clamp_texel(corner + vec2<i32>(x, y)), 0).r;
+            let w = pcf_weight(x, r, f.x) * pcf_weight(y, r, f.y);
+            lit += select(0.0, w, c.z <= first_hit + light.map_bias);
         }
     }
     let side = f32(2 * r + 1);

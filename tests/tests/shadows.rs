@@ -281,7 +281,7 @@ fn check_errors(scene: &str, errors: &[(&str, f32)], bounds: &[(&str, f32)]) {
 fn cached_modes_are_close_to_shadow_rays_on_the_occluder_scene() {
     // llvmpipe (Mesa 22.3.6): volume 0.98, deep 0.66, map 10.2 vs rays (the map is
     // binary and leaves the light inside semi-transparent material unattenuated)
-    // but 2.7 vs opaque rays; no shadows 20.8.
+    // but 2.3 vs opaque rays; no shadows 20.8.
     check_errors(
         "occluder scene",
         &cached_vs_rays(|mode| occluder_case(mode, 64)),
@@ -311,7 +311,7 @@ fn chest_case(mode: ShadowMode) -> Case {
 
 #[test]
 fn cached_modes_are_close_to_shadow_rays_on_the_chest_ct() {
-    // llvmpipe: volume 0.26, deep 0.14, map 0.91 vs rays and 0.11 vs opaque rays;
+    // llvmpipe: volume 0.26, deep 0.14, map 0.92 vs rays and 0.07 vs opaque rays;
     // no shadows 1.15.
     check_errors(
         "chest CT",

@@ -96,7 +96,7 @@ pub fn shadows(args: &BenchArgs) -> Result<()> {
     let gv = GpuVolume::upload_with_bricks(&ctx, &volume, args.brick_size)?;
     let light = |k: usize| {
         // Two directions 2° apart, alternating: every moving frame has a new light.
-        let a = if k % 2 == 0 {
+        let a = if k.is_multiple_of(2) {
             0.0f32
         } else {
             2f32.to_radians()

@@ -347,16 +347,29 @@ fn clamp_texel(l: &LightingUniforms, x: [i32; 2]) -> usize {
     (cy as u32 * l.map_size + cx as u32) as usize
 }
 
+fn pcf_weight(i: i32, r: i32, f: f32) -> f32 {
+    if i == -r {
+        1.0 - f
+    } else if i == r + 1 {
+        f
+    } else {
+        1.0
+    }
+}
+
 pub fn shadow_map_visibility(l: &LightingUniforms, map: &[f32], p: Vec3) -> f32 {
     let c = light_coords(l, p);
-    let centre = [(c.x + 0.5).floor() as i32, (c.y + 0.5).floor() as i32];
+    let base = Vec2::new(c.x.floor(), c.y.floor());
+    let f = Vec2::new(c.x, c.y) - base;
+    let corner = [base.x as i32, base.y as i32];
     let r = l.pcf_radius as i32;
     let mut lit = 0.0;
-    for y in -r..=r {
-        for x in -r..=r {
-            let first_hit = map[clamp_texel(l, [centre[0] + x, centre[1] + y])];
+    for y in -r..=r + 1 {
+        for x in -r..=r + 1 {
+            let first_hit = map[clamp_texel(l, [corner[0] + x, corner[1] + y])];
+            let w = pcf_weight(x, r, f.x) * pcf_weight(y, r, f.y);
             if c.z <= first_hit + l.map_bias {
-                lit += 1.0;
+                lit += w;
             }
         }
     }

@@ -364,7 +364,8 @@ pub struct Lighting {
     pub shadow_volume_build: ShadowVolumeBuild,
     /// Texels on a side of the shadow map and of the deep shadow map.
     pub shadow_map_size: u32,
-    /// Percentage-closer filtering over (2r + 1)² texels.
+    /// Percentage-closer filtering over a box of (2r + 1)² texels, its edges weighted
+    /// by coverage (0: bilinear over 4 texels).
     pub pcf_radius: u32,
     /// Self-shadowing offset of the opaque modes (opaque shadow rays and the shadow
     /// map), in voxels: an opaque hit must be this far beyond a sample to shadow it,
@@ -397,7 +398,7 @@ impl Default for Lighting {
             shadow_volume_downsample: 2,
             shadow_volume_build: ShadowVolumeBuild::Auto,
             shadow_map_size: 512,
-            pcf_radius: 1,
+            pcf_radius: 0,
             shadow_bias_voxels: 2.0,
             dsm_keys: 8,
             dsm_epsilon: 0.02,

@@ -13,7 +13,7 @@
 //! uniforms), the lighting uniforms alone as group 1, and their output as group 2.
 
 use lumivox_scene::gpu_data::{LightingUniforms, RaycastUniforms};
-use lumivox_scene::{GradientFilter, RenderSettings, Shading, ShadowMode};
+use lumivox_scene::{GradientFilter, RenderSettings, ShadowMode};
 
 use super::compute_pipeline;
 use crate::{GpuContext, RenderError};
@@ -391,7 +391,7 @@ impl LightingPass {
             bytemuck::bytes_of(inp.lighting_uniforms),
         );
         let lighting = &inp.settings.lighting;
-        let shaded = lighting.shading == Shading::Phong;
+        let shaded = super::raycast::RaycastVariant::of(inp.settings).shading == 1;
         if shaded && lighting.precomputed_gradients {
             self.update_gradients(ctx, encoder, inp)?;
         }

@@ -221,14 +221,16 @@ impl RaycastVariant {
         }
     }
 
-    /// The variant a frame with `settings` runs.
+    /// The variant a frame with `settings` runs. The G-buffer pass of deferred
+    /// shading is never lit: the deferred pass shades with its own headlight.
     pub fn of(settings: &RenderSettings) -> Self {
         let l = &settings.lighting;
-        if l.shading == Shading::None {
-            return Self::unshaded(settings.raycast_kernel_id());
+        let kernel = settings.raycast_kernel_id();
+        if l.shading == Shading::None || kernel == DEFERRED_ISO_KERNEL {
+            return Self::unshaded(kernel);
         }
         Self {
-            mode: settings.raycast_kernel_id(),
+            mode: kernel,
             shading: 1,
             gradient: match (l.precomputed_gradients, l.gradient) {
                 (true, _) => 2,
