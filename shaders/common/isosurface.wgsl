@@ -4,13 +4,14 @@
 // bracket,
 //     t ← t_a + (t_b − t_a) · f_a / (f_a − f_b),   f = s(t) − v,
 // (REFINE_STEPS of them, then one more secant), and shaded with the Blinn–Phong model
-// on the gradient (central differences, one voxel apart):
+// on the gradient (central differences, common/gradients.wgsl):
 //     c = k_a c_s + k_d c_s |n·l| + k_s |n·h|^shininess,
 // with a headlight: l = h = −(view direction), two-sided.
 
 #import "common/raycast_bindings.wgsl"
 #import "common/ray.wgsl"
 #import "common/classify.wgsl"
+#import "common/gradients.wgsl"
 
 const REFINE_STEPS: u32 = 6u;
 const K_AMBIENT: f32 = 0.15;
@@ -42,20 +43,9 @@ fn refine_crossing(m: RayMarch, v: f32, t0: f32, f0: f32, t1: f32, f1: f32) -> f
     return t_a + (t_b - t_a) * f_a / (f_a - f_b);
 }
 
-// ∇s in scene space at texture position p: central differences in texture space,
-// then ∇_scene = (tex_from_scene)ᵀ ∇_tex.
+// ∇s in scene space at texture position p, by central differences.
 fn scene_gradient(p: vec3<f32>) -> vec3<f32> {
-    let h = 1.0 / u.volume_dims;
-    let dx = vec3<f32>(h.x, 0.0, 0.0);
-    let dy = vec3<f32>(0.0, h.y, 0.0);
-    let dz = vec3<f32>(0.0, 0.0, h.z);
-    let g_tex = vec3<f32>(
-        normalised_scalar(p + dx) - normalised_scalar(p - dx),
-        normalised_scalar(p + dy) - normalised_scalar(p - dy),
-        normalised_scalar(p + dz) - normalised_scalar(p - dz),
-    ) / (2.0 * h);
-    let m = mat3x3<f32>(u.tex_from_scene[0].xyz, u.tex_from_scene[1].xyz, u.tex_from_scene[2].xyz);
-    return transpose(m) * g_tex;
+    return scene_gradient_from_voxel(central_gradient(p));
 }
 
 fn shade_surface(color: vec3<f32>, gradient: vec3<f32>, view_dir: vec3<f32>) -> vec3<f32> {

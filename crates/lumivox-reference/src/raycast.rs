@@ -359,20 +359,7 @@ pub fn refine_crossing(
 }
 
 pub fn scene_gradient(inp: &Inputs<'_>, p: Vec3) -> Vec3 {
-    let h = 1.0 / Vec3::from(inp.u.volume_dims);
-    let s = |q: Vec3| normalised_scalar(inp, q);
-    let (dx, dy, dz) = (
-        Vec3::new(h.x, 0.0, 0.0),
-        Vec3::new(0.0, h.y, 0.0),
-        Vec3::new(0.0, 0.0, h.z),
-    );
-    let g_tex = Vec3::new(
-        s(p + dx) - s(p - dx),
-        s(p + dy) - s(p - dy),
-        s(p + dz) - s(p - dz),
-    ) / (2.0 * h);
-    let m = glam::Mat3::from_mat4(Mat4::from_cols_array_2d(&inp.u.tex_from_scene));
-    m.transpose() * g_tex
+    crate::lighting::scene_gradient_from_voxel(inp, crate::lighting::central_gradient(inp, p))
 }
 
 pub fn shade_surface(color: Vec3, gradient: Vec3, view_dir: Vec3) -> Vec3 {

@@ -355,6 +355,27 @@ impl LightingPass {
         }
     }
 
+    /// A cache kernel's output group: `resources` at bindings 0, 1, ….
+    fn output_group(
+        ctx: &GpuContext,
+        layout: &wgpu::BindGroupLayout,
+        resources: &[wgpu::BindingResource<'_>],
+    ) -> wgpu::BindGroup {
+        let entries: Vec<wgpu::BindGroupEntry<'_>> = resources
+            .iter()
+            .enumerate()
+            .map(|(binding, resource)| wgpu::BindGroupEntry {
+                binding: binding as u32,
+                resource: resource.clone(),
+            })
+            .collect();
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lumivox light cache out"),
+            layout,
+            entries: &entries,
+        })
+    }
+
     fn pipeline(
         &mut self,
         ctx: &GpuContext,
@@ -517,14 +538,11 @@ impl LightingPass {
             wgpu::TextureDimension::D3,
             format,
         )?;
-        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("lumivox gradient out"),
-            layout: out_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(&out.view),
-            }],
-        });
+        let group = Self::output_group(
+            ctx,
+            out_layout,
+            &[wgpu::BindingResource::TextureView(&out.view)],
+        );
         let (name, f) = match (filter, wide) {
             (GradientFilter::Central, false) => ("gradients central", 0.0),
             (GradientFilter::Sobel, false) => ("gradients sobel", 1.0),
@@ -580,14 +598,11 @@ impl LightingPass {
         if sweep {
             self.sweep(ctx, encoder, inp, &out)?;
         } else {
-            let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("lumivox shadow volume out"),
-                layout: &self.volume_out,
-                entries: &[wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&out.view),
-                }],
-            });
+            let group = Self::output_group(
+                ctx,
+                &self.volume_out,
+                &[wgpu::BindingResource::TextureView(&out.view)],
+            );
             self.dispatch(
                 ctx,
                 encoder,
@@ -648,28 +663,19 @@ impl LightingPass {
             mapped_at_creation: false,
         });
         ctx.queue.write_buffer(&step_buffer, 0, &steps);
-        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("lumivox shadow sweep out"),
-            layout: &self.sweep_out,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&out.view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: slice_buffer.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                        buffer: &step_buffer,
-                        offset: 0,
-                        size: std::num::NonZeroU64::new(16),
-                    }),
-                },
+        let group = Self::output_group(
+            ctx,
+            &self.sweep_out,
+            &[
+                wgpu::BindingResource::TextureView(&out.view),
+                slice_buffer.as_entire_binding(),
+                wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &step_buffer,
+                    offset: 0,
+                    size: std::num::NonZeroU64::new(16),
+                }),
             ],
-        });
+        );
         let uniform_group = self.uniform_group.clone();
         let kernel = lumivox_shaders::SHADOW_VOLUME_SWEEP;
         let pipeline = self.pipeline(ctx, "shadow volume sweep", kernel, &[])?;
@@ -719,14 +725,11 @@ impl LightingPass {
             wgpu::TextureDimension::D2,
             wgpu::TextureFormat::R32Float,
         )?;
-        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("lumivox shadow map out"),
-            layout: &self.map_out,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(&out.view),
-            }],
-        });
+        let group = Self::output_group(
+            ctx,
+            &self.map_out,
+            &[wgpu::BindingResource::TextureView(&out.view)],
+        );
         self.dispatch(
             ctx,
             encoder,
@@ -771,14 +774,7 @@ impl LightingPass {
                 mapped_at_creation: false,
             })
         })?;
-        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("lumivox deep shadow map out"),
-            layout: &self.dsm_out,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: out.as_entire_binding(),
-            }],
-        });
+        let group = Self::output_group(ctx, &self.dsm_out, &[out.as_entire_binding()]);
         self.dispatch(
             ctx,
             encoder,
