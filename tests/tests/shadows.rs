@@ -326,6 +326,46 @@ fn cached_modes_are_close_to_shadow_rays_on_the_chest_ct() {
 }
 
 #[test]
+fn cut_away_material_casts_no_shadow_in_any_mode() {
+    // A clip plane removes the front of the chest CT, which lies between the light
+    // (travelling towards −y, posterior) and what is kept: every mode must agree with
+    // shadow rays, which only see what is kept.
+    let clipped = |mode| {
+        let mut case = chest_case(mode);
+        case.settings.clip_planes = vec![lumivox::ClipPlane {
+            point: [0.0, 200.0, 0.0],
+            normal: [0.0, -1.0, 0.0],
+        }];
+        case
+    };
+    let errors = cached_vs_rays(clipped);
+    // llvmpipe: volume 0.24, deep 0.12, map 0.64 vs rays, no shadows 0.82; a shadow
+    // volume swept without the clip plane measured 0.63.
+    check_errors(
+        "chest CT, clipped",
+        &errors,
+        &[
+            ("volume vs rays", 0.4),
+            ("deep vs rays", 0.25),
+            ("map vs rays", 0.9),
+        ],
+    );
+    // A projection ignores the lighting and builds no cache.
+    let ctx = gpu();
+    let mut r = Renderer::new(ctx).unwrap();
+    let case = chest_case(ShadowMode::Deep);
+    let volume = GpuVolume::upload(ctx, &case.volume).unwrap();
+    let mut target = RenderTarget::new(ctx, 16, 16).unwrap();
+    let mip = RenderSettings {
+        mode: lumivox::RenderMode::Mip,
+        ..case.settings.clone()
+    };
+    r.render_frame(ctx, &volume, &case.tf, &case.camera, &mip, &mut target)
+        .unwrap();
+    assert_eq!(r.cache_builds(), Default::default());
+}
+
+#[test]
 fn caches_are_rebuilt_only_when_the_light_tf_or_volume_changes() {
     let ctx = gpu();
     let mut r = Renderer::new(ctx).unwrap();

@@ -221,12 +221,14 @@ impl RaycastVariant {
         }
     }
 
-    /// The variant a frame with `settings` runs. The G-buffer pass of deferred
-    /// shading is never lit: the deferred pass shades with its own headlight.
+    /// The variant a frame with `settings` runs. The projections (MIP, MinIP,
+    /// average) and the G-buffer pass of deferred shading are never lit (the deferred
+    /// pass shades with its own headlight), so they build no light caches either.
     pub fn of(settings: &RenderSettings) -> Self {
         let l = &settings.lighting;
         let kernel = settings.raycast_kernel_id();
-        if l.shading == Shading::None || kernel == DEFERRED_ISO_KERNEL {
+        let lit_mode = settings.mode.composites() || settings.mode.draws_isosurfaces();
+        if l.shading == Shading::None || kernel == DEFERRED_ISO_KERNEL || !lit_mode {
             return Self::unshaded(kernel);
         }
         Self {
