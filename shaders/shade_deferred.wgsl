@@ -2,7 +2,10 @@
 // (raycast.wgsl, RENDER_MODE 6) only finds and refines each pixel's first hit and
 // stores its texture-space position and t; this pass, once per pixel, takes the
 // gradient (and with curvature colouring the Hessian) there and shades it with
-// Blinn–Phong. Its cost depends on the pixels, not on how many steps the rays took.
+// Blinn–Phong: the fixed headlight model of the forward iso mode, or with SHADING = 1
+// the frame's lights and shadows (common/illumination.wgsl), as the forward pass
+// would light the same hit. Its cost depends on the pixels, not on how many steps
+// the rays took.
 //
 // The surface hit is the one whose isovalue is nearest to the field at the hit.
 // Curvature colouring maps the mean curvature in 1/voxel, (κ₁ + κ₂)/2 · voxel,
@@ -12,6 +15,8 @@
 #import "common/ray.wgsl"
 #import "common/isosurface.wgsl"
 #import "common/curvature.wgsl"
+#import "common/illumination.wgsl"
+#import "common/hash.wgsl"
 
 // The G-buffer: surface_hits of the ray pass, read here.
 @group(0) @binding(7) var gbuffer: texture_2d<f32>;
@@ -54,7 +59,14 @@ fn shade_deferred_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         } else {
             gradient = scene_gradient(p);
         }
-        let c = shade_surface(color, gradient, camera_ray(gid.xy).dir);
+        let view_dir = camera_ray(gid.xy).dir;
+        var c: vec3<f32>;
+        if SHADING == 1u {
+            let rotation = 6.2831853 * pixel_random(gid.xy, u.frame_index ^ 0x5bd1e995u);
+            c = illuminate(p, voxel_gradient(p), color, view_dir, rotation);
+        } else {
+            c = shade_surface(color, gradient, view_dir);
+        }
         out = vec4<f32>(c * surface.a, surface.a) + (1.0 - surface.a) * behind;
     }
     textureStore(output_linear, gid.xy, out);

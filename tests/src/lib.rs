@@ -98,7 +98,7 @@ impl Case {
             geometry: None,
             light: None,
         };
-        let variant = lumivox::passes::raycast::RaycastVariant::of(&self.settings);
+        let variant = lumivox::passes::raycast::RaycastVariant::lighting(&self.settings);
         if variant.shading == 0 {
             return f(&base);
         }

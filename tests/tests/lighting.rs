@@ -235,3 +235,50 @@ fn gradient_weighting_keeps_homogeneous_regions_from_sparkling() {
         "the noise did not show unweighted: {unweighted}"
     );
 }
+
+#[test]
+fn deferred_shading_lights_the_first_hit_as_the_forward_pass_does() {
+    // One opaque surface: forward and deferred shading light the same refined hit,
+    // with the frame's lights and shadows, so the images agree; both equal the twin.
+    let case = |deferred| Case {
+        volume: lumivox::shadow_scene::volume(32),
+        tf: lumivox::shadow_scene::transfer_function([0.9, 0.9, 0.9], 0.95),
+        camera: lumivox::shadow_scene::camera(),
+        settings: RenderSettings {
+            mode: lumivox::RenderMode::Iso,
+            isosurfaces: vec![lumivox::IsoSurface {
+                value: 0.4,
+                color: [0.8, 0.7, 0.6],
+                opacity: 1.0,
+            }],
+            deferred_shading: deferred,
+            jitter: false,
+            lighting: Lighting {
+                shadows: ShadowMode::Rays,
+                ..phong(vec![
+                    lumivox::shadow_scene::light(),
+                    Light::Headlight {
+                        color: [0.4, 0.5, 1.0],
+                        intensity: 0.3,
+                    },
+                ])
+            },
+            ..Default::default()
+        },
+        size: [24, 24],
+    };
+    let (forward, deferred) = (case(false), case(true));
+    let (f, d) = (forward.gpu().linear, deferred.gpu().linear);
+    let twin = deferred.cpu();
+    let forward_vs_deferred = max_abs_diff(&f, &d);
+    let deferred_vs_twin = max_abs_diff(&d, &twin);
+    eprintln!(
+        "forward vs deferred {forward_vs_deferred:.2e}, deferred vs twin {deferred_vs_twin:.2e}"
+    );
+    // llvmpipe: 1e-6 and 1e-6; the shadowed floor must differ from a lit one.
+    assert!(forward_vs_deferred < 1e-4, "{forward_vs_deferred}");
+    assert!(deferred_vs_twin < 1e-4, "{deferred_vs_twin}");
+    let spread =
+        d.iter().map(|p| p[0]).fold(0.0, f32::max) - d.iter().map(|p| p[0]).fold(1.0, f32::min);
+    assert!(spread > 0.3, "the lit image is flat: {spread}");
+}

@@ -114,6 +114,15 @@ pub fn shade_deferred_main(inp: &Inputs<'_>, hit: Vec4, pixel: [u32; 2]) -> [f32
     } else {
         (surface.truncate(), scene_gradient(inp, p))
     };
-    let c = shade_surface(color, gradient, camera_ray(u, pixel).dir);
+    let view_dir = camera_ray(u, pixel).dir;
+    let c = match inp.light {
+        Some(li) if li.shading == 1 => {
+            let rotation = std::f32::consts::TAU
+                * crate::raycast::pixel_random(pixel, u.frame_index ^ 0x5bd1_e995);
+            let g = crate::lighting::voxel_gradient(inp, &li, p);
+            crate::lighting::illuminate(inp, &li, p, g, color, view_dir, rotation)
+        }
+        _ => shade_surface(color, gradient, view_dir),
+    };
     ((c * surface.w).extend(surface.w) + (1.0 - surface.w) * behind).to_array()
 }

@@ -61,12 +61,13 @@ impl Renderer {
             &raycast.bind_group_layout,
             raycast.lighting_layout.clone(),
         );
+        let deferred = DeferredShadePass::new(ctx, &raycast.lighting_layout);
         Ok(Self {
             id: next_id(),
             raycast,
             lighting,
             display: DisplayPass::new(ctx)?,
-            deferred: DeferredShadePass::new(ctx),
+            deferred,
             sampler,
             tf_table: TransferTable::new(ctx),
             classifier: BrickClassifier::new(ctx)?,
@@ -495,42 +496,46 @@ impl Renderer {
             Some(g) => g,
             None => &target.raycast_bind_group.as_ref().expect("set above").1,
         };
-        let encoded = if passes == FramePasses::ShadeOnly {
-            // The G-buffer of the last frame stays; only shading and display run.
-            Ok(())
-        } else {
-            let inputs = CacheInputs {
-                settings,
-                volume_id: volume.id,
-                volume_dims: volume.geometry.dims,
-                volume_format: volume.format,
-                table_bake: self.tf_table.bake_id,
-                raycast_uniforms: &uniforms,
-                lighting_uniforms: &lighting_uniforms,
-                raycast_group: raycast_bg,
-            };
-            self.lighting
-                .prepare(ctx, &mut encoder, &inputs)
-                .and_then(|lighting_group| {
+        let inputs = CacheInputs {
+            settings,
+            volume_id: volume.id,
+            volume_dims: volume.geometry.dims,
+            volume_format: volume.format,
+            table_bake: self.tf_table.bake_id,
+            raycast_uniforms: &uniforms,
+            lighting_uniforms: &lighting_uniforms,
+            raycast_group: raycast_bg,
+            build_caches: passes != FramePasses::SurfaceHitsOnly,
+        };
+        let encoded = self
+            .lighting
+            .prepare(ctx, &mut encoder, &inputs)
+            .and_then(|group| {
+                // Reshading keeps the last frame's G-buffer: no ray pass.
+                if passes != FramePasses::ShadeOnly {
                     self.raycast.encode(
                         ctx,
                         &mut encoder,
                         kernel,
                         raycast_bg,
-                        &lighting_group,
+                        &group,
                         (target.width, target.height),
-                    )
-                })
+                    )?;
+                }
+                Ok(group)
+            });
+        let lighting_group = match encoded {
+            Ok(group) => group,
+            Err(e) => {
+                // The classification encoded above is never submitted.
+                *volume
+                    .bricks
+                    .classified
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner()) = None;
+                return Err(e);
+            }
         };
-        if let Err(e) = encoded {
-            // The classification encoded above is never submitted.
-            *volume
-                .bricks
-                .classified
-                .lock()
-                .unwrap_or_else(|e| e.into_inner()) = None;
-            return Err(e);
-        }
         if matches!(kernel, RaycastKernel::Render(v) if v.mode == DEFERRED_ISO_KERNEL)
             && passes != FramePasses::SurfaceHitsOnly
         {
@@ -553,8 +558,18 @@ impl Renderer {
                             resource: wgpu::BindingResource::Sampler(&self.sampler),
                         },
                         wgpu::BindGroupEntry {
+                            binding: 3,
+                            resource: self.tf_table.buffer.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
                             binding: 4,
                             resource: wgpu::BindingResource::TextureView(&target.linear_view),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 5,
+                            resource: wgpu::BindingResource::TextureView(
+                                &volume.bricks.distance_texture,
+                            ),
                         },
                         wgpu::BindGroupEntry {
                             binding: 7,
@@ -577,8 +592,14 @@ impl Renderer {
                 Some(g) => g,
                 None => &target.deferred_bind_group.as_ref().expect("set above").1,
             };
-            self.deferred
-                .encode(ctx, &mut encoder, bg, (target.width, target.height))?;
+            self.deferred.encode(
+                ctx,
+                &mut encoder,
+                bg,
+                &lighting_group,
+                RaycastVariant::lighting(settings),
+                (target.width, target.height),
+            )?;
         }
         if kernel != RaycastKernel::FetchCeiling && passes != FramePasses::SurfaceHitsOnly {
             let display_bg = &target.display_bind_group.as_ref().expect("set above").1;

@@ -130,8 +130,7 @@ pub struct RenderSettings {
     /// With deferred shading: colour the surface by its mean curvature (from the
     /// Hessian), blue concave, white flat, red convex.
     pub curvature_color: bool,
-    /// Shading, lights and shadows ([`Lighting`]). Deferred iso shading keeps its
-    /// own headlight and ignores them.
+    /// Shading, lights and shadows ([`Lighting`]).
     pub lighting: Lighting,
 }
 

@@ -1,7 +1,11 @@
 //! Deferred isosurface shading (`shaders/shade_deferred.wgsl`): reads the ray pass's
 //! first-hit G-buffer (`RenderTarget::surface`) and writes the shaded linear image.
-//! The pipeline is built on first use.
+//! One pipeline per lighting variant (`SHADING`, `GRADIENT`, `SHADOWS`), built on
+//! first use; group 1 is the lighting (`passes::lighting`).
 
+use std::collections::HashMap;
+
+use super::raycast::RaycastVariant;
 use super::{compute_pipeline, workgroups};
 use crate::{GpuContext, RenderError};
 
@@ -9,11 +13,12 @@ use crate::{GpuContext, RenderError};
 pub struct DeferredShadePass {
     pub(crate) bind_group_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
-    pipeline: Option<wgpu::ComputePipeline>,
+    /// By (SHADING, GRADIENT, SHADOWS).
+    pipelines: HashMap<(u32, u32, u32), wgpu::ComputePipeline>,
 }
 
 impl DeferredShadePass {
-    pub fn new(ctx: &GpuContext) -> Self {
+    pub fn new(ctx: &GpuContext, lighting_layout: &wgpu::BindGroupLayout) -> Self {
         let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
@@ -53,6 +58,23 @@ impl DeferredShadePass {
                                 view_dimension: wgpu::TextureViewDimension::D2,
                             },
                         ),
+                        // The TF table and the brick distance map, for shadow rays.
+                        entry(
+                            3,
+                            wgpu::BindingType::Buffer {
+                                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                                has_dynamic_offset: false,
+                                min_binding_size: None,
+                            },
+                        ),
+                        entry(
+                            5,
+                            wgpu::BindingType::Texture {
+                                sample_type: wgpu::TextureSampleType::Uint,
+                                view_dimension: wgpu::TextureViewDimension::D3,
+                                multisampled: false,
+                            },
+                        ),
                         entry(
                             9,
                             wgpu::BindingType::Texture {
@@ -75,27 +97,41 @@ impl DeferredShadePass {
             .device
             .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some("lumivox deferred shading"),
-                bind_group_layouts: &[Some(&bind_group_layout)],
+                bind_group_layouts: &[Some(&bind_group_layout), Some(lighting_layout)],
                 immediate_size: 0,
             });
         Self {
             bind_group_layout,
             layout,
-            pipeline: None,
+            pipelines: HashMap::new(),
         }
     }
 
-    /// Builds the pipeline now rather than on first use.
+    /// Builds the unlit pipeline now rather than on first use.
     pub fn prepare(&mut self, ctx: &GpuContext) -> Result<(), RenderError> {
-        if self.pipeline.is_none() {
-            self.pipeline = Some(compute_pipeline(
+        self.pipeline(ctx, RaycastVariant::unshaded(0)).map(|_| ())
+    }
+
+    fn pipeline(
+        &mut self,
+        ctx: &GpuContext,
+        v: RaycastVariant,
+    ) -> Result<&wgpu::ComputePipeline, RenderError> {
+        let key = (v.shading, v.gradient, v.shadows);
+        if !self.pipelines.contains_key(&key) {
+            let p = compute_pipeline(
                 ctx,
                 &self.layout,
                 lumivox_shaders::SHADE_DEFERRED,
-                &[],
-            )?);
+                &[
+                    ("SHADING", f64::from(v.shading)),
+                    ("GRADIENT", f64::from(v.gradient)),
+                    ("SHADOWS", f64::from(v.shadows)),
+                ],
+            )?;
+            self.pipelines.insert(key, p);
         }
-        Ok(())
+        Ok(&self.pipelines[&key])
     }
 
     pub(crate) fn encode(
@@ -103,15 +139,18 @@ impl DeferredShadePass {
         ctx: &GpuContext,
         encoder: &mut wgpu::CommandEncoder,
         bind_group: &wgpu::BindGroup,
+        lighting_group: &wgpu::BindGroup,
+        variant: RaycastVariant,
         size: (u32, u32),
     ) -> Result<(), RenderError> {
-        self.prepare(ctx)?;
+        let pipeline = self.pipeline(ctx, variant)?;
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("lumivox deferred shading"),
             timestamp_writes: None,
         });
-        pass.set_pipeline(self.pipeline.as_ref().expect("prepared"));
+        pass.set_pipeline(pipeline);
         pass.set_bind_group(0, bind_group, &[]);
+        pass.set_bind_group(1, lighting_group, &[]);
         let (x, y) = workgroups(size.0, size.1);
         pass.dispatch_workgroups(x, y, 1);
         Ok(())

@@ -105,6 +105,8 @@ pub(crate) struct CacheInputs<'a> {
     pub raycast_uniforms: &'a RaycastUniforms,
     pub lighting_uniforms: &'a LightingUniforms,
     pub raycast_group: &'a wgpu::BindGroup,
+    /// Whether this frame lights anything (false: the G-buffer alone).
+    pub build_caches: bool,
 }
 
 #[derive(Debug)]
@@ -412,7 +414,8 @@ impl LightingPass {
             bytemuck::bytes_of(inp.lighting_uniforms),
         );
         let lighting = &inp.settings.lighting;
-        let shaded = super::raycast::RaycastVariant::of(inp.settings).shading == 1;
+        let shaded =
+            inp.build_caches && super::raycast::RaycastVariant::lighting(inp.settings).shading == 1;
         if shaded && lighting.precomputed_gradients {
             self.update_gradients(ctx, encoder, inp)?;
         }

@@ -221,14 +221,25 @@ impl RaycastVariant {
         }
     }
 
-    /// The variant a frame with `settings` runs. The projections (MIP, MinIP,
-    /// average) and the G-buffer pass of deferred shading are never lit (the deferred
-    /// pass shades with its own headlight), so they build no light caches either.
+    /// The variant the ray pass of a frame with `settings` runs. The G-buffer pass
+    /// of deferred shading is unlit: the deferred pass lights its hits
+    /// ([`RaycastVariant::lighting`]).
     pub fn of(settings: &RenderSettings) -> Self {
+        let v = Self::lighting(settings);
+        if v.mode == DEFERRED_ISO_KERNEL {
+            return Self::unshaded(v.mode);
+        }
+        v
+    }
+
+    /// How the frame's samples or surfaces are lit, wherever that happens. The
+    /// projections (MIP, MinIP, average) are never lit, so they build no light
+    /// caches either.
+    pub fn lighting(settings: &RenderSettings) -> Self {
         let l = &settings.lighting;
         let kernel = settings.raycast_kernel_id();
         let lit_mode = settings.mode.composites() || settings.mode.draws_isosurfaces();
-        if l.shading == Shading::None || kernel == DEFERRED_ISO_KERNEL || !lit_mode {
+        if l.shading == Shading::None || !lit_mode {
             return Self::unshaded(kernel);
         }
         Self {
