@@ -1,5 +1,6 @@
 // The precomputed gradient volume in rgba16float (common/gradient_filter.wgsl): for
-// volumes whose texels f16 holds exactly (8-bit unorm, f16).
+// 8-bit unorm volumes (f16 keeps every k/255 within 1/20 of a step of its neighbours)
+// and f16 volumes (exact).
 
 #import "common/raycast_bindings.wgsl"
 #import "common/gradient_filter.wgsl"

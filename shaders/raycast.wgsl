@@ -106,8 +106,8 @@ fn composite_surfaces(m: RayMarch, state: SurfaceMarch, t: f32, s: f32) -> Surfa
 }
 
 // The sample (t, s) of step `step` after its surfaces: for hybrid, once a surface
-// has been hit, the unshaded DVR sample, its opacity corrected for a step of
-// `fraction` · Δ; then it becomes the previous sample.
+// has been hit, the DVR sample (lit when SHADING = 1), its opacity corrected for a
+// step of `fraction` · Δ; then it becomes the previous sample.
 fn volume_sample(m: RayMarch, state: SurfaceMarch, step: u32, t: f32, s: f32, fraction: f32) -> SurfaceMarch {
     var next = state;
     if RENDER_MODE == 5u {
@@ -136,7 +136,7 @@ fn resample_previous(m: RayMarch, state: SurfaceMarch, step: u32) -> SurfaceMarc
 }
 
 // Iso (4) and hybrid (5): surfaces in front to back order, composited with their
-// opacity, and for hybrid the unshaded DVR behind the first surface ("virtual
+// opacity, and for hybrid the DVR behind the first surface ("virtual
 // colonoscopy": the surface is the DVR's starting position, which then starts with
 // the transmittance 1 − iso opacity). Skipped bricks are those with no isovalue (and,
 // hybrid, no opacity) in their ranges; the sample before a segment that follows a

@@ -7,8 +7,8 @@
 // with T(q) interpolated bilinearly in slice k − 1 (1 outside the volume: light
 // enters unattenuated) and τ as for shadow rays (common/shadow_rays.wgsl), the
 // segment cut into steps of at most shadow_step_voxels. A light with a size sweeps
-// its n disc directions side by side and stores their mean. Directional lights only:
-// every voxel must look back along the same direction.
+// its n disc directions side by side and stores their mean. Directional lights only
+// (every voxel must look back along the same direction), up to 30° wide.
 
 #import "common/raycast_bindings.wgsl"
 #import "common/lighting_bindings.wgsl"
@@ -107,7 +107,8 @@ fn shadow_volume_sweep_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         // Volume voxels from p to q, in sub-steps.
         let length_voxels = length(back * light.shadow_volume_downsample);
-        let parts = max(1u, u32(ceil(length_voxels / light.shadow_step_voxels)));
+        // (Bounded: the validated light width keeps every direction ≥ 5° off the slices.)
+        let parts = clamp(u32(ceil(length_voxels / light.shadow_step_voxels)), 1u, 256u);
         var optical = vec3<f32>(0.0);
         for (var i = 0u; i < parts; i++) {
             let x_sv = mix(p_sv, q_sv, (f32(i) + 0.5) / f32(parts));

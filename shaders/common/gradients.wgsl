@@ -9,7 +9,10 @@
 // A precomputed volume (gradient_volume*.wgsl, either filter at voxel centres) costs
 // one trilinear fetch, which also brings the sample's value (illumination.wgsl's
 // fetch_sample). All three give ∇s in voxel index space: normalised value per
-// voxel; scene_gradient_from_voxel turns it into scene space for the lighting.
+// voxel; scene_gradient_from_voxel turns it into scene space for the lighting. (The
+// on-the-fly filters differentiate the value clamped to the window, the precomputed
+// volume the unclamped one: where the window saturates, say in bone above it, the
+// former see a flat field and the latter the data's edges.)
 
 #import "common/raycast_bindings.wgsl"
 #import "common/lighting_bindings.wgsl"

@@ -158,7 +158,8 @@ pub fn shadow_volume_sweep(inp: &Inputs<'_>, l: &LightingUniforms) -> Vec<[f32; 
                         }
                     }
                     let length_voxels = (back * l.shadow_volume_downsample).length();
-                    let parts = ((length_voxels / l.shadow_step_voxels).ceil() as u32).max(1);
+                    let parts =
+                        ((length_voxels / l.shadow_step_voxels).ceil() as u32).clamp(1, 256);
                     let mut optical = Vec3::ZERO;
                     for i in 0..parts {
                         let x_sv = p_sv.lerp(q_sv, (i as f32 + 0.5) / parts as f32);

@@ -31,7 +31,8 @@ pub use camera::{Camera, CameraBasis, Projection};
 pub use error::SceneError;
 pub use frame::VolumeGeometry;
 pub use lighting::{
-    GradientFilter, Light, Lighting, MAX_LIGHTS, Shading, ShadowMode, ShadowVolumeBuild,
+    GradientFilter, Light, Lighting, MAX_LIGHTS, MAX_SWEEP_ANGLE_DEG, Shading, ShadowMode,
+    ShadowVolumeBuild,
 };
 pub use path::{CameraPath, Keyframe, PathSpace};
 pub use scene::{Scene, TransferFunctionSource};

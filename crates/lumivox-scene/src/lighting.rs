@@ -1,8 +1,9 @@
 //! Local illumination and shadows: which lights, how samples are shaded, and how
 //! light is attenuated on its way to them (tutorial, "Light Interaction").
 //!
-//! - Shading: Blinn–Phong on the gradient of the normalised scalar, weighted by the
-//!   gradient magnitude so that homogeneous regions keep their unshaded colour.
+//! - Shading: Blinn–Phong on the gradient of the normalised scalar; the directional
+//!   terms are weighted by the gradient magnitude, so that homogeneous regions get a
+//!   flat (still lit and shadowed) colour instead of sparkling noise.
 //! - Shadows ([`ShadowMode`]): shadow rays per sample (semi-transparent or opaque),
 //!   or one of three caches of the light's transmittance built once per light, TF
 //!   and volume: a shadow volume (Behrens & Ratering 1998), a shadow map (Williams
@@ -28,6 +29,10 @@ pub const MAX_LIGHTS: usize = 4;
 pub const MAX_DSM_KEYS: u32 = 16;
 /// Most light samples per shadow query (soft shadows).
 pub const MAX_SOFT_SAMPLES: u32 = 64;
+/// Widest light the shadow-volume sweep takes, in degrees of angular radius: the
+/// sweep axis is the light's main axis, at least 35° from the slices, so every disc
+/// direction still crosses them forwards.
+pub const MAX_SWEEP_ANGLE_DEG: f32 = 30.0;
 
 /// A light source. Colours are linear RGB, scaled by `intensity`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -314,7 +319,8 @@ impl std::str::FromStr for ShadowMode {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ShadowVolumeBuild {
-    /// Sweep for directional lights (and the headlight), rays for point lights.
+    /// Sweep for directional lights up to [`MAX_SWEEP_ANGLE_DEG`] (and the headlight),
+    /// rays for point lights and wider ones.
     #[default]
     Auto,
     /// Slice by slice away from the light, each slice attenuating the one before
@@ -342,7 +348,8 @@ pub struct Lighting {
     /// Light surfaces seen from behind as if from the front.
     pub two_sided: bool,
     /// Gradient magnitude (normalised value per voxel) from which a sample is fully
-    /// shaded; weaker gradients fade to the unshaded colour. 0: always shaded.
+    /// shaded; with weaker gradients the directional terms fade to a flat, still lit
+    /// and shadowed colour. 0: always fully shaded.
     pub gradient_threshold: f32,
     pub shadows: ShadowMode,
     /// Step of shadow rays and of cache construction, in voxels. The deep shadow map
@@ -502,15 +509,25 @@ impl Lighting {
                 self.dsm_epsilon
             ));
         }
-        if self.shadows.is_cached() {
-            let key = self.lights[0];
-            let point = matches!(key, Light::Point { .. });
-            if point && self.shadow_volume_build == ShadowVolumeBuild::Sweep {
-                return err(
-                    "the shadow-volume sweep needs a directional light first in `lights` \
-                     (use shadow_volume_build \"rays\" for a point light)"
-                        .into(),
-                );
+        if self.shadows.is_cached() && self.shadow_volume_build == ShadowVolumeBuild::Sweep {
+            match self.lights[0] {
+                Light::Point { .. } => {
+                    return err(
+                        "the shadow-volume sweep needs a directional light first in `lights` \
+                         (use shadow_volume_build \"rays\" for a point light)"
+                            .into(),
+                    );
+                }
+                Light::Directional {
+                    angular_radius_deg, ..
+                } if angular_radius_deg > MAX_SWEEP_ANGLE_DEG => {
+                    return err(format!(
+                        "the shadow-volume sweep takes lights up to {MAX_SWEEP_ANGLE_DEG}° in \
+                         angular radius, not {angular_radius_deg}° (use shadow_volume_build \
+                         \"rays\")"
+                    ));
+                }
+                _ => {}
             }
         }
         Ok(())
@@ -518,9 +535,15 @@ impl Lighting {
 
     /// Whether the shadow volume of this frame is built by the sweep.
     pub fn sweeps_shadow_volume(&self) -> bool {
-        let point = matches!(self.lights.first(), Some(Light::Point { .. }));
+        let sweepable = match self.lights.first() {
+            Some(Light::Point { .. }) => false,
+            Some(Light::Directional {
+                angular_radius_deg, ..
+            }) => *angular_radius_deg <= MAX_SWEEP_ANGLE_DEG,
+            _ => true,
+        };
         match self.shadow_volume_build {
-            ShadowVolumeBuild::Auto => !point,
+            ShadowVolumeBuild::Auto => sweepable,
             ShadowVolumeBuild::Sweep => true,
             ShadowVolumeBuild::Rays => false,
         }
@@ -589,6 +612,24 @@ mod tests {
             ..Lighting::default()
         };
         assert!(sweep_point.validate().is_err());
+        // A light wider than the sweep takes: refused for the sweep, rays under auto.
+        let wide = |build| Lighting {
+            shading: Shading::Phong,
+            shadows: ShadowMode::Volume,
+            shadow_volume_build: build,
+            lights: vec![Light::Directional {
+                direction: [0.0, -1.0, 0.0],
+                color: [1.0; 3],
+                intensity: 1.0,
+                angular_radius_deg: 40.0,
+            }],
+            ..Lighting::default()
+        };
+        assert!(wide(ShadowVolumeBuild::Sweep).validate().is_err());
+        let auto = wide(ShadowVolumeBuild::Auto);
+        auto.validate().unwrap();
+        assert!(!auto.sweeps_shadow_volume());
+        assert!(Lighting::default().sweeps_shadow_volume());
         assert!(serde_json::from_str::<Lighting>(r#"{ "shadows": "soft" }"#).is_err());
     }
 }

@@ -4,7 +4,7 @@
 //!
 //! | cache | kernel | rebuilt when |
 //! |---|---|---|
-//! | gradient volume (∇ and value; rgba16float, rgba32float for 16-bit unorm and f32 data) | `gradient_volume.wgsl`, `gradient_volume_f32.wgsl` | the volume or the filter |
+//! | gradient volume (∇ and value; rgba16float, rgba32float for 16-bit unorm and f32 data, which need FLOAT32_FILTERABLE) | `gradient_volume.wgsl`, `gradient_volume_f32.wgsl` | the volume or the filter |
 //! | shadow volume (rgba16float, RGB transmittance) | `shadow_volume_sweep.wgsl` / `shadow_volume_rays.wgsl` | the key light, the TF, the value range, the cuts, the volume or its settings |
 //! | shadow map (r32float first-hit depth) | `shadow_map.wgsl` | the same |
 //! | deep shadow map (N keys per texel, storage buffer) | `deep_shadow_map.wgsl` | the same |
@@ -512,14 +512,23 @@ impl LightingPass {
             return Ok(());
         }
         self.gradients = None;
-        // The value rides in w: f16 holds 8-bit unorm and f16 texels exactly, 16-bit
-        // unorm and f32 texels need f32 (filterable only with FLOAT32_FILTERABLE).
+        // The value rides in w, and lit samples classify it: f16 keeps 8-bit unorm
+        // texels apart (within 1/20 of a step) and f16 texels exactly; 16-bit unorm
+        // and f32 texels need f32, filterable only with FLOAT32_FILTERABLE.
         use lumivox_scene::texels::TexelFormat;
-        let exact_in_f16 = matches!(
+        let fits_f16 = matches!(
             inp.volume_format,
             TexelFormat::R8Unorm | TexelFormat::R16Float
         );
-        let wide = !exact_in_f16 && ctx.texel_caps().float32_filterable;
+        if !fits_f16 && !ctx.texel_caps().float32_filterable {
+            return Err(RenderError::UnsupportedVolume(format!(
+                "precomputed gradients of {:?} data need the FLOAT32_FILTERABLE feature, \
+                 which this GPU lacks; set precomputed_gradients to false \
+                 (--precomputed-gradients off)",
+                inp.volume_format
+            )));
+        }
+        let wide = !fits_f16;
         let (format, kernel, out_layout) = if wide {
             (
                 wgpu::TextureFormat::Rgba32Float,
