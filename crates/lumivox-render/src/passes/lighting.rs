@@ -136,6 +136,8 @@ pub struct LightingPass {
     shadow_volume: Option<Cached<ShadowKey, Texture>>,
     shadow_map: Option<Cached<ShadowKey, Texture>>,
     deep_shadow_map: Option<Cached<ShadowKey, wgpu::Buffer>>,
+    /// Group 1 over the current caches; made again only when one is rebuilt.
+    group: Option<wgpu::BindGroup>,
     pub(crate) builds: CacheBuilds,
 }
 
@@ -353,6 +355,7 @@ impl LightingPass {
             shadow_volume: None,
             shadow_map: None,
             deep_shadow_map: None,
+            group: None,
             builds: CacheBuilds::default(),
         }
     }
@@ -416,17 +419,30 @@ impl LightingPass {
         let lighting = &inp.settings.lighting;
         let shaded =
             inp.build_caches && super::raycast::RaycastVariant::lighting(inp.settings).shading == 1;
+        let before = self.builds;
+        let mut updated = Ok(());
         if shaded && lighting.precomputed_gradients {
-            self.update_gradients(ctx, encoder, inp)?;
+            updated = self.update_gradients(ctx, encoder, inp);
         }
-        if shaded {
-            match lighting.shadows {
-                ShadowMode::Volume => self.update_shadow_volume(ctx, encoder, inp)?,
-                ShadowMode::Map => self.update_shadow_map(ctx, encoder, inp)?,
-                ShadowMode::Deep => self.update_deep_shadow_map(ctx, encoder, inp)?,
-                _ => {}
-            }
+        if shaded && updated.is_ok() {
+            updated = match lighting.shadows {
+                ShadowMode::Volume => self.update_shadow_volume(ctx, encoder, inp),
+                ShadowMode::Map => self.update_shadow_map(ctx, encoder, inp),
+                ShadowMode::Deep => self.update_deep_shadow_map(ctx, encoder, inp),
+                _ => Ok(()),
+            };
         }
+        if updated.is_err() || self.builds != before {
+            self.group = None;
+        }
+        updated?;
+        if self.group.is_none() {
+            self.group = Some(self.make_group(ctx));
+        }
+        Ok(self.group.clone().expect("made above"))
+    }
+
+    fn make_group(&self, ctx: &GpuContext) -> wgpu::BindGroup {
         fn view_of<K>(
             c: &Option<Cached<K, Texture>>,
             fallback: &wgpu::TextureView,
@@ -442,7 +458,7 @@ impl LightingPass {
             .as_ref()
             .map(|c| &c.resource)
             .unwrap_or(&self.dummy_dsm);
-        Ok(ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("lumivox lighting"),
             layout: &self.bind_group_layout,
             entries: &[
@@ -467,7 +483,7 @@ impl LightingPass {
                     resource: dsm.as_entire_binding(),
                 },
             ],
-        }))
+        })
     }
 
     #[allow(clippy::too_many_arguments)]
