@@ -1,8 +1,26 @@
-// Linear float image → 8-bit display image: clamp to [0, 1] and apply the sRGB
-// transfer function (IEC 61966-2-1) to colour; alpha stays linear.
+// Linear float image → 8-bit display image, through a running mean.
+//
+// Progressive refinement renders the same view again with new random offsets
+// (`frame_index`) and shows the mean of the n frames so far:
+//
+//     S_n = S_(n−1) + C_n   (S_1 = C_1),      display = encode(S_n / n)
+//
+// `encode` clamps to [0, 1] and applies the sRGB transfer function
+// (IEC 61966-2-1) to colour; alpha stays linear. With n = 1 this is the plain
+// conversion of the frame just rendered.
+
+struct DisplayUniforms {
+    // Frames in the mean, this one included (≥ 1).
+    samples: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
 
 @group(0) @binding(0) var linear_image: texture_2d<f32>;
 @group(0) @binding(1) var display_image: texture_storage_2d<rgba8unorm, write>;
+@group(0) @binding(2) var<storage, read_write> running_sum: array<vec4<f32>>;
+@group(0) @binding(3) var<uniform> d: DisplayUniforms;
 
 fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
     let x = clamp(c, vec3<f32>(0.0), vec3<f32>(1.0));
@@ -17,6 +35,10 @@ fn display_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if any(gid.xy >= size) {
         return;
     }
+    let i = gid.y * size.x + gid.x;
     let c = textureLoad(linear_image, gid.xy, 0);
-    textureStore(display_image, gid.xy, vec4<f32>(srgb_encode(c.rgb), clamp(c.a, 0.0, 1.0)));
+    let sum = select(c, running_sum[i] + c, d.samples > 1u);
+    running_sum[i] = sum;
+    let mean = sum / f32(max(d.samples, 1u));
+    textureStore(display_image, gid.xy, vec4<f32>(srgb_encode(mean.rgb), clamp(mean.a, 0.0, 1.0)));
 }

@@ -156,12 +156,19 @@ pub fn resolve(input: Option<&Path>, options: &LoadOptions) -> Result<(Scene, Vo
         )),
         Some(path) if is_scene_file(path)? => {
             let scene = Scene::load(path)?;
-            let volume_path = scene
-                .volume
-                .clone()
-                .with_context(|| format!("{}: the scene has no \"volume\"", path.display()))?;
-            let volume = lumivox::volume::load_with(&volume_path, options)?;
-            Ok((scene, volume, volume_path.display().to_string()))
+            match scene.volume.clone() {
+                Some(volume_path) => {
+                    let volume = lumivox::volume::load_with(&volume_path, options)?;
+                    Ok((scene, volume, volume_path.display().to_string()))
+                }
+                // A scene without a volume (the explorer saves the embedded dataset's
+                // views so) is a scene of the embedded dataset.
+                None => Ok((
+                    scene,
+                    lumivox::assets::default_volume()?,
+                    lumivox::assets::DEFAULT_VOLUME_NAME.into(),
+                )),
+            }
         }
         Some(path) => Ok((
             Scene::default(),

@@ -1,4 +1,5 @@
-//! Twin of `shaders/display.wgsl`: linear RGBA → sRGB-encoded RGBA8.
+//! Twin of `shaders/display.wgsl`: linear RGBA → sRGB-encoded RGBA8, and the
+//! running mean of progressive refinement.
 
 pub fn srgb_encode(c: f32) -> f32 {
     let x = c.clamp(0.0, 1.0);
@@ -19,4 +20,19 @@ pub fn display_main(linear: [f32; 4]) -> [u8; 4] {
         a.clamp(0.0, 1.0),
     ]
     .map(|c| (c * 255.0).round() as u8)
+}
+
+/// The running mean `display_main` keeps: the sum of `frames` (n ≥ 1 of them) over n,
+/// summed in order as the GPU adds one frame at a time.
+pub fn running_mean(frames: &[&[[f32; 4]]]) -> Vec<[f32; 4]> {
+    let n = frames.len().max(1) as f32;
+    let mut sum = frames.first().map(|f| f.to_vec()).unwrap_or_default();
+    for frame in &frames[1.min(frames.len())..] {
+        for (s, c) in sum.iter_mut().zip(frame.iter()) {
+            for k in 0..4 {
+                s[k] += c[k];
+            }
+        }
+    }
+    sum.iter().map(|s| s.map(|v| v / n)).collect()
 }

@@ -4,7 +4,10 @@
 //! other, and the CPU (Mesa lavapipe) last. `LUMIVOX_ADAPTER=cpu|gpu|<substring of the
 //! adapter name>` overrides it. The device is opened with the adapter's own limits
 //! (so large volumes fit) and with the optional features the kernels can use:
-//! 16-bit normalised textures and filterable 32-bit float textures.
+//! 16-bit normalised textures, filterable 32-bit float textures and timestamp
+//! queries (GPU time per pass). A host that opens its own device (a GUI toolkit's,
+//! say) asks for the same with [`GpuContext::device_descriptor`], picks the adapter
+//! with [`AdapterChoice::pick`], and wraps the result with [`GpuContext::from_parts`].
 
 use lumivox_scene::texels::TexelCaps;
 
@@ -35,6 +38,55 @@ impl AdapterChoice {
             Some("gpu") => Self::Gpu,
             Some(name) => Self::Name(name.to_owned()),
         }
+    }
+
+    /// The adapter this choice takes of `adapters`: the best-ranked usable one
+    /// (compute shaders and f16 unpacking) that matches, or an error that lists them.
+    pub fn pick(&self, mut adapters: Vec<wgpu::Adapter>) -> Result<wgpu::Adapter, RenderError> {
+        let choice = self;
+        adapters.sort_by_key(|a| {
+            let info = a.get_info();
+            // Vulkan/Metal/DX12 before GL for the same device.
+            (
+                rank(info.device_type),
+                u32::from(info.backend == wgpu::Backend::Gl),
+            )
+        });
+        let found = if adapters.is_empty() {
+            "none".to_owned()
+        } else {
+            adapters
+                .iter()
+                .map(|a| {
+                    let i = a.get_info();
+                    format!("{} ({:?}, {:?})", i.name, i.device_type, i.backend)
+                })
+                .collect::<Vec<_>>()
+                .join("; ")
+        };
+        let usable = |a: &wgpu::Adapter| {
+            // The kernels need compute shaders and f16 unpacking (see
+            // lumivox_shaders::REQUIRED_CAPABILITIES); old GL adapters lack them.
+            let needed =
+                wgpu::DownlevelFlags::COMPUTE_SHADERS | wgpu::DownlevelFlags::SHADER_F16_IN_F32;
+            a.get_downlevel_capabilities().flags.contains(needed)
+        };
+        adapters
+            .into_iter()
+            .filter(usable)
+            .find(|a| {
+                let info = a.get_info();
+                match choice {
+                    AdapterChoice::Auto => true,
+                    AdapterChoice::Cpu => info.device_type == wgpu::DeviceType::Cpu,
+                    AdapterChoice::Gpu => info.device_type != wgpu::DeviceType::Cpu,
+                    AdapterChoice::Name(n) => info.name.to_lowercase().contains(&n.to_lowercase()),
+                }
+            })
+            .ok_or_else(|| RenderError::NoAdapter {
+                wanted: choice.describe(),
+                found,
+            })
     }
 
     fn describe(&self) -> String {
@@ -76,59 +128,10 @@ impl GpuContext {
     pub fn with_choice(choice: &AdapterChoice) -> Result<Self, RenderError> {
         let instance =
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
-        adapters.sort_by_key(|a| {
-            let info = a.get_info();
-            // Vulkan/Metal/DX12 before GL for the same device.
-            (
-                rank(info.device_type),
-                u32::from(info.backend == wgpu::Backend::Gl),
-            )
-        });
-        let found = if adapters.is_empty() {
-            "none".to_owned()
-        } else {
-            adapters
-                .iter()
-                .map(|a| {
-                    let i = a.get_info();
-                    format!("{} ({:?}, {:?})", i.name, i.device_type, i.backend)
-                })
-                .collect::<Vec<_>>()
-                .join("; ")
-        };
-        let usable = |a: &wgpu::Adapter| {
-            // The kernels need compute shaders and f16 unpacking (see
-            // lumivox_shaders::REQUIRED_CAPABILITIES); old GL adapters lack them.
-            let needed =
-                wgpu::DownlevelFlags::COMPUTE_SHADERS | wgpu::DownlevelFlags::SHADER_F16_IN_F32;
-            a.get_downlevel_capabilities().flags.contains(needed)
-        };
-        let adapter = adapters
-            .into_iter()
-            .filter(usable)
-            .find(|a| {
-                let info = a.get_info();
-                match choice {
-                    AdapterChoice::Auto => true,
-                    AdapterChoice::Cpu => info.device_type == wgpu::DeviceType::Cpu,
-                    AdapterChoice::Gpu => info.device_type != wgpu::DeviceType::Cpu,
-                    AdapterChoice::Name(n) => info.name.to_lowercase().contains(&n.to_lowercase()),
-                }
-            })
-            .ok_or_else(|| RenderError::NoAdapter {
-                wanted: choice.describe(),
-                found,
-            })?;
+        let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+        let adapter = choice.pick(adapters)?;
         let info = adapter.get_info();
-        let optional =
-            wgpu::Features::TEXTURE_FORMAT_16BIT_NORM | wgpu::Features::FLOAT32_FILTERABLE;
-        let descriptor = wgpu::DeviceDescriptor {
-            label: Some("lumivox"),
-            required_features: adapter.features() & optional,
-            required_limits: adapter.limits(),
-            ..Default::default()
-        };
+        let descriptor = Self::device_descriptor(&adapter);
         let (device, queue) =
             pollster::block_on(adapter.request_device(&descriptor)).map_err(|source| {
                 RenderError::RequestDevice {
@@ -143,6 +146,38 @@ impl GpuContext {
             queue,
             info,
         })
+    }
+
+    /// What to ask `adapter` for: its own limits and the optional features the
+    /// kernels use, where it has them.
+    pub fn device_descriptor(adapter: &wgpu::Adapter) -> wgpu::DeviceDescriptor<'static> {
+        let optional = wgpu::Features::TEXTURE_FORMAT_16BIT_NORM
+            | wgpu::Features::FLOAT32_FILTERABLE
+            | wgpu::Features::TIMESTAMP_QUERY;
+        wgpu::DeviceDescriptor {
+            label: Some("lumivox"),
+            required_features: adapter.features() & optional,
+            required_limits: adapter.limits(),
+            ..Default::default()
+        }
+    }
+
+    /// Wraps a device some other part of the host opened (best with
+    /// [`GpuContext::device_descriptor`]), so that the renderer and the host share it.
+    pub fn from_parts(
+        instance: wgpu::Instance,
+        adapter: wgpu::Adapter,
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+    ) -> Self {
+        let info = adapter.get_info();
+        Self {
+            instance,
+            adapter,
+            device,
+            queue,
+            info,
+        }
     }
 
     /// A one-line description: name, type and backend.

@@ -21,6 +21,9 @@ pub enum RenderError {
     VolumeTooLarge { dims: [u32; 3], max: u32 },
     #[error("{0}")]
     UnsupportedVolume(String),
+    /// A feature the device lacks, and what to do instead.
+    #[error("{0}")]
+    Unsupported(String),
     #[error("{what} needs {bytes} bytes, more than this GPU's {limit}-byte limit")]
     OverLimit {
         what: &'static str,

@@ -19,6 +19,7 @@ pub mod passes;
 mod readback;
 mod renderer;
 mod target;
+mod timing;
 mod transfer_table;
 mod volume_texture;
 
@@ -27,6 +28,7 @@ pub use error::RenderError;
 pub use geometry::GeometryLayer;
 pub use renderer::Renderer;
 pub use target::{Frame, RenderTarget};
+pub use timing::PassTime;
 pub use volume_texture::GpuVolume;
 /// The wgpu this crate is built on, for hosts that render alongside it.
 pub use wgpu;

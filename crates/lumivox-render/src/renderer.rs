@@ -16,6 +16,7 @@ use crate::passes::display::DisplayPass;
 use crate::passes::lighting::{CacheBuilds, CacheInputs, LightingPass};
 use crate::passes::raycast::{DEFERRED_ISO_KERNEL, RaycastKernel, RaycastPass, RaycastVariant};
 use crate::readback::{read_buffer, read_texture};
+use crate::timing::{FrameTimer, PassTime};
 use crate::transfer_table::TransferTable;
 use crate::volume_texture::next_id;
 use crate::{Frame, GpuContext, GpuVolume, RenderError, RenderTarget};
@@ -41,6 +42,8 @@ pub struct Renderer {
     tf_table: TransferTable,
     classifier: BrickClassifier,
     no_geometry: NoGeometry,
+    /// GPU time per phase, once [`Renderer::enable_pass_timing`] has been called.
+    timer: Option<FrameTimer>,
 }
 
 impl Renderer {
@@ -72,6 +75,7 @@ impl Renderer {
             tf_table: TransferTable::new(ctx),
             classifier: BrickClassifier::new(ctx)?,
             no_geometry: NoGeometry::new(ctx),
+            timer: None,
         })
     }
 
@@ -79,6 +83,25 @@ impl Renderer {
     pub fn prepare_all(&mut self, ctx: &GpuContext) -> Result<(), RenderError> {
         self.raycast.prepare_all(ctx)?;
         self.deferred.prepare(ctx)
+    }
+
+    /// Times every later frame's phases on the GPU (timestamp queries); read them
+    /// with [`Renderer::pass_times`]. Fails with a message on devices without
+    /// `TIMESTAMP_QUERY`.
+    pub fn enable_pass_timing(&mut self, ctx: &GpuContext) -> Result<(), RenderError> {
+        if self.timer.is_none() {
+            self.timer = Some(FrameTimer::new(ctx)?);
+        }
+        Ok(())
+    }
+
+    /// The GPU time of each phase of the last frame (blocks until it has finished);
+    /// empty until [`Renderer::enable_pass_timing`] and a frame.
+    pub fn pass_times(&self, ctx: &GpuContext) -> Result<Vec<PassTime>, RenderError> {
+        match &self.timer {
+            Some(timer) => timer.read(ctx),
+            None => Ok(Vec::new()),
+        }
     }
 
     /// The TF table exactly as the kernels see it for `settings`.
@@ -179,6 +202,7 @@ impl Renderer {
         target: &mut RenderTarget,
     ) -> Result<wgpu::SubmissionIndex, RenderError> {
         tf.validate()?;
+        target.samples = 1;
         self.run(
             ctx,
             volume,
@@ -206,6 +230,7 @@ impl Renderer {
         geometry: &GeometryLayer,
     ) -> Result<wgpu::SubmissionIndex, RenderError> {
         tf.validate()?;
+        target.samples = 1;
         self.run(
             ctx,
             volume,
@@ -228,6 +253,7 @@ impl Renderer {
         settings: &RenderSettings,
         target: &mut RenderTarget,
     ) -> Result<wgpu::SubmissionIndex, RenderError> {
+        target.samples = 1;
         self.run(
             ctx,
             volume,
@@ -259,6 +285,7 @@ impl Renderer {
             ..settings.clone()
         };
         // The iso kernel reads no TF: the table is left as it is.
+        target.samples = 1;
         self.run(
             ctx,
             volume,
@@ -288,6 +315,7 @@ impl Renderer {
             deferred_shading: true,
             ..settings.clone()
         };
+        target.samples = 1;
         self.run(
             ctx,
             volume,
@@ -299,6 +327,45 @@ impl Renderer {
             FramePasses::ShadeOnly,
             None,
         )
+    }
+
+    /// Adds one more frame of the same view to `target`'s running mean and shows
+    /// the mean: progressive refinement of the stochastic parts of a frame (ray
+    /// jitter, soft-shadow discs), each new frame with the next `frame_index`.
+    /// Start with [`Renderer::render`]; every argument but the target must be what
+    /// that frame had, or the mean mixes two views. Returns the frames now in it.
+    pub fn refine(
+        &mut self,
+        ctx: &GpuContext,
+        volume: &GpuVolume,
+        tf: &TransferFunction,
+        camera: &Camera,
+        settings: &RenderSettings,
+        target: &mut RenderTarget,
+    ) -> Result<u32, RenderError> {
+        tf.validate()?;
+        let next = target.samples.saturating_add(1);
+        let sample = RenderSettings {
+            frame_index: settings.frame_index.wrapping_add(next - 1),
+            ..settings.clone()
+        };
+        let previous = target.samples;
+        target.samples = next;
+        let ran = self.run(
+            ctx,
+            volume,
+            Some(tf),
+            camera,
+            &sample,
+            target,
+            RaycastKernel::Render(RaycastVariant::of(&sample)),
+            FramePasses::Full,
+            None,
+        );
+        if ran.is_err() {
+            target.samples = previous;
+        }
+        ran.map(|_| next)
     }
 
     /// Renders, waits and reads the frame back.
@@ -342,31 +409,17 @@ impl Renderer {
             value_offset,
             &Self::normalised_isovalues(volume, settings),
         );
-        let ran = self.encode_classification(ctx, &mut encoder, volume, brick_uniforms);
+        let ran = encode_classification(
+            &mut self.classifier,
+            &self.tf_table,
+            ctx,
+            &mut encoder,
+            volume,
+            brick_uniforms,
+        );
         ctx.queue.submit([encoder.finish()]);
         ctx.wait_idle()?;
         Ok(ran)
-    }
-
-    fn encode_classification(
-        &mut self,
-        ctx: &GpuContext,
-        encoder: &mut wgpu::CommandEncoder,
-        volume: &GpuVolume,
-        brick_uniforms: BrickUniforms,
-    ) -> bool {
-        let key = ClassifyKey {
-            table_id: self.tf_table.bake_id,
-            uniforms: brick_uniforms,
-        };
-        self.classifier.update(
-            ctx,
-            encoder,
-            volume.id,
-            &volume.bricks,
-            &self.tf_table.opacity_prefix,
-            key,
-        )
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -403,11 +456,20 @@ impl Renderer {
         }
         ctx.queue
             .write_buffer(&target.uniforms, 0, bytemuck::bytes_of(&uniforms));
+        ctx.queue.write_buffer(
+            &target.display_uniforms,
+            0,
+            bytemuck::bytes_of(&[target.samples, 0, 0, 0]),
+        );
         let mut encoder = ctx
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("lumivox frame"),
             });
+        let mut timer = self.timer.as_mut();
+        if let Some(t) = timer.as_deref_mut() {
+            t.begin(&mut encoder);
+        }
         if uniforms.skip == 1 && passes != FramePasses::ShadeOnly {
             // Derived from the frame's uniforms: nothing is recomputed or allocated.
             let brick_uniforms = BrickUniforms::for_frame(
@@ -415,7 +477,14 @@ impl Renderer {
                 settings.mode.classify_by(),
                 &uniforms,
             );
-            self.encode_classification(ctx, &mut encoder, volume, brick_uniforms);
+            encode_classification(
+                &mut self.classifier,
+                &self.tf_table,
+                ctx,
+                &mut encoder,
+                volume,
+                brick_uniforms,
+            );
         }
         // Cached per (renderer, volume); a frame with geometry binds the host's
         // images in a bind group of its own.
@@ -488,6 +557,14 @@ impl Renderer {
                         binding: 1,
                         resource: wgpu::BindingResource::TextureView(&target.display_view),
                     },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: target.running_sum.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: target.display_uniforms.as_entire_binding(),
+                    },
                 ],
             });
             target.display_bind_group = Some((self.id, bind_group));
@@ -520,6 +597,7 @@ impl Renderer {
                         raycast_bg,
                         &group,
                         (target.width, target.height),
+                        timer.as_deref_mut().and_then(|t| t.pass("ray cast")),
                     )?;
                 }
                 Ok(group)
@@ -599,15 +677,48 @@ impl Renderer {
                 &lighting_group,
                 RaycastVariant::lighting(settings),
                 (target.width, target.height),
+                timer
+                    .as_deref_mut()
+                    .and_then(|t| t.pass("deferred shading")),
             )?;
         }
         if kernel != RaycastKernel::FetchCeiling && passes != FramePasses::SurfaceHitsOnly {
             let display_bg = &target.display_bind_group.as_ref().expect("set above").1;
-            self.display
-                .encode(&mut encoder, display_bg, (target.width, target.height));
+            self.display.encode(
+                &mut encoder,
+                display_bg,
+                (target.width, target.height),
+                timer.as_deref_mut().and_then(|t| t.pass("display")),
+            );
+        }
+        if let Some(t) = timer {
+            t.finish(&mut encoder);
         }
         Ok(ctx.queue.submit([encoder.finish()]))
     }
+}
+
+/// Reclassifies `volume`'s bricks if the table or uniforms changed; whether it ran.
+fn encode_classification(
+    classifier: &mut BrickClassifier,
+    tf_table: &TransferTable,
+    ctx: &GpuContext,
+    encoder: &mut wgpu::CommandEncoder,
+    volume: &GpuVolume,
+    brick_uniforms: BrickUniforms,
+) -> bool {
+    let key = ClassifyKey {
+        table_id: tf_table.bake_id,
+        uniforms: brick_uniforms,
+    };
+    classifier.update(
+        ctx,
+        encoder,
+        volume.id,
+        &volume.bricks,
+        &tf_table.opacity_prefix,
+        key,
+    )
 }
 
 fn no_cache() -> RenderError {

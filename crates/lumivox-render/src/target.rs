@@ -1,7 +1,7 @@
 //! Per-size frame data: the linear and display images, the uniform buffer and the
 //! bind groups that tie them to a volume and a renderer.
 
-use crate::readback::read_texture;
+use crate::readback::{read_buffer, read_texture};
 use crate::{GpuContext, RenderError};
 
 /// Where frames are rendered: one per image size, reused across frames.
@@ -21,6 +21,12 @@ pub struct RenderTarget {
     pub(crate) surface_view: wgpu::TextureView,
     pub(crate) display_view: wgpu::TextureView,
     pub(crate) uniforms: wgpu::Buffer,
+    /// Σ of the linear frames in the running mean (RGBA f32 per pixel).
+    pub(crate) running_sum: wgpu::Buffer,
+    /// The display pass's sample count.
+    pub(crate) display_uniforms: wgpu::Buffer,
+    /// Frames in the running mean the display image shows.
+    pub(crate) samples: u32,
     /// Raycast bind group, keyed by (renderer id, volume id).
     pub(crate) raycast_bind_group: Option<((u64, u64), wgpu::BindGroup)>,
     pub(crate) display_bind_group: Option<(u64, wgpu::BindGroup)>,
@@ -70,6 +76,33 @@ impl RenderTarget {
                 image("lumivox surface hits", wgpu::TextureFormat::Rgba32Float),
             )
         })?;
+        let sum_bytes = u64::from(width) * u64::from(height) * 16;
+        let limit = ctx
+            .device
+            .limits()
+            .max_storage_buffer_binding_size
+            .min(ctx.device.limits().max_buffer_size);
+        if sum_bytes > limit {
+            return Err(RenderError::OverLimit {
+                what: "the running mean of an image this large",
+                bytes: sum_bytes,
+                limit,
+            });
+        }
+        let running_sum = ctx.scoped("creating the render target", |device| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("lumivox running sum"),
+                size: sum_bytes,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            })
+        })?;
+        let display_uniforms = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("lumivox display uniforms"),
+            size: 16,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
         let uniforms = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("lumivox raycast uniforms"),
             size: std::mem::size_of::<lumivox_scene::gpu_data::RaycastUniforms>() as u64,
@@ -86,6 +119,9 @@ impl RenderTarget {
             display,
             surface,
             uniforms,
+            running_sum,
+            display_uniforms,
+            samples: 1,
             raycast_bind_group: None,
             display_bind_group: None,
             deferred_bind_group: None,
@@ -109,11 +145,30 @@ impl RenderTarget {
         read_texture(ctx, &self.display, 4)
     }
 
+    /// Frames in the running mean the display image shows: 1 after
+    /// [`crate::Renderer::render`], one more after each [`crate::Renderer::refine`].
+    pub fn samples(&self) -> u32 {
+        self.samples
+    }
+
+    /// The mean of the frames [`RenderTarget::samples`] counts (for one frame, the
+    /// linear image itself).
+    pub fn read_mean(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>, RenderError> {
+        if self.samples <= 1 {
+            return self.read_linear(ctx);
+        }
+        let sum: Vec<[f32; 4]> =
+            bytemuck::pod_collect_to_vec(&read_buffer(ctx, &self.running_sum)?);
+        let n = self.samples as f32;
+        Ok(sum.into_iter().map(|s| s.map(|v| v / n)).collect())
+    }
+
+    /// The displayed image: the mean linear image and its 8-bit encoding.
     pub fn read_frame(&self, ctx: &GpuContext) -> Result<Frame, RenderError> {
         Ok(Frame {
             width: self.width,
             height: self.height,
-            linear: self.read_linear(ctx)?,
+            linear: self.read_mean(ctx)?,
             display: self.read_display(ctx)?,
         })
     }

@@ -30,8 +30,8 @@ pub mod output;
 pub mod shadow_scene;
 
 pub use lumivox_render::{
-    AdapterChoice, Frame, GeometryLayer, GpuContext, GpuVolume, RenderError, RenderTarget,
-    Renderer, passes, wgpu,
+    AdapterChoice, Frame, GeometryLayer, GpuContext, GpuVolume, PassTime, RenderError,
+    RenderTarget, Renderer, passes, wgpu,
 };
 /// The brick grid: layout and apron ([`lumivox_scene::bricks`]) and its GPU side.
 pub mod bricks {
@@ -40,9 +40,9 @@ pub mod bricks {
 }
 pub use lumivox_scene::{
     Camera, CameraBasis, CameraPath, ClipPlane, CropBox, GradientFilter, IsoSurface, Keyframe,
-    Light, Lighting, PathSpace, Preset, Projection, RenderMode, RenderSettings, Scene, SceneError,
-    Shading, ShadowMode, ShadowVolumeBuild, TransferFunction, TransferFunctionSource,
-    VolumeGeometry, gpu_data, lighting, texels,
+    Light, Lighting, MAX_CLIP_PLANES, PathSpace, Preset, Projection, RenderMode, RenderSettings,
+    Scene, SceneError, Shading, ShadowMode, ShadowVolumeBuild, TransferFunction,
+    TransferFunctionSource, VolumeGeometry, gpu_data, lighting, texels,
 };
 pub use lumivox_shaders as shaders;
 pub use lumivox_volume as volume;

@@ -134,6 +134,7 @@ impl DeferredShadePass {
         Ok(&self.pipelines[&key])
     }
 
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn encode(
         &mut self,
         ctx: &GpuContext,
@@ -142,11 +143,12 @@ impl DeferredShadePass {
         lighting_group: &wgpu::BindGroup,
         variant: RaycastVariant,
         size: (u32, u32),
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) -> Result<(), RenderError> {
         let pipeline = self.pipeline(ctx, variant)?;
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("lumivox deferred shading"),
-            timestamp_writes: None,
+            timestamp_writes,
         });
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, bind_group, &[]);

@@ -169,6 +169,7 @@ impl RaycastPass {
         Ok(())
     }
 
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn encode(
         &mut self,
         ctx: &GpuContext,
@@ -177,6 +178,7 @@ impl RaycastPass {
         bind_group: &wgpu::BindGroup,
         lighting_group: &wgpu::BindGroup,
         size: (u32, u32),
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) -> Result<(), RenderError> {
         let pipeline = match kernel {
             RaycastKernel::Render(id) => self.pipeline(ctx, id)?,
@@ -184,7 +186,7 @@ impl RaycastPass {
         };
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("lumivox raycast"),
-            timestamp_writes: None,
+            timestamp_writes,
         });
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, bind_group, &[]);

@@ -1,0 +1,225 @@
+//! Opening data off the UI thread.
+//!
+//! A [`LoadJob`] reads and decodes a volume (or a scene file and its volume) on a
+//! thread of its own, summarises its values and uploads it to the shared device,
+//! reporting each stage; the UI polls it every frame and shows a progress bar. An
+//! error, or even a panic in a loader, comes back as a message for the error
+//! dialog: the window keeps running and the volume shown before stays.
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, TryRecvError};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use anyhow::Context as _;
+use lumivox::volume::VoxelType;
+use lumivox::{GpuContext, GpuVolume, Scene, Volume};
+
+/// What to open.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Source {
+    /// The chest CT embedded in the binary.
+    Embedded,
+    /// A volume file, a DICOM folder, a Zarr hierarchy or a scene JSON.
+    Path(PathBuf),
+}
+
+impl Source {
+    pub fn label(&self) -> String {
+        match self {
+            Self::Embedded => "embedded chest CT".into(),
+            Self::Path(p) => p.display().to_string(),
+        }
+    }
+}
+
+/// A volume on the GPU and what the UI shows of it.
+#[derive(Debug)]
+pub struct Dataset {
+    pub source: Source,
+    pub name: String,
+    pub gpu: GpuVolume,
+    pub dims: [u32; 3],
+    pub voxel_type: VoxelType,
+    pub spacing: [f32; 3],
+    /// Signed data reaching −1000 and above +300: CT in Hounsfield units.
+    pub hounsfield: bool,
+    /// The scene it came with: a scene file's, or the embedded dataset's.
+    pub scene: Option<Scene>,
+    pub load_ms: f64,
+}
+
+#[derive(Debug, Clone)]
+struct Progress {
+    fraction: f32,
+    stage: &'static str,
+}
+
+/// A load in flight.
+#[derive(Debug)]
+pub struct LoadJob {
+    pub source: Source,
+    progress: Arc<Mutex<Progress>>,
+    result: Receiver<Result<Dataset, String>>,
+    started: Instant,
+}
+
+/// What polling a job found.
+#[derive(Debug)]
+pub enum Poll {
+    Running {
+        fraction: f32,
+        stage: &'static str,
+        seconds: f32,
+    },
+    Done(Box<Result<Dataset, String>>),
+}
+
+impl LoadJob {
+    pub fn start(ctx: Arc<GpuContext>, source: Source) -> Self {
+        let progress = Arc::new(Mutex::new(Progress {
+            fraction: 0.0,
+            stage: "starting",
+        }));
+        let (tx, rx) = std::sync::mpsc::channel();
+        let report = Arc::clone(&progress);
+        let job_source = source.clone();
+        let spawned = std::thread::Builder::new()
+            .name("lumivox loader".into())
+            .spawn(move || {
+                let started = Instant::now();
+                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    load(&ctx, &job_source, &|fraction, stage| {
+                        if let Ok(mut p) = report.lock() {
+                            *p = Progress { fraction, stage };
+                        }
+                    })
+                }))
+                .unwrap_or_else(|_| Err(anyhow::anyhow!("the loader failed unexpectedly")))
+                .map(|mut d| {
+                    d.load_ms = started.elapsed().as_secs_f64() * 1e3;
+                    d
+                })
+                .map_err(|e| format!("{e:#}"));
+                let _ = tx.send(result);
+            });
+        let result = match spawned {
+            Ok(_) => rx,
+            Err(e) => {
+                let (tx, rx) = std::sync::mpsc::channel();
+                let _ = tx.send(Err(format!("could not start a loader thread: {e}")));
+                rx
+            }
+        };
+        Self {
+            source,
+            progress,
+            result,
+            started: Instant::now(),
+        }
+    }
+
+    /// Takes the result if the job has finished (once), else reports progress.
+    pub fn poll(&self) -> Poll {
+        match self.result.try_recv() {
+            Ok(result) => Poll::Done(Box::new(result)),
+            Err(TryRecvError::Disconnected) => {
+                Poll::Done(Box::new(Err("the loader stopped without a result".into())))
+            }
+            Err(TryRecvError::Empty) => self.progress(),
+        }
+    }
+
+    /// How far the job has got, without taking its result.
+    pub fn progress(&self) -> Poll {
+        let p = self.progress.lock().map(|p| p.clone()).unwrap_or(Progress {
+            fraction: 0.0,
+            stage: "loading",
+        });
+        Poll::Running {
+            fraction: p.fraction,
+            stage: p.stage,
+            seconds: self.started.elapsed().as_secs_f32(),
+        }
+    }
+
+    /// Waits for the job (tests and scripted screenshots).
+    pub fn wait(self) -> Result<Dataset, String> {
+        self.result
+            .recv()
+            .unwrap_or_else(|_| Err("the loader stopped without a result".into()))
+    }
+}
+
+/// Whether `path` is a scene file rather than a raw volume's JSON sidecar.
+pub fn is_scene_file(path: &Path) -> bool {
+    path.extension().and_then(|e| e.to_str()) == Some("json")
+        && std::fs::read_to_string(path)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .is_some_and(|v| v.get("dims").is_none())
+}
+
+fn load(
+    ctx: &GpuContext,
+    source: &Source,
+    report: &dyn Fn(f32, &'static str),
+) -> anyhow::Result<Dataset> {
+    report(0.05, "reading and decoding");
+    let (volume, name, scene) = match source {
+        Source::Embedded => (
+            lumivox::assets::default_volume()?,
+            "chest CT (embedded)".to_owned(),
+            Some(lumivox::assets::default_scene()?),
+        ),
+        Source::Path(path) if is_scene_file(path) => {
+            let scene = Scene::load(path)?;
+            match &scene.volume {
+                Some(volume_path) => (
+                    lumivox::volume::load(volume_path)?,
+                    file_name(volume_path),
+                    Some(scene),
+                ),
+                // A scene without a volume is one of the embedded dataset.
+                None => (
+                    lumivox::assets::default_volume()?,
+                    "chest CT (embedded)".to_owned(),
+                    Some(scene),
+                ),
+            }
+        }
+        Source::Path(path) => (
+            lumivox::volume::load(path).with_context(|| format!("opening {}", path.display()))?,
+            file_name(path),
+            None,
+        ),
+    };
+    report(0.6, "uploading to the GPU");
+    let gpu = GpuVolume::upload(ctx, &volume)?;
+    report(0.9, "waiting for the GPU");
+    ctx.wait_idle()?;
+    report(1.0, "done");
+    Ok(Dataset {
+        hounsfield: looks_like_hounsfield(&volume),
+        dims: volume.dims(),
+        voxel_type: volume.voxel_type(),
+        spacing: volume.spacing().to_array(),
+        source: source.clone(),
+        name,
+        gpu,
+        scene,
+        load_ms: 0.0,
+    })
+}
+
+fn file_name(path: &Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| path.display().to_string())
+}
+
+fn looks_like_hounsfield(volume: &Volume) -> bool {
+    let [lo, hi] = volume.data_range();
+    let signed = !matches!(volume.voxel_type(), VoxelType::U8 | VoxelType::U16);
+    signed && lo <= -900.0 && hi >= 300.0
+}

@@ -1,0 +1,536 @@
+//! The technique panel: every switch of [`RenderSettings`] the renderer has.
+//!
+//! Each function edits part of the settings in place and says whether it changed;
+//! the viewport notices changes by comparing whole frames' inputs, so these only
+//! need to draw and edit. Lights are given in world space (what the scene file
+//! holds); the direction gizmo shows and sets a directional light in view space:
+//! the dot is where on the sphere around the volume the light comes from, seen
+//! from the camera (inside the disc: the near hemisphere).
+
+use egui::{Color32, Sense, Stroke, Vec2};
+use glam::{Mat4, Vec3};
+use lumivox::{
+    CameraBasis, ClipPlane, CropBox, GradientFilter, IsoSurface, Light, RenderMode, RenderSettings,
+    Shading, ShadowMode, ShadowVolumeBuild, VolumeGeometry,
+};
+
+/// The world-space box a volume's texture cube covers.
+pub fn world_bounds(geometry: &VolumeGeometry) -> (Vec3, Vec3) {
+    let m = geometry.world_from_tex();
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    for i in 0..8 {
+        let corner = Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32);
+        let p = m.transform_point3(corner);
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    (lo, hi)
+}
+
+pub fn mode_and_sampling(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
+    let mut changed = false;
+    egui::ComboBox::from_label("mode")
+        .selected_text(s.mode.name())
+        .show_ui(ui, |ui| {
+            for mode in RenderMode::ALL {
+                changed |= ui
+                    .selectable_value(&mut s.mode, mode, mode.name())
+                    .changed();
+            }
+        });
+    changed |= ui
+        .add(
+            egui::Slider::new(&mut s.step_len_voxels, 0.1..=4.0)
+                .logarithmic(true)
+                .text("step (voxels)"),
+        )
+        .changed();
+    changed |= ui
+        .checkbox(&mut s.jitter, "jitter ray starts")
+        .on_hover_text("random offsets along each ray: no wood-grain bands; refined away when idle")
+        .changed();
+    changed |= ui.checkbox(&mut s.skip, "empty-space skipping").changed();
+    changed |= ui
+        .add(egui::Slider::new(&mut s.ert_threshold, 0.5..=1.0).text("early termination α"))
+        .changed();
+    changed
+}
+
+pub fn isosurfaces(ui: &mut egui::Ui, s: &mut RenderSettings, data_range: [f64; 2]) -> bool {
+    let mut changed = false;
+    if !s.mode.draws_isosurfaces() {
+        return false;
+    }
+    if s.isosurfaces.is_empty() {
+        let mid = (data_range[0] + 0.4 * (data_range[1] - data_range[0])) as f32;
+        s.isosurfaces = IsoSurface::nested(&[mid]);
+        changed = true;
+    }
+    let mut remove = None;
+    for (i, iso) in s.isosurfaces.iter_mut().enumerate() {
+        ui.horizontal(|ui| {
+            changed |= ui
+                .add(
+                    egui::Slider::new(&mut iso.value, data_range[0] as f32..=data_range[1] as f32)
+                        .text("value"),
+                )
+                .changed();
+            changed |= egui::color_picker::color_edit_button_rgb(ui, &mut iso.color).changed();
+            if ui
+                .small_button("x")
+                .on_hover_text("remove this surface")
+                .clicked()
+            {
+                remove = Some(i);
+            }
+        });
+        changed |= ui
+            .add(egui::Slider::new(&mut iso.opacity, 0.0..=1.0).text("opacity"))
+            .changed();
+    }
+    if let Some(i) = remove.filter(|_| s.isosurfaces.len() > 1) {
+        s.isosurfaces.remove(i);
+        changed = true;
+    }
+    if ui.button("add surface").clicked() {
+        let values: Vec<f32> = s
+            .isosurfaces
+            .iter()
+            .map(|i| i.value)
+            .chain([(data_range[0] + 0.7 * (data_range[1] - data_range[0])) as f32])
+            .collect();
+        s.isosurfaces = IsoSurface::nested(&values);
+        changed = true;
+    }
+    changed |= ui
+        .checkbox(&mut s.deferred_shading, "deferred shading")
+        .changed();
+    if s.deferred_shading {
+        changed |= ui
+            .checkbox(&mut s.curvature_color, "colour by curvature")
+            .changed();
+    }
+    changed
+}
+
+pub fn shading(
+    ui: &mut egui::Ui,
+    s: &mut RenderSettings,
+    basis: Option<&CameraBasis>,
+    scene_from_world: Mat4,
+) -> bool {
+    let l = &mut s.lighting;
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        ui.label("shading");
+        changed |= ui
+            .selectable_value(&mut l.shading, Shading::None, "none")
+            .changed();
+        changed |= ui
+            .selectable_value(&mut l.shading, Shading::Phong, "Phong")
+            .changed();
+    });
+    if l.shading == Shading::None {
+        return changed;
+    }
+    ui.horizontal(|ui| {
+        ui.label("gradients");
+        changed |= ui
+            .selectable_value(&mut l.gradient, GradientFilter::Central, "central")
+            .changed();
+        changed |= ui
+            .selectable_value(&mut l.gradient, GradientFilter::Sobel, "Sobel")
+            .changed();
+        changed |= ui
+            .checkbox(&mut l.precomputed_gradients, "precomputed")
+            .changed();
+    });
+    changed |= ui
+        .add(egui::Slider::new(&mut l.ambient, 0.0..=1.0).text("ambient"))
+        .changed();
+    changed |= ui
+        .add(egui::Slider::new(&mut l.diffuse, 0.0..=1.5).text("diffuse"))
+        .changed();
+    changed |= ui
+        .add(egui::Slider::new(&mut l.specular, 0.0..=1.5).text("specular"))
+        .changed();
+    changed |= ui
+        .add(
+            egui::Slider::new(&mut l.shininess, 1.0..=200.0)
+                .logarithmic(true)
+                .text("shininess"),
+        )
+        .changed();
+    changed |= ui.checkbox(&mut l.two_sided, "two-sided").changed();
+
+    let mut remove = None;
+    for (i, light) in l.lights.iter_mut().enumerate() {
+        ui.separator();
+        ui.horizontal(|ui| {
+            let kind = match light {
+                Light::Directional { .. } => "directional",
+                Light::Point { .. } => "point",
+                Light::Headlight { .. } => "headlight",
+            };
+            ui.label(format!("light {}: {kind}", i + 1));
+            if ui
+                .small_button("x")
+                .on_hover_text("remove this light")
+                .clicked()
+            {
+                remove = Some(i);
+            }
+        });
+        changed |= light_controls(ui, i, light, basis, scene_from_world);
+    }
+    if let Some(i) = remove {
+        l.lights.remove(i);
+        changed = true;
+    }
+    if l.lights.len() < lumivox::lighting::MAX_LIGHTS {
+        ui.horizontal(|ui| {
+            if ui.button("+ directional").clicked() {
+                l.lights.push(Light::directional([-0.4, -1.0, -0.6]));
+                changed = true;
+            }
+            if ui.button("+ point").clicked() {
+                l.lights.push(Light::point([0.0, 300.0, 300.0]));
+                changed = true;
+            }
+            if ui.button("+ headlight").clicked() {
+                l.lights.push(Light::headlight());
+                changed = true;
+            }
+        });
+    }
+    changed
+}
+
+fn light_controls(
+    ui: &mut egui::Ui,
+    index: usize,
+    light: &mut Light,
+    basis: Option<&CameraBasis>,
+    scene_from_world: Mat4,
+) -> bool {
+    let mut changed = false;
+    match light {
+        Light::Directional {
+            direction,
+            color,
+            intensity,
+            angular_radius_deg,
+        } => {
+            ui.horizontal(|ui| {
+                if let Some(b) = basis {
+                    changed |= direction_gizmo(ui, index, direction, b, scene_from_world);
+                }
+                ui.vertical(|ui| {
+                    changed |= egui::color_picker::color_edit_button_rgb(ui, color).changed();
+                    changed |= ui
+                        .add(egui::Slider::new(intensity, 0.0..=3.0).text("intensity"))
+                        .changed();
+                    changed |= ui
+                        .add(egui::Slider::new(angular_radius_deg, 0.0..=20.0).text("size (°)"))
+                        .on_hover_text("angular radius of the light: soft shadows")
+                        .changed();
+                });
+            });
+        }
+        Light::Point {
+            position,
+            color,
+            intensity,
+            radius,
+        } => {
+            ui.horizontal(|ui| {
+                ui.label("at (mm)");
+                for c in position.iter_mut() {
+                    changed |= ui.add(egui::DragValue::new(c).speed(2.0)).changed();
+                }
+            });
+            ui.horizontal(|ui| {
+                changed |= egui::color_picker::color_edit_button_rgb(ui, color).changed();
+                changed |= ui
+                    .add(egui::Slider::new(intensity, 0.0..=3.0).text("intensity"))
+                    .changed();
+            });
+            changed |= ui
+                .add(egui::Slider::new(radius, 0.0..=50.0).text("radius (mm)"))
+                .changed();
+        }
+        Light::Headlight { color, intensity } => {
+            ui.horizontal(|ui| {
+                changed |= egui::color_picker::color_edit_button_rgb(ui, color).changed();
+                changed |= ui
+                    .add(egui::Slider::new(intensity, 0.0..=3.0).text("intensity"))
+                    .changed();
+            });
+        }
+    }
+    changed
+}
+
+/// A disc to drag a directional light's origin on, in view space.
+fn direction_gizmo(
+    ui: &mut egui::Ui,
+    index: usize,
+    direction: &mut [f32; 3],
+    basis: &CameraBasis,
+    scene_from_world: Mat4,
+) -> bool {
+    let size = 84.0;
+    let (rect, response) = ui.allocate_exact_size(Vec2::splat(size), Sense::click_and_drag());
+    let response = response.on_hover_text(format!(
+        "light {}: drag to set where it comes from, as seen from the camera",
+        index + 1
+    ));
+    let centre = rect.center();
+    let radius = size * 0.45;
+    // The light comes from −direction; in view space x = right, y = up, z = towards the eye.
+    let from_scene = -scene_from_world
+        .transform_vector3(Vec3::from(*direction))
+        .normalize_or_zero();
+    let view = Vec3::new(
+        from_scene.dot(basis.right),
+        from_scene.dot(basis.up),
+        -from_scene.dot(basis.forward),
+    );
+    let mut changed = false;
+    if let Some(p) = response.interact_pointer_pos()
+        && (response.dragged() || response.clicked())
+    {
+        let mut x = (p.x - centre.x) / radius;
+        let mut y = (centre.y - p.y) / radius;
+        let r2 = x * x + y * y;
+        if r2 > 1.0 {
+            let r = r2.sqrt();
+            x /= r;
+            y /= r;
+        }
+        let z = (1.0 - x * x - y * y).max(0.0).sqrt();
+        let from = x * basis.right + y * basis.up - z * basis.forward;
+        let world = scene_from_world
+            .inverse()
+            .transform_vector3(-from)
+            .normalize_or_zero();
+        if world.length() > 0.0 {
+            *direction = world.to_array();
+            changed = true;
+        }
+    }
+    let painter = ui.painter_at(rect);
+    painter.circle(
+        centre,
+        radius,
+        Color32::from_gray(35),
+        Stroke::new(1.0, Color32::GRAY),
+    );
+    let dot = centre + Vec2::new(view.x, -view.y) * radius;
+    let behind = view.z < 0.0;
+    painter.circle(
+        dot,
+        5.0,
+        if behind {
+            Color32::TRANSPARENT
+        } else {
+            Color32::YELLOW
+        },
+        Stroke::new(1.5, Color32::YELLOW),
+    );
+    painter.line_segment([centre, dot], Stroke::new(1.0, Color32::from_gray(120)));
+    changed
+}
+
+pub fn shadows(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
+    let l = &mut s.lighting;
+    let mut changed = false;
+    if l.shading == Shading::None {
+        ui.label("shadows need Phong shading");
+        return false;
+    }
+    egui::ComboBox::from_label("shadows")
+        .selected_text(l.shadows.name())
+        .show_ui(ui, |ui| {
+            for mode in ShadowMode::ALL {
+                changed |= ui
+                    .selectable_value(&mut l.shadows, mode, mode.name())
+                    .changed();
+            }
+        });
+    match l.shadows {
+        ShadowMode::None => {}
+        ShadowMode::Rays | ShadowMode::RaysOpaque => {
+            changed |= ui
+                .add(egui::Slider::new(&mut l.shadow_step_voxels, 0.25..=4.0).text("shadow step"))
+                .changed();
+        }
+        ShadowMode::Volume => {
+            changed |= ui
+                .add(egui::Slider::new(&mut l.shadow_volume_downsample, 1..=4).text("downsample"))
+                .changed();
+            egui::ComboBox::from_label("build")
+                .selected_text(format!("{:?}", l.shadow_volume_build).to_lowercase())
+                .show_ui(ui, |ui| {
+                    for b in [
+                        ShadowVolumeBuild::Auto,
+                        ShadowVolumeBuild::Sweep,
+                        ShadowVolumeBuild::Rays,
+                    ] {
+                        let name = format!("{b:?}").to_lowercase();
+                        changed |= ui
+                            .selectable_value(&mut l.shadow_volume_build, b, name)
+                            .changed();
+                    }
+                });
+        }
+        ShadowMode::Map | ShadowMode::Deep => {
+            let mut size = l.shadow_map_size;
+            egui::ComboBox::from_label("map size")
+                .selected_text(size.to_string())
+                .show_ui(ui, |ui| {
+                    for n in [128, 256, 512, 1024, 2048] {
+                        ui.selectable_value(&mut size, n, n.to_string());
+                    }
+                });
+            if size != l.shadow_map_size {
+                l.shadow_map_size = size;
+                changed = true;
+            }
+            changed |= ui
+                .add(egui::Slider::new(&mut l.pcf_radius, 0..=4).text("PCF radius"))
+                .changed();
+            if l.shadows == ShadowMode::Deep {
+                changed |= ui
+                    .add(
+                        egui::Slider::new(&mut l.dsm_keys, 2..=lumivox::lighting::MAX_DSM_KEYS)
+                            .text("keys"),
+                    )
+                    .changed();
+                changed |= ui
+                    .add(
+                        egui::Slider::new(&mut l.dsm_epsilon, 0.001..=0.1)
+                            .logarithmic(true)
+                            .text("ε"),
+                    )
+                    .changed();
+            }
+        }
+    }
+    if l.shadows != ShadowMode::None {
+        changed |= ui
+            .add(
+                egui::Slider::new(&mut l.soft_samples, 1..=lumivox::lighting::MAX_SOFT_SAMPLES)
+                    .text("soft samples"),
+            )
+            .changed();
+        changed |= ui
+            .add(egui::Slider::new(&mut l.colored_shadows, 0.0..=1.0).text("coloured shadows"))
+            .changed();
+    }
+    changed
+}
+
+/// The normals a clip plane can take from the buttons.
+const AXES: [(&str, [f32; 3]); 6] = [
+    ("+X", [1.0, 0.0, 0.0]),
+    ("-X", [-1.0, 0.0, 0.0]),
+    ("+Y", [0.0, 1.0, 0.0]),
+    ("-Y", [0.0, -1.0, 0.0]),
+    ("+Z", [0.0, 0.0, 1.0]),
+    ("-Z", [0.0, 0.0, -1.0]),
+];
+
+pub fn clipping(
+    ui: &mut egui::Ui,
+    s: &mut RenderSettings,
+    geometry: &VolumeGeometry,
+    basis: Option<&CameraBasis>,
+) -> bool {
+    let mut changed = false;
+    let (lo, hi) = world_bounds(geometry);
+    let centre = (lo + hi) * 0.5;
+    let mut remove = None;
+    for (i, plane) in s.clip_planes.iter_mut().enumerate() {
+        let n = Vec3::from(plane.normal).normalize_or_zero();
+        // Where the plane sits between the box's extremes along its normal.
+        let reach = ((hi - lo) * 0.5).dot(n.abs()).max(1e-3);
+        let mut t = ((Vec3::from(plane.point) - centre).dot(n) / reach * 0.5 + 0.5).clamp(0.0, 1.0);
+        ui.horizontal(|ui| {
+            ui.label(format!("plane {}", i + 1));
+            for (name, axis) in AXES {
+                if ui.selectable_label(plane.normal == axis, name).clicked() {
+                    plane.normal = axis;
+                    changed = true;
+                }
+            }
+            if let Some(b) = basis
+                && ui
+                    .small_button("view")
+                    .on_hover_text("face the camera")
+                    .clicked()
+            {
+                plane.normal = (-b.forward).to_array();
+                changed = true;
+            }
+            if ui.small_button("x").clicked() {
+                remove = Some(i);
+            }
+        });
+        if ui
+            .add(egui::Slider::new(&mut t, 0.0..=1.0).text("position"))
+            .changed()
+        {
+            changed = true;
+        }
+        let n = Vec3::from(plane.normal).normalize_or_zero();
+        let reach = ((hi - lo) * 0.5).dot(n.abs()).max(1e-3);
+        let point = centre + n * ((t - 0.5) * 2.0 * reach);
+        if changed {
+            plane.point = point.to_array();
+        }
+    }
+    if let Some(i) = remove {
+        s.clip_planes.remove(i);
+        changed = true;
+    }
+    if s.clip_planes.len() < lumivox::MAX_CLIP_PLANES && ui.button("add clip plane").clicked() {
+        s.clip_planes.push(ClipPlane {
+            point: centre.to_array(),
+            normal: [0.0, -1.0, 0.0],
+        });
+        changed = true;
+    }
+
+    ui.separator();
+    let dims = geometry.dims.map(|d| d as f32);
+    let mut crop_on = s.crop.is_some();
+    if ui.checkbox(&mut crop_on, "crop box").changed() {
+        s.crop = crop_on.then_some(CropBox {
+            min: [0.0; 3],
+            max: dims,
+        });
+        changed = true;
+    }
+    if let Some(crop) = &mut s.crop {
+        for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+            ui.horizontal(|ui| {
+                ui.label(*name);
+                let max = dims[axis];
+                changed |= ui
+                    .add(egui::Slider::new(&mut crop.min[axis], 0.0..=max).show_value(false))
+                    .changed();
+                changed |= ui
+                    .add(egui::Slider::new(&mut crop.max[axis], 0.0..=max).show_value(false))
+                    .changed();
+                ui.small(format!("{:.0}–{:.0}", crop.min[axis], crop.max[axis]));
+            });
+            if crop.min[axis] >= crop.max[axis] {
+                crop.min[axis] = (crop.max[axis] - 1.0).max(0.0);
+                crop.max[axis] = crop.max[axis].max(crop.min[axis] + 1.0);
+            }
+        }
+    }
+    changed
+}

@@ -1,0 +1,147 @@
+//! The explorer's UI, run headless: egui_kittest drives the real app (same
+//! widgets, same renderer) on a wgpu device from the explorer's own setup
+//! (lavapipe in CI) and renders the whole window to an image.
+//!
+//! The images are written to `target/explorer-ui/` to be looked at.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use egui_kittest::wgpu::WgpuTestRenderer;
+use lumivox_explorer::loader::Source;
+use lumivox_explorer::view::Showing;
+use lumivox_explorer::{ExplorerApp, StartOptions, gpu};
+
+const SIZE: [f32; 2] = [1280.0, 800.0];
+
+fn harness() -> Harness<'static, ExplorerApp> {
+    Harness::builder()
+        .with_size(SIZE)
+        .with_max_steps(100_000)
+        .renderer(WgpuTestRenderer::from_setup(gpu::wgpu_setup()))
+        .build_eframe(|cc| ExplorerApp::new(cc, StartOptions::default()))
+}
+
+/// Steps the UI until the load has finished and the full-resolution view has
+/// refined to its target (or `limit` passes).
+fn settle(h: &mut Harness<'_, ExplorerApp>, limit: Duration) {
+    let started = Instant::now();
+    loop {
+        h.step();
+        let app = h.state();
+        let done = !app.loading()
+            && app.view.showing == Showing::Full
+            && app.view.samples() >= app.view.target_samples.min(4);
+        if done || started.elapsed() > limit {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(!h.state().loading(), "still loading after {limit:?}");
+}
+
+fn out_dir() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/explorer-ui");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The viewport's pixels: right of the control panel, between the menu and the
+/// status bar.
+fn viewport_pixels(image: &image::RgbaImage) -> Vec<[u8; 3]> {
+    let (w, h) = image.dimensions();
+    let mut out = Vec::new();
+    for y in (h / 10)..(h * 9 / 10) {
+        for x in (w * 2 / 5)..(w * 19 / 20) {
+            let p = image.get_pixel(x, y).0;
+            out.push([p[0], p[1], p[2]]);
+        }
+    }
+    out
+}
+
+fn distance(a: [u8; 3], b: [u8; 3]) -> u32 {
+    (0..3).map(|k| u32::from(a[k].abs_diff(b[k]))).sum()
+}
+
+#[test]
+fn the_default_volume_appears_and_a_tf_edit_changes_it() {
+    let mut h = harness();
+    settle(&mut h, Duration::from_secs(240));
+    assert!(h.state().error.is_none(), "error: {:?}", h.state().error);
+    assert!(h.state().dataset.is_some());
+    let first = h.render().expect("render the UI");
+    first.save(out_dir().join("default.png")).unwrap();
+
+    // The background is the scene's; count what the volume covers.
+    let bg = h.state().settings.background;
+    let bg = [bg[0], bg[1], bg[2]]
+        .map(|c| (lumivox_reference::display::srgb_encode(c) * 255.0).round() as u8);
+    let pixels = viewport_pixels(&first);
+    let covered = pixels.iter().filter(|p| distance(**p, bg) > 30).count();
+    let share = covered as f64 / pixels.len() as f64;
+    // lavapipe, 1280x800 window: the chest covers ~30 % of the viewport region.
+    assert!(
+        share > 0.10,
+        "the volume covers only {:.1} % of the viewport",
+        share * 100.0
+    );
+
+    // A TF edit through the UI: the bone preset hides the skin.
+    h.get_by_label("ct-bone").click();
+    settle(&mut h, Duration::from_secs(240));
+    assert_eq!(h.state().tf.name.as_deref(), Some("ct-bone"));
+    let second = h.render().expect("render the UI");
+    second.save(out_dir().join("ct_bone.png")).unwrap();
+    let changed = viewport_pixels(&first)
+        .iter()
+        .zip(viewport_pixels(&second).iter())
+        .filter(|(a, b)| distance(**a, **b) > 30)
+        .count();
+    let share = changed as f64 / pixels.len() as f64;
+    assert!(
+        share > 0.05,
+        "the TF edit changed only {:.1} % of the viewport",
+        share * 100.0
+    );
+}
+
+#[test]
+fn a_bad_file_shows_an_error_and_keeps_the_volume() {
+    let dir = out_dir();
+    let bad = dir.join("not_a_volume.nii");
+    std::fs::write(&bad, b"this is not a NIfTI file at all").unwrap();
+    let mut h = harness();
+    settle(&mut h, Duration::from_secs(240));
+    h.state_mut().open(Source::Path(bad.clone()));
+    settle(&mut h, Duration::from_secs(60));
+    let error = h.state().error.clone().expect("an error message");
+    assert!(
+        error.contains("not_a_volume.nii"),
+        "the message names the file: {error}"
+    );
+    h.step();
+    h.step();
+    h.get_by_label_contains("Something went wrong");
+    assert!(h.state().dataset.is_some(), "the volume shown before stays");
+    h.render()
+        .expect("render the UI")
+        .save(dir.join("bad_file.png"))
+        .unwrap();
+    h.get_by_label("OK").click();
+    h.step();
+    h.step();
+    assert!(h.state().error.is_none(), "OK closes the dialog");
+
+    // A file that does not exist, too.
+    h.state_mut().open(Source::Path(dir.join("missing.nrrd")));
+    settle(&mut h, Duration::from_secs(60));
+    assert!(
+        h.state()
+            .error
+            .as_deref()
+            .is_some_and(|e| e.contains("missing.nrrd"))
+    );
+}
