@@ -5,14 +5,14 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use eframe::egui_wgpu;
-use lumivox::volume::{CtWindow, ValueRange};
+use lumivox::volume::{CtWindow, RawSidecar, ValueRange};
 use lumivox::{
     GpuContext, Light, Lighting, Preset, RenderSettings, Renderer, Shading, TransferFunction,
 };
 
 use crate::camera::{AxisView, ViewCamera};
 use crate::files::{self, OutputDialog, RecentFiles};
-use crate::loader::{Dataset, LoadJob, Poll, Source};
+use crate::loader::{Dataset, LoadJob, Poll, Source, needs_raw_description};
 use crate::tf_editor::{TfEditor, log_histogram};
 use crate::view::{FrameContext, FrameInputs, Showing, ViewState, is_stochastic};
 use crate::{gpu, panels};
@@ -61,6 +61,49 @@ pub struct ExplorerApp {
     histogram: Option<([f64; 2], Vec<f32>)>,
     screenshot: Option<PathBuf>,
     screenshot_requested: bool,
+    /// A raw file waiting for the user to describe it.
+    pub raw_import: Option<RawImport>,
+}
+
+/// The "raw volume" dialog's state: a raw file without a sidecar, its described
+/// layout (first guessed from its name) and whether to save that as its sidecar.
+#[derive(Debug, Clone)]
+pub struct RawImport {
+    pub path: PathBuf,
+    pub sidecar: RawSidecar,
+    pub write_sidecar: bool,
+    file_bytes: u64,
+    guessed: bool,
+}
+
+impl RawImport {
+    pub fn new(path: PathBuf) -> Self {
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let guess = RawSidecar::guess_from_name(&name);
+        let guessed = guess.is_some();
+        let sidecar = guess
+            .unwrap_or_else(|| RawSidecar::guess_from_name("x_1x1x1_u8").expect("a valid name"));
+        Self {
+            file_bytes: std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0),
+            path,
+            sidecar,
+            write_sidecar: false,
+            guessed,
+        }
+    }
+
+    /// Where the sidecar is written: `NAME.json` beside the file.
+    pub fn sidecar_path(&self) -> PathBuf {
+        let name = self
+            .path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        self.path.with_file_name(format!("{name}.json"))
+    }
 }
 
 /// The settings a first look at any volume starts with: Phong shading with a key
@@ -115,6 +158,24 @@ pub fn ct_hounsfield_tf() -> TransferFunction {
     }
 }
 
+/// The settings and TF a volume without a scene opens with: CT in HU over
+/// [`HU_RANGE`] with [`ct_hounsfield_tf`], anything else over its 0.5–99.5 %
+/// percentiles with the `generic` preset; both Phong-shaded
+/// ([`first_look_settings`]).
+pub fn first_look(dataset: &Dataset) -> (RenderSettings, TransferFunction) {
+    if dataset.hounsfield {
+        (
+            first_look_settings(ValueRange::Explicit(HU_RANGE)),
+            ct_hounsfield_tf(),
+        )
+    } else {
+        (
+            first_look_settings(ValueRange::AUTO),
+            Preset::Generic.transfer_function(),
+        )
+    }
+}
+
 impl ExplorerApp {
     pub fn new(cc: &eframe::CreationContext<'_>, options: StartOptions) -> Self {
         let gpu = match &cc.wgpu_render_state {
@@ -153,6 +214,7 @@ impl ExplorerApp {
             histogram: None,
             screenshot: options.screenshot,
             screenshot_requested: false,
+            raw_import: None,
         };
         app.open(match options.file {
             Some(path) => Source::Path(path),
@@ -161,8 +223,15 @@ impl ExplorerApp {
         app
     }
 
-    /// Starts loading `source` in the background.
+    /// Starts loading `source` in the background (a raw file without a sidecar
+    /// first asks for its layout).
     pub fn open(&mut self, source: Source) {
+        if let Source::Path(p) = &source
+            && needs_raw_description(p)
+        {
+            self.raw_import = Some(RawImport::new(p.clone()));
+            return;
+        }
         match &self.gpu {
             Ok(gpu) => self.job = Some(LoadJob::start(Arc::clone(&gpu.ctx), source)),
             Err(e) => self.error = Some(e.clone()),
@@ -226,8 +295,8 @@ impl ExplorerApp {
             },
             None => self.first_look(&dataset),
         }
-        if let Source::Path(p) = &dataset.source {
-            self.recent.add(p.clone());
+        if let Some(p) = dataset.source.path() {
+            self.recent.add(p.to_path_buf());
         }
         self.tf_editor.selected = None;
         self.generation += 1;
@@ -237,13 +306,7 @@ impl ExplorerApp {
     }
 
     fn first_look(&mut self, dataset: &Dataset) {
-        if dataset.hounsfield {
-            self.settings = first_look_settings(ValueRange::Explicit(HU_RANGE));
-            self.tf = ct_hounsfield_tf();
-        } else {
-            self.settings = first_look_settings(ValueRange::AUTO);
-            self.tf = Preset::Generic.transfer_function();
-        }
+        (self.settings, self.tf) = first_look(dataset);
         self.camera.reset();
     }
 
@@ -687,6 +750,97 @@ impl ExplorerApp {
         }
     }
 
+    fn raw_import_dialog(&mut self, ctx: &egui::Context) {
+        let Some(raw) = &mut self.raw_import else {
+            return;
+        };
+        let mut open = true;
+        let mut go = false;
+        egui::Window::new("Raw volume")
+            .open(&mut open)
+            .collapsible(false)
+            .resizable(false)
+            .show(ctx, |ui| {
+                ui.label(raw.path.display().to_string());
+                ui.small(if raw.guessed {
+                    "no sidecar: the layout below is guessed from the file name; check it"
+                } else {
+                    "no sidecar: describe the file's layout"
+                });
+                let s = &mut raw.sidecar;
+                ui.horizontal(|ui| {
+                    ui.label("dims");
+                    for d in &mut s.dims {
+                        ui.add(egui::DragValue::new(d).range(1..=65536));
+                    }
+                });
+                ui.horizontal(|ui| {
+                    ui.label("type");
+                    for t in ["uint8", "uint16", "int16", "float32"] {
+                        if ui.selectable_label(s.dtype == t, t).clicked() {
+                            s.dtype = t.into();
+                        }
+                    }
+                });
+                ui.horizontal(|ui| {
+                    ui.label("spacing (mm)");
+                    for v in &mut s.spacing {
+                        ui.add(egui::DragValue::new(v).speed(0.01).range(1e-4..=1e4));
+                    }
+                });
+                ui.horizontal(|ui| {
+                    ui.label("byte order");
+                    use lumivox::volume::load::raw::Endianness;
+                    ui.selectable_value(&mut s.endianness, Endianness::Little, "little");
+                    ui.selectable_value(&mut s.endianness, Endianness::Big, "big");
+                    ui.label("header bytes");
+                    ui.add(egui::DragValue::new(&mut s.header_bytes));
+                });
+                let bytes_per_voxel = match s.dtype.as_str() {
+                    "uint8" => 1,
+                    "float32" => 4,
+                    _ => 2,
+                };
+                let expected = s.dims.iter().product::<u64>() * bytes_per_voxel + s.header_bytes;
+                let gz = raw.path.extension().is_some_and(|e| e == "gz");
+                ui.small(if gz {
+                    format!("{expected} bytes expected once decompressed")
+                } else {
+                    format!("{expected} bytes expected, the file has {}", raw.file_bytes)
+                });
+                let sidecar_path = raw.sidecar_path();
+                ui.checkbox(
+                    &mut raw.write_sidecar,
+                    format!("save this as {}", sidecar_path.display()),
+                )
+                .on_hover_text("then the file opens directly, and saved scenes of it render from the command line");
+                go = ui.button("Open raw volume").clicked();
+            });
+        if go {
+            let raw = self.raw_import.take().expect("shown above");
+            if raw.write_sidecar {
+                let text = serde_json::to_string_pretty(&raw.sidecar).unwrap_or_default();
+                if let Err(e) = std::fs::write(raw.sidecar_path(), text) {
+                    self.error = Some(format!("{}: {e}", raw.sidecar_path().display()));
+                }
+            }
+            match &self.gpu {
+                Ok(gpu) => {
+                    self.job = Some(LoadJob::start(
+                        Arc::clone(&gpu.ctx),
+                        Source::Raw {
+                            path: raw.path,
+                            sidecar: raw.sidecar,
+                        },
+                    ))
+                }
+                Err(e) => self.error = Some(e.clone()),
+            }
+        } else if !open {
+            self.raw_import = None;
+        }
+    }
+
     fn dropped_files(&mut self, ctx: &egui::Context) {
         let dropped: Vec<PathBuf> = ctx.input(|i| {
             i.raw
@@ -807,6 +961,7 @@ impl eframe::App for ExplorerApp {
                 self.error = Some(e);
             }
         }
+        self.raw_import_dialog(&ctx);
         self.error_dialog(&ctx);
         self.maybe_screenshot(&ctx);
     }

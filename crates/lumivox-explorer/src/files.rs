@@ -14,7 +14,7 @@ use lumivox::{
     TransferFunctionSource,
 };
 
-use crate::loader::{Dataset, Source};
+use crate::loader::Dataset;
 
 /// File-name extensions the volume loaders read.
 const VOLUME_EXTENSIONS: &[&str] = &[
@@ -169,11 +169,11 @@ pub fn scene_file(
     size: [u32; 2],
 ) -> Scene {
     Scene {
-        volume: match &dataset.source {
-            Source::Path(p) => Some(std::fs::canonicalize(p).unwrap_or_else(|_| p.clone())),
-            // No volume: `lumivox render` takes the embedded dataset.
-            Source::Embedded => None,
-        },
+        // No volume: `lumivox render` takes the embedded dataset.
+        volume: dataset
+            .source
+            .path()
+            .map(|p| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf())),
         transfer_function: TransferFunctionSource::Inline(tf.clone()),
         camera: Some(camera),
         settings: settings.clone(),
@@ -312,11 +312,24 @@ impl OutputDialog {
         match self.dialog {
             Dialog::Scene => {
                 write_scene(&scene_of(&source, self.size), &path)?;
-                self.message = Some(format!(
-                    "wrote {} (render it with `lumivox render {}`)",
-                    path.display(),
-                    path.display()
-                ));
+                let raw_without_sidecar = matches!(
+                    &source.dataset.source,
+                    crate::loader::Source::Raw { path, .. }
+                        if lumivox::volume::load::raw::find_sidecar(path).is_none()
+                );
+                self.message = Some(if raw_without_sidecar {
+                    format!(
+                        "wrote {}; its raw volume has no sidecar, so `lumivox render` \
+                         needs one (open the file again and tick \"save this as …\")",
+                        path.display()
+                    )
+                } else {
+                    format!(
+                        "wrote {} (render it with `lumivox render {}`)",
+                        path.display(),
+                        path.display()
+                    )
+                });
             }
             Dialog::Image => {
                 let started = std::time::Instant::now();

@@ -12,25 +12,46 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use anyhow::Context as _;
-use lumivox::volume::VoxelType;
+use lumivox::volume::load::raw::find_sidecar;
+use lumivox::volume::{Format, RawSidecar, VoxelType};
 use lumivox::{GpuContext, GpuVolume, Scene, Volume};
 
 /// What to open.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Source {
     /// The chest CT embedded in the binary.
     Embedded,
     /// A volume file, a DICOM folder, a Zarr hierarchy or a scene JSON.
     Path(PathBuf),
+    /// A raw file without a sidecar, read as the user described it.
+    Raw { path: PathBuf, sidecar: RawSidecar },
 }
 
 impl Source {
     pub fn label(&self) -> String {
         match self {
             Self::Embedded => "embedded chest CT".into(),
-            Self::Path(p) => p.display().to_string(),
+            Self::Path(p) | Self::Raw { path: p, .. } => p.display().to_string(),
         }
     }
+
+    /// The file or folder behind it, if any.
+    pub fn path(&self) -> Option<&Path> {
+        match self {
+            Self::Embedded => None,
+            Self::Path(p) | Self::Raw { path: p, .. } => Some(p),
+        }
+    }
+}
+
+/// Whether opening `path` needs the user to describe it first: a raw file with no
+/// sidecar beside it.
+pub fn needs_raw_description(path: &Path) -> bool {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    Format::from_name(&name) == Some(Format::Raw) && find_sidecar(path).is_none()
 }
 
 /// A volume on the GPU and what the UI shows of it.
@@ -190,6 +211,13 @@ fn load(
         }
         Source::Path(path) => (
             lumivox::volume::load(path).with_context(|| format!("opening {}", path.display()))?,
+            file_name(path),
+            None,
+        ),
+        Source::Raw { path, sidecar } => (
+            sidecar
+                .read_file(path)
+                .with_context(|| format!("opening {} as raw", path.display()))?,
             file_name(path),
             None,
         ),

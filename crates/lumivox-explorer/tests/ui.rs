@@ -145,3 +145,51 @@ fn a_bad_file_shows_an_error_and_keeps_the_volume() {
             .is_some_and(|e| e.contains("missing.nrrd"))
     );
 }
+
+/// A raw file without a sidecar asks for its layout (guessed from the name),
+/// opens with it, and can leave the sidecar behind so it opens directly next time.
+#[test]
+fn a_raw_file_without_a_sidecar_is_described_then_opened() {
+    let dir = out_dir().join("raw");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("ball_24x20x16_uint8.raw");
+    let sidecar_path = dir.join("ball_24x20x16_uint8.raw.json");
+    let _ = std::fs::remove_file(&sidecar_path);
+    let mut bytes = Vec::new();
+    for z in 0..16 {
+        for y in 0..20 {
+            for x in 0..24 {
+                let d = ((x as f32 - 12.0).powi(2)
+                    + (y as f32 - 10.0).powi(2)
+                    + (z as f32 - 8.0).powi(2))
+                .sqrt();
+                bytes.push(if d < 7.0 { 200 } else { 0 });
+            }
+        }
+    }
+    std::fs::write(&path, bytes).unwrap();
+
+    let mut h = harness();
+    settle(&mut h, Duration::from_secs(240));
+    h.state_mut().open(Source::Path(path.clone()));
+    h.step();
+    h.step();
+    let raw = h.state().raw_import.clone().expect("the raw dialog");
+    assert_eq!(raw.sidecar.dims, [24, 20, 16], "guessed from the name");
+    assert_eq!(raw.sidecar.dtype, "uint8");
+    h.render()
+        .expect("render the UI")
+        .save(out_dir().join("raw_dialog.png"))
+        .unwrap();
+    h.get_by_label_contains("save this as").click();
+    h.step();
+    h.get_by_label("Open raw volume").click();
+    settle(&mut h, Duration::from_secs(120));
+    let app = h.state();
+    assert!(app.error.is_none(), "{:?}", app.error);
+    let dataset = app.dataset.as_ref().expect("the raw volume");
+    assert_eq!(dataset.dims, [24, 20, 16]);
+    assert!(sidecar_path.is_file(), "the sidecar was saved");
+    // Now it opens without asking.
+    assert!(!lumivox_explorer::loader::needs_raw_description(&path));
+}

@@ -186,6 +186,52 @@ pub fn load(path: &Path) -> Result<Volume, VolumeError> {
     RawSidecar::from_json(found, &text)?.read(Payload::open(path)?)
 }
 
+/// The sidecar [`load`] would read for the raw file `path`, if there is one.
+pub fn find_sidecar(path: &Path) -> Option<PathBuf> {
+    sidecar_candidates(path).into_iter().find(|p| p.is_file())
+}
+
+impl RawSidecar {
+    /// A sidecar guessed from a file name that spells out its dims and type, as in
+    /// `neghip_66x66x66_uint8.raw.gz` or `scan-512x512x300-int16.raw`: the first
+    /// `XxYxZ` token and the first type token (`u8`/`uint8`, `u16`/`uint16`,
+    /// `i16`/`int16`, `f32`/`float32`/`float`). Spacing 1, little-endian, no header:
+    /// a starting point for a user to check, never read without asking.
+    pub fn guess_from_name(name: &str) -> Option<Self> {
+        let stem = name.split('.').next().unwrap_or(name);
+        let tokens: Vec<&str> = stem.split(['_', '-', ' ']).collect();
+        let dims = tokens.iter().find_map(|t| {
+            let parts: Vec<u64> = t
+                .split(['x', 'X'])
+                .map(str::parse)
+                .collect::<Result<_, _>>()
+                .ok()?;
+            <[u64; 3]>::try_from(parts)
+                .ok()
+                .filter(|d| d.iter().all(|&n| n > 0))
+        })?;
+        let dtype = tokens.iter().find(|t| parse_dtype(t).is_some())?;
+        Some(Self {
+            file: None,
+            dims,
+            dtype: dtype.to_ascii_lowercase(),
+            spacing: unit_spacing(),
+            endianness: Endianness::Little,
+            origin: [0.0; 3],
+            direction: None,
+            header_bytes: 0,
+            components: 1,
+            kind: None,
+        })
+    }
+
+    /// Reads the raw (optionally gzipped) file `path` as this sidecar describes,
+    /// checking its size first.
+    pub fn read_file(&self, path: &Path) -> Result<Volume, VolumeError> {
+        self.read(Payload::open(path)?)
+    }
+}
+
 fn sidecar_candidates(path: &Path) -> Vec<PathBuf> {
     let name = path
         .file_name()
@@ -219,6 +265,21 @@ mod tests {
             components: 1,
             kind: None,
         }
+    }
+
+    #[test]
+    fn guesses_dims_and_type_from_names() {
+        let g = RawSidecar::guess_from_name("neghip_66x66x66_uint8.raw.gz").unwrap();
+        assert_eq!(g.dims, [66, 66, 66]);
+        assert_eq!(g.dtype, "uint8");
+        let g = RawSidecar::guess_from_name("scan-512x512x300-int16.raw").unwrap();
+        assert_eq!((g.dims, g.dtype.as_str()), ([512, 512, 300], "int16"));
+        let g = RawSidecar::guess_from_name("hydrogen_64x64x64_float32.raw.gz").unwrap();
+        assert_eq!(g.dtype, "float32");
+        assert!(RawSidecar::guess_from_name("volume.raw").is_none());
+        assert!(RawSidecar::guess_from_name("a_64x64_uint8.raw").is_none());
+        assert!(RawSidecar::guess_from_name("a_0x64x64_uint8.raw").is_none());
+        assert!(RawSidecar::guess_from_name("a_64x64x64_complex.raw").is_none());
     }
 
     #[test]
