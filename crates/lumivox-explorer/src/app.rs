@@ -717,6 +717,7 @@ impl ExplorerApp {
             && let Poll::Running {
                 fraction,
                 stage,
+                bytes,
                 seconds,
             } = job.progress()
         {
@@ -726,7 +727,14 @@ impl ExplorerApp {
                     ui.label(format!("opening {}", job.source.label()));
                     ui.add(
                         egui::ProgressBar::new(fraction)
-                            .text(format!("{stage} · {seconds:.1} s"))
+                            .text(match bytes {
+                                Some((read, total)) => format!(
+                                    "{stage} · {:.1} of {:.1} MB · {seconds:.1} s",
+                                    read as f64 / 1e6,
+                                    total as f64 / 1e6
+                                ),
+                                None => format!("{stage} · {seconds:.1} s"),
+                            })
                             .animate(true),
                     );
                 });

@@ -74,6 +74,8 @@ pub struct Dataset {
 struct Progress {
     fraction: f32,
     stage: &'static str,
+    /// Bytes of the file read so far, and its size (single-file formats).
+    bytes: Option<(u64, u64)>,
 }
 
 /// A load in flight.
@@ -91,6 +93,7 @@ pub enum Poll {
     Running {
         fraction: f32,
         stage: &'static str,
+        bytes: Option<(u64, u64)>,
         seconds: f32,
     },
     Done(Box<Result<Dataset, String>>),
@@ -101,6 +104,7 @@ impl LoadJob {
         let progress = Arc::new(Mutex::new(Progress {
             fraction: 0.0,
             stage: "starting",
+            bytes: None,
         }));
         let (tx, rx) = std::sync::mpsc::channel();
         let report = Arc::clone(&progress);
@@ -110,11 +114,7 @@ impl LoadJob {
             .spawn(move || {
                 let started = Instant::now();
                 let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    load(&ctx, &job_source, &|fraction, stage| {
-                        if let Ok(mut p) = report.lock() {
-                            *p = Progress { fraction, stage };
-                        }
-                    })
+                    load(&ctx, &job_source, &report)
                 }))
                 .unwrap_or_else(|_| Err(anyhow::anyhow!("the loader failed unexpectedly")))
                 .map(|mut d| {
@@ -156,10 +156,12 @@ impl LoadJob {
         let p = self.progress.lock().map(|p| p.clone()).unwrap_or(Progress {
             fraction: 0.0,
             stage: "loading",
+            bytes: None,
         });
         Poll::Running {
             fraction: p.fraction,
             stage: p.stage,
+            bytes: p.bytes,
             seconds: self.started.elapsed().as_secs_f32(),
         }
     }
@@ -181,13 +183,62 @@ pub fn is_scene_file(path: &Path) -> bool {
             .is_some_and(|v| v.get("dims").is_none())
 }
 
+/// Reading and decoding take this share of the bar; the upload the rest.
+const READ_SHARE: f32 = 0.6;
+
 fn load(
     ctx: &GpuContext,
     source: &Source,
-    report: &dyn Fn(f32, &'static str),
+    progress: &Arc<Mutex<Progress>>,
 ) -> anyhow::Result<Dataset> {
-    report(0.05, "reading and decoding");
-    let (volume, name, scene) = match source {
+    let report = |fraction: f32, stage: &'static str| {
+        if let Ok(mut p) = progress.lock() {
+            *p = Progress {
+                fraction,
+                stage,
+                bytes: None,
+            };
+        }
+    };
+    report(0.02, "reading and decoding");
+    let file_progress = Arc::clone(progress);
+    let (volume, name, scene) = lumivox::volume::progress::observe(
+        move |read, total| {
+            if let Ok(mut p) = file_progress.lock() {
+                let share = if total > 0 {
+                    read as f32 / total as f32
+                } else {
+                    0.0
+                };
+                p.fraction = 0.02 + (READ_SHARE - 0.02) * share;
+                p.bytes = Some((read, total));
+            }
+        },
+        || read_volume(source),
+    )?;
+    report(READ_SHARE, "uploading to the GPU");
+    let gpu = GpuVolume::upload(ctx, &volume)?;
+    report(0.9, "waiting for the GPU");
+    ctx.wait_idle()?;
+    report(1.0, "done");
+    Ok(Dataset {
+        hounsfield: looks_like_hounsfield(&volume),
+        dims: volume.dims(),
+        voxel_type: volume.voxel_type(),
+        spacing: volume.spacing().to_array(),
+        source: source.clone(),
+        name,
+        gpu,
+        scene,
+        load_ms: 0.0,
+    })
+}
+
+/// The volume, its display name and its scene, as `source` says.
+type Read = (Volume, String, Option<Scene>);
+
+fn read_volume(source: &Source) -> anyhow::Result<Read> {
+    Ok(match source {
         Source::Embedded => (
             lumivox::assets::default_volume()?,
             "chest CT (embedded)".to_owned(),
@@ -221,22 +272,6 @@ fn load(
             file_name(path),
             None,
         ),
-    };
-    report(0.6, "uploading to the GPU");
-    let gpu = GpuVolume::upload(ctx, &volume)?;
-    report(0.9, "waiting for the GPU");
-    ctx.wait_idle()?;
-    report(1.0, "done");
-    Ok(Dataset {
-        hounsfield: looks_like_hounsfield(&volume),
-        dims: volume.dims(),
-        voxel_type: volume.voxel_type(),
-        spacing: volume.spacing().to_array(),
-        source: source.clone(),
-        name,
-        gpu,
-        scene,
-        load_ms: 0.0,
     })
 }
 

@@ -17,6 +17,7 @@
 mod error;
 pub mod fuzzing;
 pub mod load;
+pub mod progress;
 mod range;
 mod stats;
 pub mod synthetic;

@@ -29,7 +29,7 @@ const LEAF: usize = 2144;
 const GRID_TYPE_FLOAT: u32 = 1;
 
 pub fn load(path: &Path) -> Result<Volume, VolumeError> {
-    let bytes = std::fs::read(path).map_err(|e| VolumeError::io(path, e))?;
+    let bytes = crate::progress::read_file(path).map_err(|e| VolumeError::io(path, e))?;
     parse(path, &bytes)
 }
 

@@ -109,7 +109,8 @@ impl<'a> Payload<'a> {
             .map_err(|e| VolumeError::io(path, e))?;
         let mut head = [0u8; 2];
         let n = read_up_to(&mut file, &mut head).map_err(|e| VolumeError::io(path, e))?;
-        let reader = std::io::Cursor::new(head[..n].to_vec()).chain(file);
+        let counted_file = crate::progress::counted(file, offset + n as u64, len);
+        let reader = std::io::Cursor::new(head[..n].to_vec()).chain(counted_file);
         Ok(Payload::wrap(
             path,
             &head[..n],

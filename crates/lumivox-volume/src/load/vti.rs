@@ -22,7 +22,7 @@ use crate::volume::check_dims;
 use crate::{Volume, VolumeError, VoxelType};
 
 pub fn load(path: &Path) -> Result<Volume, VolumeError> {
-    let bytes = std::fs::read(path).map_err(|e| VolumeError::io(path, e))?;
+    let bytes = crate::progress::read_file(path).map_err(|e| VolumeError::io(path, e))?;
     parse(path, &bytes)
 }
 
