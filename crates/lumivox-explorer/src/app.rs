@@ -368,7 +368,7 @@ impl ExplorerApp {
                 ui.separator();
                 if ui.button("Save image…").clicked() {
                     ui.close();
-                    self.output.open_image(self.view.shown_size());
+                    self.output.open_image(self.view.viewport_size());
                 }
                 if ui.button("Save scene…").clicked() {
                     ui.close();
@@ -449,7 +449,7 @@ impl ExplorerApp {
                     .unwrap_or_default();
                 self.tf_editor.show(ui, &mut self.tf, &hist, range);
                 ui.add(
-                    egui::Slider::new(&mut self.tf_editor.opacity_max, 0.02..=1.0)
+                    panels::slider(&mut self.tf_editor.opacity_max, 0.02..=1.0)
                         .logarithmic(true)
                         .text("opacity axis"),
                 );
@@ -480,7 +480,7 @@ impl ExplorerApp {
                         self.error = Some(e);
                     }
                     ui.add(
-                        egui::Slider::new(&mut self.tf.opacity_unit_voxels, 0.1..=20.0)
+                        panels::slider(&mut self.tf.opacity_unit_voxels, 0.1..=20.0)
                             .logarithmic(true)
                             .text("opacity unit"),
                     )
@@ -549,14 +549,14 @@ impl ExplorerApp {
         }
         if fly {
             ui.add(
-                egui::Slider::new(&mut self.fly_speed, 0.02..=2.0)
+                panels::slider(&mut self.fly_speed, 0.02..=2.0)
                     .logarithmic(true)
                     .text("speed"),
             );
         } else {
             ui.checkbox(&mut self.camera.orthographic, "orthographic");
         }
-        ui.add(egui::Slider::new(&mut self.camera.vfov_deg, 5.0..=120.0).text("field of view (°)"));
+        ui.add(panels::slider(&mut self.camera.vfov_deg, 5.0..=120.0).text("field of view (°)"));
         ui.small(
             "drag: rotate · right/middle drag or shift: pan · wheel: zoom · double-click: reset",
         );
@@ -672,6 +672,7 @@ impl ExplorerApp {
         }
 
         // Render what this frame needs.
+        panels::keep_valid(&mut self.settings);
         if let (Ok(gpu), Some(dataset)) = (&mut self.gpu, &self.dataset) {
             let inputs = FrameInputs {
                 camera: self.camera.camera(),
@@ -809,17 +810,25 @@ impl ExplorerApp {
                     "float32" => 4,
                     _ => 2,
                 };
-                let expected = s.dims.iter().product::<u64>() * bytes_per_voxel + s.header_bytes;
+                let expected = s
+                    .dims
+                    .iter()
+                    .fold(bytes_per_voxel, |n: u64, &d| n.saturating_mul(d))
+                    .saturating_add(s.header_bytes);
                 let gz = raw.path.extension().is_some_and(|e| e == "gz");
                 ui.small(if gz {
                     format!("{expected} bytes expected once decompressed")
                 } else {
                     format!("{expected} bytes expected, the file has {}", raw.file_bytes)
                 });
-                let sidecar_path = raw.sidecar_path();
+                let sidecar_name = raw
+                    .sidecar_path()
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
                 ui.checkbox(
                     &mut raw.write_sidecar,
-                    format!("save this as {}", sidecar_path.display()),
+                    format!("save this as {sidecar_name} beside the file"),
                 )
                 .on_hover_text("then the file opens directly, and saved scenes of it render from the command line");
                 go = ui.button("Open raw volume").clicked();
@@ -865,6 +874,11 @@ impl ExplorerApp {
 
     fn maybe_screenshot(&mut self, ctx: &egui::Context) {
         let Some(path) = &self.screenshot else { return };
+        // A scripted screenshot that cannot happen must not wait forever.
+        if let Some(e) = self.error.as_ref().or(self.view.error.as_ref()) {
+            eprintln!("no screenshot ({}): {e}", path.display());
+            std::process::exit(1);
+        }
         let settled = self.dataset.is_some()
             && self.job.is_none()
             && self.view.showing == Showing::Full
@@ -934,6 +948,7 @@ fn value_range_controls(
             egui::DragValue::new(&mut width)
                 .speed(span / 500.0)
                 .range(span * 1e-4..=span * 4.0)
+                .clamp_existing_to_range(false)
                 .prefix("width "),
         );
         if l.changed() || w.changed() {

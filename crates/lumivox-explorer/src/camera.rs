@@ -124,7 +124,13 @@ impl ViewCamera {
             target: camera.target,
             distance,
             azimuth_deg: dir.x.atan2(dir.y).to_degrees(),
-            elevation_deg: dir.z.clamp(-1.0, 1.0).asin().to_degrees(),
+            // A camera looking straight down would have its +Z up along the view.
+            elevation_deg: dir
+                .z
+                .clamp(-1.0, 1.0)
+                .asin()
+                .to_degrees()
+                .clamp(-MAX_ELEVATION, MAX_ELEVATION),
             vfov_deg: vfov_deg.clamp(1.0, 150.0),
             orthographic,
             fly: None,
@@ -252,6 +258,15 @@ mod tests {
         let back = v.camera();
         assert!((back.eye - c.eye).length() < 1e-4);
         assert!((back.target - c.target).length() < 1e-6);
+    }
+
+    #[test]
+    fn a_top_down_camera_stays_renderable() {
+        let mut c = Camera::orbit(Vec3::ZERO, 2.0, 0.0, 0.0, 30.0);
+        c.eye = Vec3::new(0.0, 0.0, 2.0);
+        let v = ViewCamera::from_camera(&c);
+        assert!(v.camera().basis(64, 64).is_ok());
+        assert!((v.camera().eye - c.eye).length() < 0.02);
     }
 
     #[test]

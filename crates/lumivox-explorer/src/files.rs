@@ -171,9 +171,9 @@ pub fn scene_file(
     Scene {
         // No volume: `lumivox render` takes the embedded dataset.
         volume: dataset
-            .source
-            .path()
-            .map(|p| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf())),
+            .volume_path
+            .as_ref()
+            .map(|p| std::fs::canonicalize(p).unwrap_or_else(|_| p.clone())),
         transfer_function: TransferFunctionSource::Inline(tf.clone()),
         camera: Some(camera),
         settings: settings.clone(),

@@ -67,6 +67,9 @@ pub struct Dataset {
     pub hounsfield: bool,
     /// The scene it came with: a scene file's, or the embedded dataset's.
     pub scene: Option<Scene>,
+    /// The volume's own file or folder (for a scene file, the one it names; `None`
+    /// for the embedded dataset).
+    pub volume_path: Option<PathBuf>,
     pub load_ms: f64,
 }
 
@@ -226,6 +229,10 @@ fn load(
         dims: volume.dims(),
         voxel_type: volume.voxel_type(),
         spacing: volume.spacing().to_array(),
+        volume_path: match (source, &scene) {
+            (Source::Path(_), Some(scene)) => scene.volume.clone(),
+            (source, _) => source.path().map(Path::to_path_buf),
+        },
         source: source.clone(),
         name,
         gpu,

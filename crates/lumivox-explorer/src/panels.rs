@@ -14,6 +14,41 @@ use lumivox::{
     Shading, ShadowMode, ShadowVolumeBuild, VolumeGeometry,
 };
 
+/// A slider that clamps what the user drags but leaves values from a scene file
+/// that lie outside its range as they are (egui's default would rewrite them).
+pub fn slider<'a, N: egui::emath::Numeric>(
+    value: &'a mut N,
+    range: std::ops::RangeInclusive<N>,
+) -> egui::Slider<'a> {
+    egui::Slider::new(value, range).clamping(egui::SliderClamping::Edits)
+}
+
+/// Makes the combinations the panels allow valid: deferred shading only in the iso
+/// mode and curvature only with it, shadows only with shading and a light, the
+/// shadow-volume sweep only for a directional key light within its angle.
+pub fn keep_valid(s: &mut RenderSettings) {
+    s.deferred_shading &= s.mode == RenderMode::Iso;
+    s.curvature_color &= s.deferred_shading;
+    s.isosurfaces.truncate(lumivox::MAX_ISOSURFACES);
+    let l = &mut s.lighting;
+    if l.shading == Shading::None || l.lights.is_empty() {
+        l.shadows = ShadowMode::None;
+    }
+    let sweepable = match l.lights.first() {
+        Some(Light::Point { .. }) => false,
+        Some(Light::Directional {
+            angular_radius_deg, ..
+        }) => *angular_radius_deg <= lumivox::lighting::MAX_SWEEP_ANGLE_DEG,
+        _ => true,
+    };
+    if !sweepable && l.shadow_volume_build == ShadowVolumeBuild::Sweep {
+        l.shadow_volume_build = ShadowVolumeBuild::Auto;
+    }
+    if ![1, 2, 4].contains(&l.shadow_volume_downsample) {
+        l.shadow_volume_downsample = 2;
+    }
+}
+
 /// The world-space box a volume's texture cube covers.
 pub fn world_bounds(geometry: &VolumeGeometry) -> (Vec3, Vec3) {
     let m = geometry.world_from_tex();
@@ -41,7 +76,7 @@ pub fn mode_and_sampling(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
         });
     changed |= ui
         .add(
-            egui::Slider::new(&mut s.step_len_voxels, 0.1..=4.0)
+            slider(&mut s.step_len_voxels, 0.1..=4.0)
                 .logarithmic(true)
                 .text("step (voxels)"),
         )
@@ -52,7 +87,7 @@ pub fn mode_and_sampling(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
         .changed();
     changed |= ui.checkbox(&mut s.skip, "empty-space skipping").changed();
     changed |= ui
-        .add(egui::Slider::new(&mut s.ert_threshold, 0.5..=1.0).text("early termination α"))
+        .add(slider(&mut s.ert_threshold, 0.5..=1.0).text("early termination α"))
         .changed();
     changed
 }
@@ -72,7 +107,7 @@ pub fn isosurfaces(ui: &mut egui::Ui, s: &mut RenderSettings, data_range: [f64; 
         ui.horizontal(|ui| {
             changed |= ui
                 .add(
-                    egui::Slider::new(&mut iso.value, data_range[0] as f32..=data_range[1] as f32)
+                    slider(&mut iso.value, data_range[0] as f32..=data_range[1] as f32)
                         .text("value"),
                 )
                 .changed();
@@ -86,26 +121,26 @@ pub fn isosurfaces(ui: &mut egui::Ui, s: &mut RenderSettings, data_range: [f64; 
             }
         });
         changed |= ui
-            .add(egui::Slider::new(&mut iso.opacity, 0.0..=1.0).text("opacity"))
+            .add(slider(&mut iso.opacity, 0.0..=1.0).text("opacity"))
             .changed();
     }
     if let Some(i) = remove.filter(|_| s.isosurfaces.len() > 1) {
         s.isosurfaces.remove(i);
         changed = true;
     }
-    if ui.button("add surface").clicked() {
-        let values: Vec<f32> = s
-            .isosurfaces
-            .iter()
-            .map(|i| i.value)
-            .chain([(data_range[0] + 0.7 * (data_range[1] - data_range[0])) as f32])
-            .collect();
-        s.isosurfaces = IsoSurface::nested(&values);
+    if s.isosurfaces.len() < lumivox::MAX_ISOSURFACES && ui.button("add surface").clicked() {
+        let value = (data_range[0] + 0.7 * (data_range[1] - data_range[0])) as f32;
+        let mut added = IsoSurface::nested(&[value]).remove(0);
+        // Outer surfaces are veils over the inner ones.
+        added.opacity = 0.4;
+        s.isosurfaces.push(added);
         changed = true;
     }
-    changed |= ui
-        .checkbox(&mut s.deferred_shading, "deferred shading")
-        .changed();
+    if s.mode == RenderMode::Iso {
+        changed |= ui
+            .checkbox(&mut s.deferred_shading, "deferred shading")
+            .changed();
+    }
     if s.deferred_shading {
         changed |= ui
             .checkbox(&mut s.curvature_color, "colour by curvature")
@@ -147,17 +182,17 @@ pub fn shading(
             .changed();
     });
     changed |= ui
-        .add(egui::Slider::new(&mut l.ambient, 0.0..=1.0).text("ambient"))
+        .add(slider(&mut l.ambient, 0.0..=1.0).text("ambient"))
         .changed();
     changed |= ui
-        .add(egui::Slider::new(&mut l.diffuse, 0.0..=1.5).text("diffuse"))
+        .add(slider(&mut l.diffuse, 0.0..=1.5).text("diffuse"))
         .changed();
     changed |= ui
-        .add(egui::Slider::new(&mut l.specular, 0.0..=1.5).text("specular"))
+        .add(slider(&mut l.specular, 0.0..=1.5).text("specular"))
         .changed();
     changed |= ui
         .add(
-            egui::Slider::new(&mut l.shininess, 1.0..=200.0)
+            slider(&mut l.shininess, 1.0..=200.0)
                 .logarithmic(true)
                 .text("shininess"),
         )
@@ -229,10 +264,10 @@ fn light_controls(
                 ui.vertical(|ui| {
                     changed |= egui::color_picker::color_edit_button_rgb(ui, color).changed();
                     changed |= ui
-                        .add(egui::Slider::new(intensity, 0.0..=3.0).text("intensity"))
+                        .add(slider(intensity, 0.0..=3.0).text("intensity"))
                         .changed();
                     changed |= ui
-                        .add(egui::Slider::new(angular_radius_deg, 0.0..=20.0).text("size (°)"))
+                        .add(slider(angular_radius_deg, 0.0..=20.0).text("size (°)"))
                         .on_hover_text("angular radius of the light: soft shadows")
                         .changed();
                 });
@@ -253,18 +288,18 @@ fn light_controls(
             ui.horizontal(|ui| {
                 changed |= egui::color_picker::color_edit_button_rgb(ui, color).changed();
                 changed |= ui
-                    .add(egui::Slider::new(intensity, 0.0..=3.0).text("intensity"))
+                    .add(slider(intensity, 0.0..=3.0).text("intensity"))
                     .changed();
             });
             changed |= ui
-                .add(egui::Slider::new(radius, 0.0..=50.0).text("radius (mm)"))
+                .add(slider(radius, 0.0..=50.0).text("radius (mm)"))
                 .changed();
         }
         Light::Headlight { color, intensity } => {
             ui.horizontal(|ui| {
                 changed |= egui::color_picker::color_edit_button_rgb(ui, color).changed();
                 changed |= ui
-                    .add(egui::Slider::new(intensity, 0.0..=3.0).text("intensity"))
+                    .add(slider(intensity, 0.0..=3.0).text("intensity"))
                     .changed();
             });
         }
@@ -363,13 +398,18 @@ pub fn shadows(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
         ShadowMode::None => {}
         ShadowMode::Rays | ShadowMode::RaysOpaque => {
             changed |= ui
-                .add(egui::Slider::new(&mut l.shadow_step_voxels, 0.25..=4.0).text("shadow step"))
+                .add(slider(&mut l.shadow_step_voxels, 0.25..=4.0).text("shadow step"))
                 .changed();
         }
         ShadowMode::Volume => {
-            changed |= ui
-                .add(egui::Slider::new(&mut l.shadow_volume_downsample, 1..=4).text("downsample"))
-                .changed();
+            ui.horizontal(|ui| {
+                ui.label("downsample");
+                for d in [1, 2, 4] {
+                    changed |= ui
+                        .selectable_value(&mut l.shadow_volume_downsample, d, d.to_string())
+                        .changed();
+                }
+            });
             egui::ComboBox::from_label("build")
                 .selected_text(format!("{:?}", l.shadow_volume_build).to_lowercase())
                 .show_ui(ui, |ui| {
@@ -399,18 +439,15 @@ pub fn shadows(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
                 changed = true;
             }
             changed |= ui
-                .add(egui::Slider::new(&mut l.pcf_radius, 0..=4).text("PCF radius"))
+                .add(slider(&mut l.pcf_radius, 0..=4).text("PCF radius"))
                 .changed();
             if l.shadows == ShadowMode::Deep {
                 changed |= ui
-                    .add(
-                        egui::Slider::new(&mut l.dsm_keys, 2..=lumivox::lighting::MAX_DSM_KEYS)
-                            .text("keys"),
-                    )
+                    .add(slider(&mut l.dsm_keys, 2..=lumivox::lighting::MAX_DSM_KEYS).text("keys"))
                     .changed();
                 changed |= ui
                     .add(
-                        egui::Slider::new(&mut l.dsm_epsilon, 0.001..=0.1)
+                        slider(&mut l.dsm_epsilon, 0.001..=0.1)
                             .logarithmic(true)
                             .text("ε"),
                     )
@@ -421,12 +458,12 @@ pub fn shadows(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
     if l.shadows != ShadowMode::None {
         changed |= ui
             .add(
-                egui::Slider::new(&mut l.soft_samples, 1..=lumivox::lighting::MAX_SOFT_SAMPLES)
+                slider(&mut l.soft_samples, 1..=lumivox::lighting::MAX_SOFT_SAMPLES)
                     .text("soft samples"),
             )
             .changed();
         changed |= ui
-            .add(egui::Slider::new(&mut l.colored_shadows, 0.0..=1.0).text("coloured shadows"))
+            .add(slider(&mut l.colored_shadows, 0.0..=1.0).text("coloured shadows"))
             .changed();
     }
     changed
@@ -453,6 +490,7 @@ pub fn clipping(
     let centre = (lo + hi) * 0.5;
     let mut remove = None;
     for (i, plane) in s.clip_planes.iter_mut().enumerate() {
+        let mut moved = false;
         let n = Vec3::from(plane.normal).normalize_or_zero();
         // Where the plane sits between the box's extremes along its normal.
         let reach = ((hi - lo) * 0.5).dot(n.abs()).max(1e-3);
@@ -462,7 +500,7 @@ pub fn clipping(
             for (name, axis) in AXES {
                 if ui.selectable_label(plane.normal == axis, name).clicked() {
                     plane.normal = axis;
-                    changed = true;
+                    moved = true;
                 }
             }
             if let Some(b) = basis
@@ -472,23 +510,19 @@ pub fn clipping(
                     .clicked()
             {
                 plane.normal = (-b.forward).to_array();
-                changed = true;
+                moved = true;
             }
             if ui.small_button("x").clicked() {
                 remove = Some(i);
             }
         });
-        if ui
-            .add(egui::Slider::new(&mut t, 0.0..=1.0).text("position"))
-            .changed()
-        {
-            changed = true;
-        }
+        moved |= ui.add(slider(&mut t, 0.0..=1.0).text("position")).changed();
         let n = Vec3::from(plane.normal).normalize_or_zero();
         let reach = ((hi - lo) * 0.5).dot(n.abs()).max(1e-3);
         let point = centre + n * ((t - 0.5) * 2.0 * reach);
-        if changed {
+        if moved {
             plane.point = point.to_array();
+            changed = true;
         }
     }
     if let Some(i) = remove {
@@ -519,10 +553,10 @@ pub fn clipping(
                 ui.label(*name);
                 let max = dims[axis];
                 changed |= ui
-                    .add(egui::Slider::new(&mut crop.min[axis], 0.0..=max).show_value(false))
+                    .add(slider(&mut crop.min[axis], 0.0..=max).show_value(false))
                     .changed();
                 changed |= ui
-                    .add(egui::Slider::new(&mut crop.max[axis], 0.0..=max).show_value(false))
+                    .add(slider(&mut crop.max[axis], 0.0..=max).show_value(false))
                     .changed();
                 ui.small(format!("{:.0}–{:.0}", crop.min[axis], crop.max[axis]));
             });

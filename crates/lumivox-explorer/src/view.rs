@@ -141,6 +141,19 @@ impl ViewState {
         Some([t.target.width, t.target.height])
     }
 
+    /// The shown image's width over the viewport's.
+    pub fn shown_scale(&self) -> f32 {
+        match (self.shown_size(), &self.last) {
+            (Some(shown), Some(last)) => shown[0] as f32 / last.size[0].max(1) as f32,
+            _ => 1.0,
+        }
+    }
+
+    /// The viewport's size in pixels at the last frame.
+    pub fn viewport_size(&self) -> Option<[u32; 2]> {
+        self.last.as_ref().map(|l| l.size)
+    }
+
     /// Forgets what was rendered (a new volume).
     pub fn invalidate(&mut self) {
         self.last = None;
@@ -184,7 +197,10 @@ impl ViewState {
                 more
             }
             Err(e) => {
+                // A failed frame leaves its target undefined: show nothing.
                 self.error = Some(e.to_string());
+                self.showing = Showing::Nothing;
+                self.full_current = false;
                 false
             }
         }

@@ -344,14 +344,18 @@ impl Renderer {
         target: &mut RenderTarget,
     ) -> Result<u32, RenderError> {
         tf.validate()?;
+        if target.samples == 0 {
+            // Nothing to add to: this frame starts the mean.
+            self.render(ctx, volume, tf, camera, settings, target)?;
+            return Ok(target.samples);
+        }
         let next = target.samples.saturating_add(1);
         let sample = RenderSettings {
             frame_index: settings.frame_index.wrapping_add(next - 1),
             ..settings.clone()
         };
-        let previous = target.samples;
         target.samples = next;
-        let ran = self.run(
+        self.run(
             ctx,
             volume,
             Some(tf),
@@ -361,11 +365,8 @@ impl Renderer {
             RaycastKernel::Render(RaycastVariant::of(&sample)),
             FramePasses::Full,
             None,
-        );
-        if ran.is_err() {
-            target.samples = previous;
-        }
-        ran.map(|_| next)
+        )?;
+        Ok(target.samples)
     }
 
     /// Renders, waits and reads the frame back.
@@ -422,8 +423,34 @@ impl Renderer {
         Ok(ran)
     }
 
+    /// [`Renderer::run_passes`], keeping the target's sample count true: a frame
+    /// that fails, or that has no display pass, leaves no mean to refine.
     #[allow(clippy::too_many_arguments)]
     fn run(
+        &mut self,
+        ctx: &GpuContext,
+        volume: &GpuVolume,
+        tf: Option<&TransferFunction>,
+        camera: &Camera,
+        settings: &RenderSettings,
+        target: &mut RenderTarget,
+        kernel: RaycastKernel,
+        passes: FramePasses,
+        geometry: Option<&GeometryLayer>,
+    ) -> Result<wgpu::SubmissionIndex, RenderError> {
+        let displays =
+            kernel != RaycastKernel::FetchCeiling && passes != FramePasses::SurfaceHitsOnly;
+        let ran = self.run_passes(
+            ctx, volume, tf, camera, settings, target, kernel, passes, geometry,
+        );
+        if ran.is_err() || !displays {
+            target.samples = 0;
+        }
+        ran
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn run_passes(
         &mut self,
         ctx: &GpuContext,
         volume: &GpuVolume,

@@ -25,7 +25,7 @@ pub struct RenderTarget {
     pub(crate) running_sum: wgpu::Buffer,
     /// The display pass's sample count.
     pub(crate) display_uniforms: wgpu::Buffer,
-    /// Frames in the running mean the display image shows.
+    /// Frames in the running mean the display image shows (0: none).
     pub(crate) samples: u32,
     /// Raycast bind group, keyed by (renderer id, volume id).
     pub(crate) raycast_bind_group: Option<((u64, u64), wgpu::BindGroup)>,
@@ -121,7 +121,7 @@ impl RenderTarget {
             uniforms,
             running_sum,
             display_uniforms,
-            samples: 1,
+            samples: 0,
             raycast_bind_group: None,
             display_bind_group: None,
             deferred_bind_group: None,
@@ -146,7 +146,9 @@ impl RenderTarget {
     }
 
     /// Frames in the running mean the display image shows: 1 after
-    /// [`crate::Renderer::render`], one more after each [`crate::Renderer::refine`].
+    /// [`crate::Renderer::render`], one more after each [`crate::Renderer::refine`];
+    /// 0 before the first frame and after one that failed or had no display pass
+    /// (then `refine` starts a new mean).
     pub fn samples(&self) -> u32 {
         self.samples
     }

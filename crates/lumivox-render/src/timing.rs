@@ -89,8 +89,11 @@ impl FrameTimer {
         &mut self,
         label: &'static str,
     ) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+        if self.labels.is_empty() {
+            return None;
+        }
         let begin = 1 + 2 * (self.labels.len() as u32 - 1);
-        if begin + 1 >= CAPACITY || self.labels.is_empty() {
+        if begin + 1 >= CAPACITY {
             return None;
         }
         self.labels.push(label);

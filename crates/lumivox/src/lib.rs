@@ -40,8 +40,8 @@ pub mod bricks {
 }
 pub use lumivox_scene::{
     Camera, CameraBasis, CameraPath, ClipPlane, CropBox, GradientFilter, IsoSurface, Keyframe,
-    Light, Lighting, MAX_CLIP_PLANES, PathSpace, Preset, Projection, RenderMode, RenderSettings,
-    Scene, SceneError, Shading, ShadowMode, ShadowVolumeBuild, TransferFunction,
+    Light, Lighting, MAX_CLIP_PLANES, MAX_ISOSURFACES, PathSpace, Preset, Projection, RenderMode,
+    RenderSettings, Scene, SceneError, Shading, ShadowMode, ShadowVolumeBuild, TransferFunction,
     TransferFunctionSource, VolumeGeometry, gpu_data, lighting, texels,
 };
 pub use lumivox_shaders as shaders;

@@ -210,11 +210,16 @@ impl RawSidecar {
                 .ok()
                 .filter(|d| d.iter().all(|&n| n > 0))
         })?;
-        let dtype = tokens.iter().find(|t| parse_dtype(t).is_some())?;
+        let dtype = match tokens.iter().find_map(|t| parse_dtype(t))? {
+            VoxelType::U8 => "uint8",
+            VoxelType::U16 => "uint16",
+            VoxelType::I16 => "int16",
+            VoxelType::F32 => "float32",
+        };
         Some(Self {
             file: None,
             dims,
-            dtype: dtype.to_ascii_lowercase(),
+            dtype: dtype.into(),
             spacing: unit_spacing(),
             endianness: Endianness::Little,
             origin: [0.0; 3],
@@ -275,6 +280,9 @@ mod tests {
         let g = RawSidecar::guess_from_name("scan-512x512x300-int16.raw").unwrap();
         assert_eq!((g.dims, g.dtype.as_str()), ([512, 512, 300], "int16"));
         let g = RawSidecar::guess_from_name("hydrogen_64x64x64_float32.raw.gz").unwrap();
+        assert_eq!(g.dtype, "float32");
+        // Spellings are normalised to the four the dialog offers.
+        let g = RawSidecar::guess_from_name("a_8x8x8_f32.raw").unwrap();
         assert_eq!(g.dtype, "float32");
         assert!(RawSidecar::guess_from_name("volume.raw").is_none());
         assert!(RawSidecar::guess_from_name("a_64x64_uint8.raw").is_none());
