@@ -216,25 +216,14 @@ impl ViewState {
 
     fn render_reduced(
         &mut self,
-        fc: FrameContext<'_>,
+        mut fc: FrameContext<'_>,
         inputs: &FrameInputs,
     ) -> Result<(), lumivox::RenderError> {
         let quantised = (self.scale * 16.0).round().clamp(1.0, 16.0) / 16.0;
         let size = inputs
             .size
             .map(|s| ((s as f32 * quantised).round() as u32).max(8));
-        let view = ensure_target(&mut self.reduced, &fc, size)?;
-        let started = Instant::now();
-        fc.renderer.render(
-            fc.gpu,
-            fc.volume,
-            &inputs.tf,
-            &inputs.camera,
-            &inputs.settings,
-            &mut view.target,
-        )?;
-        self.finish_timing(&fc, started)?;
-        self.showing = Showing::Reduced;
+        self.render_into(&mut fc, inputs, Showing::Reduced, size)?;
         // Follow the budget: time ∝ pixels ∝ scale².
         // Wall time, submit to finish: what the user waits for (and on lavapipe the
         // GPU timestamps put the ray pass under the preparation; see docs).
@@ -246,10 +235,27 @@ impl ViewState {
 
     fn render_full(
         &mut self,
-        fc: FrameContext<'_>,
+        mut fc: FrameContext<'_>,
         inputs: &FrameInputs,
     ) -> Result<(), lumivox::RenderError> {
-        let view = ensure_target(&mut self.full, &fc, inputs.size)?;
+        self.render_into(&mut fc, inputs, Showing::Full, inputs.size)?;
+        self.full_current = true;
+        Ok(())
+    }
+
+    /// Renders a new frame of `size` into the reduced or the full target and shows it.
+    fn render_into(
+        &mut self,
+        fc: &mut FrameContext<'_>,
+        inputs: &FrameInputs,
+        which: Showing,
+        size: [u32; 2],
+    ) -> Result<(), lumivox::RenderError> {
+        let slot = match which {
+            Showing::Reduced => &mut self.reduced,
+            _ => &mut self.full,
+        };
+        let view = ensure_target(slot, fc, size)?;
         let started = Instant::now();
         fc.renderer.render(
             fc.gpu,
@@ -259,9 +265,8 @@ impl ViewState {
             &inputs.settings,
             &mut view.target,
         )?;
-        self.finish_timing(&fc, started)?;
-        self.full_current = true;
-        self.showing = Showing::Full;
+        self.finish_timing(fc, started)?;
+        self.showing = which;
         Ok(())
     }
 
