@@ -74,6 +74,7 @@ fn refinement_shows_the_mean_of_jittered_frames() {
         .zip(&expected)
         .flat_map(|(a, b)| (0..4).map(move |k| (a[k] - b[k]).abs()))
         .fold(0.0f32, f32::max);
+    // Set on lavapipe: the GPU and the twin both sum in f32, in the same order.
     assert!(worst < 1e-5, "mean of 4 frames off by {worst}");
     let off_by = frame
         .display
@@ -85,6 +86,7 @@ fn refinement_shows_the_mean_of_jittered_frames() {
         })
         .max()
         .unwrap();
+    // One 8-bit level: the GPU's pow vs Rust's powf at rounding boundaries (lavapipe).
     assert!(off_by <= 1, "display of the mean off by {off_by} levels");
 
     // A new render starts the mean again.

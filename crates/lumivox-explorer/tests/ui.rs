@@ -101,6 +101,8 @@ fn the_default_volume_appears_and_a_tf_edit_changes_it() {
         .filter(|(a, b)| distance(**a, **b) > 30)
         .count();
     let share = changed as f64 / pixels.len() as f64;
+    // Set on lavapipe at 1280x800: the bone preset hides the skin over most of the
+    // chest, far more than the 5 % asked here.
     assert!(
         share > 0.05,
         "the TF edit changed only {:.1} % of the viewport",
