@@ -10,7 +10,8 @@
 // Finally what is behind shows through: out = C + (1 − A) · behind, with behind the
 // host's geometry over the background where it drew any (rays end at its depth).
 // With SHADING = 1 every composited sample and surface is lit by the frame's lights
-// and shadowed by its shadow mode (common/illumination.wgsl).
+// and shadowed by its shadow mode (common/illumination.wgsl); with AMBIENT = 1 local
+// ambient occlusion lights the ambient term, or the whole sample without shading.
 
 #import "common/raycast_bindings.wgsl"
 #import "common/ray.wgsl"
@@ -115,9 +116,13 @@ fn volume_sample(m: RayMarch, state: SurfaceMarch, step: u32, t: f32, s: f32, fr
         let corrected = select(1.0 - pow(max(1.0 - src.a, 0.0), fraction), src.a, fraction == 1.0);
         let alpha = select(0.0, corrected, state.first_hit.w >= 0.0);
         var rgb = src.rgb;
-        if SHADING == 1u && alpha > 0.0 {
+        if alpha > 0.0 {
             let p = position_at(m, t);
-            rgb = illuminate(p, voxel_gradient(p), src.rgb, m.view_dir, m.rotation);
+            if SHADING == 1u {
+                rgb = illuminate(p, voxel_gradient(p), src.rgb, m.view_dir, m.rotation);
+            } else {
+                rgb = ambient_light(p) * src.rgb;
+            }
         }
         next.acc = composite(next.acc, rgb, alpha);
     }

@@ -65,15 +65,6 @@ fn previous_slice(ping: u32, direction: u32, c: vec2<f32>) -> vec3<f32> {
     return t;
 }
 
-// Whether texture position p is inside the volume, the crop box and the clip planes.
-fn kept(p: vec3<f32>) -> bool {
-    var inside = all(p >= u.crop_min) && all(p <= u.crop_max);
-    for (var k = 0u; k < u.clip_count; k++) {
-        inside = inside && dot(u.clip_planes[k].xyz, p) + u.clip_planes[k].w >= 0.0;
-    }
-    return inside;
-}
-
 @compute @workgroup_size(8, 8, 1)
 fn shadow_volume_sweep_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let d = slice_dims();

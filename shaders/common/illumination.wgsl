@@ -14,6 +14,10 @@
 #import "common/shadow_rays.wgsl"
 #import "common/light_space.wgsl"
 
+// AmbientOcclusion::shader_id: 0 a constant ambient light, 1 local ambient
+// occlusion, light = I_bias + (1 − I_bias) · (I_occlusion + I_emitted) from the map.
+override AMBIENT: u32 = 0u;
+
 // ShadowMode::shader_id: 0 none, 1 rays, 2 opaque rays, 3 shadow volume, 4 shadow
 // map, 5 deep shadow map.
 override SHADOWS: u32 = 0u;
@@ -31,6 +35,15 @@ fn light_visibility(j: u32, p: vec3<f32>, rotation: f32) -> vec3<f32> {
         return vec3<f32>(shadow_map_visibility(p));
     }
     return deep_shadow_transmittance(p);
+}
+
+// The ambient light at texture position p.
+fn ambient_light(p: vec3<f32>) -> vec3<f32> {
+    if AMBIENT == 0u {
+        return vec3<f32>(1.0);
+    }
+    let lao = textureSampleLevel(ao_map, linear_clamp, p, 0.0);
+    return vec3<f32>(light.ao_bias) + (1.0 - light.ao_bias) * (lao.rgb + vec3<f32>(lao.a));
 }
 
 // The lit colour of a sample of colour `base` at texture position p; `fetched` is
@@ -51,7 +64,7 @@ fn illuminate(p: vec3<f32>, fetched: vec3<f32>, base: vec3<f32>, view_dir: vec3<
         clamp(length(g_voxel) / max(light.gradient_threshold, 1e-30), 0.0, 1.0),
         light.gradient_threshold > 0.0,
     );
-    var c = light.ambient * base;
+    var c = light.ambient * ambient_light(p) * base;
     for (var j = 0u; j < light.light_count; j++) {
         let l = to_light(j, p, 0u, 1u, 0.0).xyz;
         let n_dot_l = max(dot(n, l), 0.0);
@@ -64,10 +77,14 @@ fn illuminate(p: vec3<f32>, fetched: vec3<f32>, base: vec3<f32>, view_dir: vec3<
     return c;
 }
 
-// A classified sample's colour: lit when shading is on and it has any opacity.
+// A classified sample's colour: lit when shading is on and it has any opacity;
+// without shading, ambient occlusion alone lights it (g = light · c · α).
 fn sample_color(p: vec3<f32>, smp: Sample, src: vec4<f32>, m: RayMarch) -> vec3<f32> {
-    if SHADING == 0u || src.a <= 0.0 {
+    if src.a <= 0.0 {
         return src.rgb;
+    }
+    if SHADING == 0u {
+        return ambient_light(p) * src.rgb;
     }
     return illuminate(p, smp.gradient, src.rgb, m.view_dir, m.rotation);
 }

@@ -12,3 +12,5 @@
 @group(1) @binding(3) var shadow_map: texture_2d<f32>;
 // dsm_keys (depth, RGB transmittance) keys per texel (deep_shadow_map.wgsl).
 @group(1) @binding(4) var<storage, read> dsm: array<vec4<f32>>;
+// Local ambient occlusion: rgb emitted light, a occlusion light (lao_map.wgsl).
+@group(1) @binding(5) var ao_map: texture_3d<f32>;

@@ -53,4 +53,9 @@ struct LightingUniforms {
     dsm_epsilon: f32,
     // Opaque shadow rays start this far (voxels) from the sample.
     opaque_bias_voxels: f32,
+    // I_bias of local ambient occlusion: light = I_bias + (1 − I_bias) · I.
+    ao_bias: f32,
+    _ao_pad0: u32,
+    _ao_pad1: u32,
+    _ao_pad2: u32,
 }

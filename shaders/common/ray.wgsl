@@ -91,6 +91,15 @@ fn behind_volume(pixel: vec2<u32>) -> vec4<f32> {
 // Far more steps than any texture allows; guards against runaway loops.
 const MAX_STEPS: f32 = 1048576.0;
 
+// Whether texture position p is inside the volume, the crop box and the clip planes.
+fn kept(p: vec3<f32>) -> bool {
+    var inside = all(p >= u.crop_min) && all(p <= u.crop_max);
+    for (var k = 0u; k < u.clip_count; k++) {
+        inside = inside && dot(u.clip_planes[k].xyz, p) + u.clip_planes[k].w >= 0.0;
+    }
+    return inside;
+}
+
 // The part of the ray kept by the clip planes: each plane p keeps p · (x, 1) ≥ 0,
 // i.e. s0 + t·rate ≥ 0 along the ray, which bounds t from one side.
 fn clip_segment(origin: vec3<f32>, dir: vec3<f32>, segment: vec2<f32>) -> vec2<f32> {

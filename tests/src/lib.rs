@@ -75,6 +75,16 @@ impl Case {
 
     /// Runs `f` on the CPU twin's inputs: exactly what the GPU gets for this case.
     pub fn with_twin<R>(&self, f: impl FnOnce(&lumivox_reference::raycast::Inputs<'_>) -> R) -> R {
+        self.with_twin_ambient(false, f)
+    }
+
+    /// [`Case::with_twin`]; with `direct_lao`, local ambient occlusion is evaluated
+    /// at every sample instead of read from the map (the brute-force reference).
+    pub fn with_twin_ambient<R>(
+        &self,
+        direct_lao: bool,
+        f: impl FnOnce(&lumivox_reference::raycast::Inputs<'_>) -> R,
+    ) -> R {
         let ctx = gpu();
         let gv = GpuVolume::upload(ctx, &self.volume).expect("upload");
         let texels = Texels::encode(
@@ -99,7 +109,7 @@ impl Case {
             light: None,
         };
         let variant = lumivox::passes::raycast::RaycastVariant::lighting(&self.settings);
-        if variant.shading == 0 {
+        if variant.shading == 0 && variant.ambient == 0 {
             return f(&base);
         }
         // The lit pipeline: the twin builds the caches the frame reads itself.
@@ -107,6 +117,25 @@ impl Case {
             .expect("lighting uniforms");
         let lighting = &self.settings.lighting;
         let caches = TwinCaches::build(&base, &l, &texels, variant, lighting);
+        let lao = lumivox::gpu_data::LaoUniforms::new(
+            &lighting.lao,
+            &self.tf,
+            &gv.geometry,
+            0,
+            lighting.lao.directions,
+        );
+        let lao_map = (variant.ambient == 1 && !direct_lao)
+            .then(|| lumivox_reference::occlusion::lao_map(&base, &lao, None));
+        let ambient_source = match &lao_map {
+            Some(data) => Some(lumivox_reference::occlusion::AmbientSource::Map {
+                data,
+                dims: lao.map_dims,
+            }),
+            None if variant.ambient == 1 => {
+                Some(lumivox_reference::occlusion::AmbientSource::Direct(&lao))
+            }
+            None => None,
+        };
         f(&lumivox_reference::raycast::Inputs {
             light: Some(lumivox_reference::lighting::LightInputs {
                 l: &l,
@@ -117,6 +146,8 @@ impl Case {
                 shadow_volume: caches.shadow_volume.as_deref(),
                 shadow_map: caches.shadow_map.as_deref(),
                 deep_shadow_map: caches.deep_shadow_map.as_deref(),
+                ambient: variant.ambient,
+                ambient_source,
             }),
             ..base
         })
@@ -125,6 +156,13 @@ impl Case {
     /// The CPU twin's image.
     pub fn cpu(&self) -> Vec<[f32; 4]> {
         self.with_twin(|inputs| lumivox_reference::raycast::render(inputs, self.settings.mode))
+    }
+
+    /// The CPU image with local ambient occlusion evaluated at each sample, no map.
+    pub fn cpu_direct_lao(&self) -> Vec<[f32; 4]> {
+        self.with_twin_ambient(true, |inputs| {
+            lumivox_reference::raycast::render(inputs, self.settings.mode)
+        })
     }
 
     /// The first-surface-hit images (`RenderTarget::surface`) of the GPU and the twin.

@@ -114,6 +114,7 @@ fn plateau_case(mode: RenderMode) -> Case {
             name: None,
             points: vec![[0.0, 0.0, 0.0, 0.0, 1.0], [1.0, 1.0, 1.0, 1.0, 1.0]],
             opacity_unit_voxels: 1.0,
+            emission: Vec::new(),
         },
         camera: ortho_down_z(0.9),
         settings: RenderSettings {
@@ -161,6 +162,7 @@ fn average_of_a_linear_ramp_is_its_midpoint() {
         name: None,
         points: vec![[0.0, 0.0, 0.0, 0.0, 1.0], [1.0, 1.0, 1.0, 1.0, 1.0]],
         opacity_unit_voxels: 1.0,
+        emission: Vec::new(),
     };
     let settings = RenderSettings {
         mode: RenderMode::Avg,
@@ -293,6 +295,7 @@ fn volume_behind_the_camera_and_empty_volumes_show_the_background() {
             name: None,
             points: vec![[0.0, 1.0, 1.0, 1.0, 0.0], [0.5, 1.0, 1.0, 1.0, 1.0]],
             opacity_unit_voxels: 1.0,
+            emission: Vec::new(),
         },
         camera: ortho_down_z(1.0),
         settings: RenderSettings {

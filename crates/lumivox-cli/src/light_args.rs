@@ -1,7 +1,10 @@
 //! The lighting flags shared by `render` and `bench`: they override the scene's
 //! `settings.lighting`.
 
-use lumivox::{GradientFilter, Light, Lighting, Shading, ShadowMode, ShadowVolumeBuild};
+use lumivox::{
+    AmbientOcclusion, GradientFilter, Light, LightContribution, Lighting, Polyhedron, Shading,
+    ShadowMode, ShadowVolumeBuild,
+};
 
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct LightArgs {
@@ -55,6 +58,32 @@ pub struct LightArgs {
     /// Largest error of the deep shadow map's transmittance.
     #[arg(long)]
     pub dsm_epsilon: Option<f32>,
+    /// Ambient light: none (constant) or lao (local ambient occlusion). Without
+    /// --shading phong, LAO alone lights the samples.
+    #[arg(long)]
+    pub ambient: Option<AmbientOcclusion>,
+    /// LAO directions K (1..=64).
+    #[arg(long)]
+    pub lao_directions: Option<u32>,
+    /// Polyhedron whose subdivided faces give the LAO directions: tetrahedron,
+    /// octahedron or icosahedron.
+    #[arg(long)]
+    pub lao_polyhedron: Option<Polyhedron>,
+    /// LAO samples M per direction (1..=64).
+    #[arg(long)]
+    pub lao_samples: Option<u32>,
+    /// LAO sphere radius R_Ω, in voxels of the finest axis.
+    #[arg(long)]
+    pub lao_radius: Option<f32>,
+    /// I_bias, the least ambient light (0..=1).
+    #[arg(long)]
+    pub lao_bias: Option<f32>,
+    /// Where light enters an LAO direction: samples (each sample point) or boundary.
+    #[arg(long)]
+    pub lao_contribution: Option<LightContribution>,
+    /// The LAO map at half resolution (on/off).
+    #[arg(long, value_parser = crate::render::parse_on_off)]
+    pub lao_half: Option<bool>,
 }
 
 fn parse_shading(s: &str) -> Result<Shading, String> {
@@ -117,7 +146,30 @@ impl LightArgs {
             shadow_map_size => shadow_map_size,
             pcf_radius => pcf_radius,
             dsm_keys => dsm_keys,
-            dsm_epsilon => dsm_epsilon
+            dsm_epsilon => dsm_epsilon,
+            ambient => ambient_occlusion
         );
+        let lao = &mut l.lao;
+        if let Some(v) = self.lao_directions {
+            lao.directions = v;
+        }
+        if let Some(v) = self.lao_polyhedron {
+            lao.polyhedron = v;
+        }
+        if let Some(v) = self.lao_samples {
+            lao.samples = v;
+        }
+        if let Some(v) = self.lao_radius {
+            lao.radius_voxels = v;
+        }
+        if let Some(v) = self.lao_bias {
+            lao.bias = v;
+        }
+        if let Some(v) = self.lao_contribution {
+            lao.contribution = v;
+        }
+        if let Some(v) = self.lao_half {
+            lao.half_resolution = v;
+        }
     }
 }

@@ -155,6 +155,7 @@ pub fn ct_hounsfield_tf() -> TransferFunction {
             .map(|p| [(p[0] - lo) / (hi - lo), p[1], p[2], p[3], p[4]])
             .collect(),
         opacity_unit_voxels: 1.0,
+        emission: Vec::new(),
     }
 }
 

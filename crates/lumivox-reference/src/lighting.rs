@@ -26,6 +26,21 @@ pub struct LightInputs<'a> {
     pub shadow_map: Option<&'a [f32]>,
     /// The deep shadow map's keys (`l.map_size`² × `l.dsm_keys`).
     pub deep_shadow_map: Option<&'a [[f32; 4]]>,
+    /// `AMBIENT` (`RaycastVariant`), and where its light comes from when 1.
+    pub ambient: u32,
+    pub ambient_source: Option<crate::occlusion::AmbientSource<'a>>,
+}
+
+/// The ambient light at p: 1, or local ambient occlusion's.
+pub fn ambient_of(inp: &Inputs<'_>, li: &LightInputs<'_>, p: Vec3) -> Vec3 {
+    if li.ambient == 0 {
+        return Vec3::ONE;
+    }
+    let source = li
+        .ambient_source
+        .as_ref()
+        .expect("AMBIENT 1 reads the LAO map or evaluates LAO directly");
+    crate::occlusion::ambient_light(li.l, source, inp, p)
 }
 
 /// Trilinear, clamp-to-edge interpolation of a 4-channel texture at `p`.
@@ -481,7 +496,7 @@ pub fn illuminate(
     } else {
         1.0
     };
-    let mut c = l.ambient * base;
+    let mut c = l.ambient * ambient_of(inp, li, p) * base;
     for j in 0..l.light_count as usize {
         let to = to_light(l, j, p, 0, 1, 0.0).truncate();
         let n_dot_l = n.dot(to).max(0.0);
@@ -501,9 +516,11 @@ pub fn illuminate(
     c
 }
 
-/// `sample_color`: lit when the frame is shaded and the sample has opacity.
+/// `sample_color`: lit when the frame is shaded and the sample has opacity; without
+/// shading, ambient occlusion alone lights it.
 pub fn sample_color(inp: &Inputs<'_>, p: Vec3, smp: Sample, src: Vec4, m: &RayMarch) -> Vec3 {
     match inp.light {
+        Some(li) if li.shading == 0 && src.w > 0.0 => ambient_of(inp, &li, p) * src.truncate(),
         Some(li) if li.shading == 1 && src.w > 0.0 => illuminate(
             inp,
             &li,

@@ -309,6 +309,17 @@ pub fn sample_volume(texels: &Texels<'_>, p: Vec3) -> f32 {
 
 // ---- common/classify.wgsl ----
 
+/// Whether texture position p is inside the volume, the crop box and the clip planes.
+pub fn kept(inp: &Inputs<'_>, p: Vec3) -> bool {
+    let u = inp.u;
+    let mut inside = p.cmpge(Vec3::from(u.crop_min)).all() && p.cmple(Vec3::from(u.crop_max)).all();
+    for k in 0..u.clip_count as usize {
+        let c = u.clip_planes[k];
+        inside = inside && Vec3::new(c[0], c[1], c[2]).dot(p) + c[3] >= 0.0;
+    }
+    inside
+}
+
 pub fn normalised_scalar(inp: &Inputs<'_>, pos_in_tex: Vec3) -> f32 {
     let texel = sample_volume(inp.texels, pos_in_tex);
     (texel * inp.u.value_scale + inp.u.value_offset).clamp(0.0, 1.0)
@@ -478,6 +489,9 @@ pub fn surface_sample(
                 let p = position_at(m, t);
                 let g = crate::lighting::voxel_gradient(inp, &li, p);
                 crate::lighting::illuminate(inp, &li, p, g, src.truncate(), m.view_dir, m.rotation)
+            }
+            Some(li) if alpha > 0.0 => {
+                crate::lighting::ambient_of(inp, &li, position_at(m, t)) * src.truncate()
             }
             _ => src.truncate(),
         };

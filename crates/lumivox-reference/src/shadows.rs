@@ -7,7 +7,9 @@ use lumivox_scene::gpu_data::LightingUniforms;
 use lumivox_scene::texels::Texels;
 
 use crate::lighting::{light_texel_march, soft_transmittance, step_optical_depth, to_light};
-use crate::raycast::{Inputs, classify, normalised_scalar, pixel_random, position_at, step_t};
+use crate::raycast::{
+    Inputs, classify, kept, normalised_scalar, pixel_random, position_at, step_t,
+};
 
 // ---- gradient_volume.wgsl ----
 
@@ -84,16 +86,6 @@ pub fn shadow_volume_rays(inp: &Inputs<'_>, l: &LightingUniforms) -> Vec<[f32; 4
 }
 
 // ---- shadow_volume_sweep.wgsl ----
-
-fn kept(inp: &Inputs<'_>, p: Vec3) -> bool {
-    let u = inp.u;
-    let mut inside = p.cmpge(Vec3::from(u.crop_min)).all() && p.cmple(Vec3::from(u.crop_max)).all();
-    for k in 0..u.clip_count as usize {
-        let c = u.clip_planes[k];
-        inside = inside && Vec3::new(c[0], c[1], c[2]).dot(p) + c[3] >= 0.0;
-    }
-    inside
-}
 
 /// The shadow volume by the slice sweep (directional key light), x fastest.
 pub fn shadow_volume_sweep(inp: &Inputs<'_>, l: &LightingUniforms) -> Vec<[f32; 4]> {

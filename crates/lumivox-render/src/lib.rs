@@ -26,6 +26,7 @@ mod volume_texture;
 pub use context::{AdapterChoice, GpuContext};
 pub use error::RenderError;
 pub use geometry::GeometryLayer;
+pub use passes::occlusion::LaoProgress;
 pub use renderer::Renderer;
 pub use target::{Frame, RenderTarget};
 pub use timing::PassTime;

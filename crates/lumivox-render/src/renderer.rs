@@ -14,6 +14,7 @@ use crate::geometry::{GeometryLayer, NoGeometry};
 use crate::passes::deferred::DeferredShadePass;
 use crate::passes::display::DisplayPass;
 use crate::passes::lighting::{CacheBuilds, CacheInputs, LightingPass};
+use crate::passes::occlusion::LaoProgress;
 use crate::passes::raycast::{DEFERRED_ISO_KERNEL, RaycastKernel, RaycastPass, RaycastVariant};
 use crate::readback::{read_buffer, read_texture};
 use crate::timing::{FrameTimer, PassTime};
@@ -151,6 +152,18 @@ impl Renderer {
     /// transmittance per shadow-volume voxel, x fastest.
     pub fn read_shadow_volume(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>, RenderError> {
         read_half4(ctx, self.lighting.shadow_volume_texture())
+    }
+
+    /// The LAO map the last frame with `ambient_occlusion: lao` read: per map voxel
+    /// the emitted light (rgb) and the occlusion light (a), x fastest.
+    pub fn read_lao_map(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>, RenderError> {
+        read_half4(ctx, self.lighting.lao_texture())
+    }
+
+    /// How many of the LAO map's K directions are in (`None`: no frame has used
+    /// LAO). A progressive map gains one per frame; render again until complete.
+    pub fn lao_progress(&self) -> Option<LaoProgress> {
+        self.lighting.lao_progress()
     }
 
     /// The precomputed gradient volume: per voxel ∇ of the raw texel value (xyz) and
@@ -610,6 +623,8 @@ impl Renderer {
             lighting_uniforms: &lighting_uniforms,
             raycast_group: raycast_bg,
             build_caches: passes != FramePasses::SurfaceHitsOnly,
+            tf: self.tf_table.baked_tf(),
+            geometry: &volume.geometry,
         };
         let encoded = self
             .lighting

@@ -98,6 +98,11 @@ impl TransferTable {
             .collect()
     }
 
+    /// The TF of the last bake.
+    pub fn baked_tf(&self) -> Option<&TransferFunction> {
+        self.baked.as_ref().map(|k| &k.tf)
+    }
+
     /// Uploads a new table if the TF or the opacity correction changed.
     pub fn update(&mut self, ctx: &GpuContext, tf: &TransferFunction, settings: &RenderSettings) {
         if self.baked.as_ref().is_some_and(|k| k.matches(tf, settings)) {

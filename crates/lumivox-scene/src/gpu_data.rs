@@ -7,6 +7,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
 
 pub use crate::light_data::{GpuLight, LightingUniforms, perpendicular_basis};
+pub use crate::occlusion_data::{LaoUniforms, finest_spacing};
 
 use crate::bricks::BrickLayout;
 use crate::{CameraBasis, MAX_CLIP_PLANES, MAX_ISOSURFACES, RenderSettings, VolumeGeometry};

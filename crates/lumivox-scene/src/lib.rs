@@ -21,6 +21,8 @@ mod frame;
 pub mod gpu_data;
 mod light_data;
 pub mod lighting;
+pub mod occlusion;
+mod occlusion_data;
 mod path;
 mod scene;
 mod settings;
@@ -34,6 +36,7 @@ pub use lighting::{
     GradientFilter, Light, Lighting, MAX_LIGHTS, MAX_SWEEP_ANGLE_DEG, Shading, ShadowMode,
     ShadowVolumeBuild,
 };
+pub use occlusion::{AmbientOcclusion, LightContribution, LocalOcclusion, Polyhedron};
 pub use path::{CameraPath, Keyframe, PathSpace};
 pub use scene::{Scene, TransferFunctionSource};
 pub use settings::{

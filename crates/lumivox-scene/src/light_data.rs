@@ -52,6 +52,11 @@ pub struct LightingUniforms {
     pub map_bias: f32,
     pub dsm_epsilon: f32,
     pub opaque_bias_voxels: f32,
+    /// I_bias of local ambient occlusion.
+    pub ao_bias: f32,
+    pub _ao_pad0: u32,
+    pub _ao_pad1: u32,
+    pub _ao_pad2: u32,
 }
 
 /// Half the diagonal of the texture cube, a little enlarged: the sphere the shadow
@@ -153,6 +158,10 @@ impl LightingUniforms {
             map_bias: 0.0,
             dsm_epsilon: l.dsm_epsilon,
             opaque_bias_voxels: l.shadow_bias_voxels,
+            ao_bias: l.lao.bias,
+            _ao_pad0: 0,
+            _ao_pad1: 0,
+            _ao_pad2: 0,
         };
         if u.light_count > 0 {
             let key = u.lights[0];

@@ -22,6 +22,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::SceneError;
+use crate::occlusion::{AmbientOcclusion, LocalOcclusion};
 
 /// Most lights a frame may have.
 pub const MAX_LIGHTS: usize = 4;
@@ -382,6 +383,10 @@ pub struct Lighting {
     pub dsm_keys: u32,
     /// Largest error of the deep shadow map's piecewise-linear transmittance.
     pub dsm_epsilon: f32,
+    /// The ambient light: constant, or local ambient occlusion from a map.
+    pub ambient_occlusion: AmbientOcclusion,
+    /// Local ambient occlusion's settings (read with `ambient_occlusion: "lao"`).
+    pub lao: LocalOcclusion,
 }
 
 impl Default for Lighting {
@@ -409,6 +414,8 @@ impl Default for Lighting {
             shadow_bias_voxels: 2.0,
             dsm_keys: 8,
             dsm_epsilon: 0.02,
+            ambient_occlusion: AmbientOcclusion::None,
+            lao: LocalOcclusion::default(),
         }
     }
 }
@@ -508,6 +515,9 @@ impl Lighting {
                 "dsm_epsilon {} must be in (0, 1)",
                 self.dsm_epsilon
             ));
+        }
+        if self.ambient_occlusion == AmbientOcclusion::Lao {
+            self.lao.validate()?;
         }
         if self.shadows.is_cached() && self.shadow_volume_build == ShadowVolumeBuild::Sweep {
             match self.lights[0] {

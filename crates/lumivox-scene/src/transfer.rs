@@ -33,6 +33,11 @@ pub struct TransferFunction {
     /// The slab thickness, in voxels, that a point's opacity `a` refers to.
     #[serde(default = "one")]
     pub opacity_unit_voxels: f32,
+    /// Emission `[v, e]`, sorted by `v` (none: no emission): material at `v` emits
+    /// `e` times its colour, lighting its neighbourhood in local ambient occlusion
+    /// (c_E of Hernell et al. 2007).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub emission: Vec<[f32; 2]>,
 }
 
 fn one() -> f32 {
@@ -134,6 +139,7 @@ impl Preset {
             name: Some(self.name().into()),
             points: points.to_vec(),
             opacity_unit_voxels: 1.0,
+            emission: Vec::new(),
         }
     }
 }
@@ -151,6 +157,7 @@ impl TransferFunction {
             name: None,
             points: vec![[0.0, r, g, b, alpha], [1.0, r, g, b, alpha]],
             opacity_unit_voxels: 1.0,
+            emission: Vec::new(),
         }
     }
 
@@ -168,6 +175,16 @@ impl TransferFunction {
                 "opacity_unit_voxels {} must be positive",
                 self.opacity_unit_voxels
             ));
+        }
+        for (i, p) in self.emission.iter().enumerate() {
+            if !(p[0].is_finite() && p[1].is_finite() && p[1] >= 0.0) {
+                return err(format!("emission point {i} must be finite with e >= 0"));
+            }
+            if i > 0 && p[0] < self.emission[i - 1][0] {
+                return err(format!(
+                    "emission points must be sorted by value (point {i})"
+                ));
+            }
         }
         for (i, p) in self.points.iter().enumerate() {
             if p.iter().any(|c| !c.is_finite()) {
@@ -204,6 +221,35 @@ impl TransferFunction {
             }
         }
         rgba(pts.last().expect("non-empty"))
+    }
+
+    /// The emission strength at normalised value `v` (0 without emission points).
+    pub fn eval_emission(&self, v: f32) -> f32 {
+        let pts = &self.emission;
+        let Some(first) = pts.first() else {
+            return 0.0;
+        };
+        if v <= first[0] {
+            return first[1];
+        }
+        for w in pts.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            if v <= b[0] {
+                let span = b[0] - a[0];
+                let t = if span > 0.0 { (v - a[0]) / span } else { 1.0 };
+                return a[1] + t * (b[1] - a[1]);
+            }
+        }
+        pts.last().expect("non-empty")[1]
+    }
+
+    /// [`crate::occlusion::EMISSION_TABLE_LEN`] emission strengths at
+    /// `v = i / (N − 1)`, read with linear interpolation.
+    pub fn bake_emission(&self) -> Vec<f32> {
+        let n = crate::occlusion::EMISSION_TABLE_LEN;
+        (0..n)
+            .map(|i| self.eval_emission(i as f32 / (n - 1) as f32))
+            .collect()
     }
 
     /// The table the ray caster samples for steps of `step_len_voxels`, with
@@ -246,6 +292,7 @@ mod tests {
             name: None,
             points: vec![[0.2, 0.0, 0.0, 0.0, 0.0], [0.6, 1.0, 0.5, 0.0, 0.8]],
             opacity_unit_voxels: 1.0,
+            emission: Vec::new(),
         };
         assert_eq!(tf.eval(0.0), [0.0; 4]);
         assert_eq!(tf.eval(1.0), [1.0, 0.5, 0.0, 0.8]);

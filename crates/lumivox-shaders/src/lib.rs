@@ -107,6 +107,12 @@ pub const DEEP_SHADOW_MAP: Kernel = Kernel {
     entry_point: "deep_shadow_map_main",
     workgroup_size: IMAGE_GROUP,
 };
+/// One thread per LAO-map voxel, 4³ per group.
+pub const LAO_MAP: Kernel = Kernel {
+    file: "lao_map.wgsl",
+    entry_point: "lao_map_main",
+    workgroup_size: [4, 4, 4],
+};
 
 /// Every kernel the renderer builds pipelines for.
 pub const KERNELS: &[Kernel] = &[
@@ -123,6 +129,7 @@ pub const KERNELS: &[Kernel] = &[
     SHADOW_VOLUME_SWEEP,
     SHADOW_MAP,
     DEEP_SHADOW_MAP,
+    LAO_MAP,
 ];
 
 #[derive(Debug, thiserror::Error)]

@@ -178,9 +178,34 @@ fn lighting_uniforms_match_wgsl() {
             map_bias,
             dsm_epsilon,
             opaque_bias_voxels,
+            ao_bias,
+            _ao_pad0,
+            _ao_pad1,
+            _ao_pad2,
         });
         assert_eq!(host, wgsl_layout(&module, "LightingUniforms"), "{file}");
     }
+}
+
+#[test]
+fn lao_uniforms_match_wgsl() {
+    use lumivox_scene::gpu_data::LaoUniforms;
+    let (module, _) = validate("lao_map.wgsl").unwrap();
+    let host = host_layout!(LaoUniforms {
+        directions,
+        emission,
+        map_dims,
+        first,
+        count,
+        samples,
+        boundary,
+        radius_scene,
+        start_scene,
+        _pad0,
+        _pad1,
+        _pad2,
+    });
+    assert_eq!(host, wgsl_layout(&module, "LaoUniforms"));
 }
 
 #[test]

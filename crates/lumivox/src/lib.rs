@@ -30,7 +30,7 @@ pub mod output;
 pub mod shadow_scene;
 
 pub use lumivox_render::{
-    AdapterChoice, Frame, GeometryLayer, GpuContext, GpuVolume, PassTime, RenderError,
+    AdapterChoice, Frame, GeometryLayer, GpuContext, GpuVolume, LaoProgress, PassTime, RenderError,
     RenderTarget, Renderer, passes, wgpu,
 };
 /// The brick grid: layout and apron ([`lumivox_scene::bricks`]) and its GPU side.
@@ -39,10 +39,11 @@ pub mod bricks {
     pub use lumivox_scene::bricks::*;
 }
 pub use lumivox_scene::{
-    Camera, CameraBasis, CameraPath, ClipPlane, CropBox, GradientFilter, IsoSurface, Keyframe,
-    Light, Lighting, MAX_CLIP_PLANES, MAX_ISOSURFACES, PathSpace, Preset, Projection, RenderMode,
-    RenderSettings, Scene, SceneError, Shading, ShadowMode, ShadowVolumeBuild, TransferFunction,
-    TransferFunctionSource, VolumeGeometry, gpu_data, lighting, texels,
+    AmbientOcclusion, Camera, CameraBasis, CameraPath, ClipPlane, CropBox, GradientFilter,
+    IsoSurface, Keyframe, Light, LightContribution, Lighting, LocalOcclusion, MAX_CLIP_PLANES,
+    MAX_ISOSURFACES, PathSpace, Polyhedron, Preset, Projection, RenderMode, RenderSettings, Scene,
+    SceneError, Shading, ShadowMode, ShadowVolumeBuild, TransferFunction, TransferFunctionSource,
+    VolumeGeometry, gpu_data, lighting, occlusion, texels,
 };
 pub use lumivox_shaders as shaders;
 pub use lumivox_volume as volume;

@@ -61,6 +61,7 @@ pub fn transfer_function(dense_color: [f32; 3], dense_alpha: f32) -> TransferFun
             [1.0, r, g, b, dense_alpha],
         ],
         opacity_unit_voxels: 1.0,
+        emission: Vec::new(),
     }
 }
 

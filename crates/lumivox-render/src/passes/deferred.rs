@@ -1,7 +1,7 @@
 //! Deferred isosurface shading (`shaders/shade_deferred.wgsl`): reads the ray pass's
 //! first-hit G-buffer (`RenderTarget::surface`) and writes the shaded linear image.
-//! One pipeline per lighting variant (`SHADING`, `GRADIENT`, `SHADOWS`), built on
-//! first use; group 1 is the lighting (`passes::lighting`).
+//! One pipeline per lighting variant (`SHADING`, `GRADIENT`, `SHADOWS`, `AMBIENT`),
+//! built on first use; group 1 is the lighting (`passes::lighting`).
 
 use std::collections::HashMap;
 
@@ -13,8 +13,8 @@ use crate::{GpuContext, RenderError};
 pub struct DeferredShadePass {
     pub(crate) bind_group_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
-    /// By (SHADING, GRADIENT, SHADOWS).
-    pipelines: HashMap<(u32, u32, u32), wgpu::ComputePipeline>,
+    /// By (SHADING, GRADIENT, SHADOWS, AMBIENT).
+    pipelines: HashMap<(u32, u32, u32, u32), wgpu::ComputePipeline>,
 }
 
 impl DeferredShadePass {
@@ -117,7 +117,7 @@ impl DeferredShadePass {
         ctx: &GpuContext,
         v: RaycastVariant,
     ) -> Result<&wgpu::ComputePipeline, RenderError> {
-        let key = (v.shading, v.gradient, v.shadows);
+        let key = (v.shading, v.gradient, v.shadows, v.ambient);
         if !self.pipelines.contains_key(&key) {
             let p = compute_pipeline(
                 ctx,
@@ -127,6 +127,7 @@ impl DeferredShadePass {
                     ("SHADING", f64::from(v.shading)),
                     ("GRADIENT", f64::from(v.gradient)),
                     ("SHADOWS", f64::from(v.shadows)),
+                    ("AMBIENT", f64::from(v.ambient)),
                 ],
             )?;
             self.pipelines.insert(key, p);

@@ -8,6 +8,7 @@
 //! | shadow volume (rgba16float, RGB transmittance) | `shadow_volume_sweep.wgsl` / `shadow_volume_rays.wgsl` | the key light, the TF, the value range, the cuts, the volume or its settings |
 //! | shadow map (r32float first-hit depth) | `shadow_map.wgsl` | the same |
 //! | deep shadow map (N keys per texel, storage buffer) | `deep_shadow_map.wgsl` | the same |
+//! | LAO map (rgba16float, emitted and occlusion light) | `lao_map.wgsl` ([`super::occlusion`]) | the TF, the value range, the cuts, the volume or the LAO settings |
 //!
 //! The cache kernels take the ray caster's bind group 0 (volume, TF, bricks,
 //! uniforms), the lighting uniforms alone as group 1, and their output as group 2.
@@ -16,6 +17,7 @@ use lumivox_scene::gpu_data::{LightingUniforms, RaycastUniforms};
 use lumivox_scene::{GradientFilter, RenderSettings, ShadowMode};
 
 use super::compute_pipeline;
+use super::occlusion::{LaoInputs, LaoProgress, OcclusionPass};
 use crate::{GpuContext, RenderError};
 
 /// How many times each cache was (re)built by a renderer: to check that caches are
@@ -26,6 +28,8 @@ pub struct CacheBuilds {
     pub shadow_volume: u64,
     pub shadow_map: u64,
     pub deep_shadow_map: u64,
+    /// LAO directions computed (K per full map, one per progressive frame).
+    pub lao_directions: u64,
 }
 
 /// What a shadow cache was built from: the volume, the TF table's bake, and every
@@ -90,9 +94,9 @@ struct Cached<K, R> {
 }
 
 #[derive(Debug)]
-struct Texture {
-    _texture: wgpu::Texture,
-    view: wgpu::TextureView,
+pub(crate) struct Texture {
+    pub(crate) _texture: wgpu::Texture,
+    pub(crate) view: wgpu::TextureView,
 }
 
 /// One frame's inputs to the caches.
@@ -107,6 +111,9 @@ pub(crate) struct CacheInputs<'a> {
     pub raycast_group: &'a wgpu::BindGroup,
     /// Whether this frame lights anything (false: the G-buffer alone).
     pub build_caches: bool,
+    /// The TF the table was last baked from (the LAO map reads its emission).
+    pub tf: Option<&'a lumivox_scene::TransferFunction>,
+    pub geometry: &'a lumivox_scene::VolumeGeometry,
 }
 
 #[derive(Debug)]
@@ -136,6 +143,7 @@ pub struct LightingPass {
     shadow_volume: Option<Cached<ShadowKey, Texture>>,
     shadow_map: Option<Cached<ShadowKey, Texture>>,
     deep_shadow_map: Option<Cached<ShadowKey, wgpu::Buffer>>,
+    occlusion: OcclusionPass,
     /// Group 1 over the current caches; made again only when one is rebuilt.
     group: Option<wgpu::BindGroup>,
     pub(crate) builds: CacheBuilds,
@@ -169,7 +177,7 @@ fn buffer(ty: wgpu::BufferBindingType, dynamic: bool) -> wgpu::BindingType {
     }
 }
 
-fn texture(
+pub(crate) fn texture(
     ctx: &GpuContext,
     label: &'static str,
     size: [u32; 3],
@@ -236,6 +244,7 @@ pub(crate) fn bind_group_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
                     },
                 ),
                 entry(4, buffer(B::Storage { read_only: true }, false)),
+                entry(5, float3d),
             ],
         })
 }
@@ -355,6 +364,7 @@ impl LightingPass {
             shadow_volume: None,
             shadow_map: None,
             deep_shadow_map: None,
+            occlusion: OcclusionPass::new(ctx, raycast_layout, &uniform_layout),
             group: None,
             builds: CacheBuilds::default(),
         }
@@ -417,8 +427,8 @@ impl LightingPass {
             bytemuck::bytes_of(inp.lighting_uniforms),
         );
         let lighting = &inp.settings.lighting;
-        let shaded =
-            inp.build_caches && super::raycast::RaycastVariant::lighting(inp.settings).shading == 1;
+        let variant = super::raycast::RaycastVariant::lighting(inp.settings);
+        let shaded = inp.build_caches && variant.shading == 1;
         let before = self.builds;
         let mut updated = Ok(());
         if shaded && lighting.precomputed_gradients {
@@ -432,7 +442,34 @@ impl LightingPass {
                 _ => Ok(()),
             };
         }
-        if updated.is_err() || self.builds != before {
+        let mut occlusion_changed = false;
+        if inp.build_caches && variant.ambient == 1 && updated.is_ok() {
+            updated = match inp.tf {
+                Some(tf) => self
+                    .occlusion
+                    .update(
+                        ctx,
+                        encoder,
+                        &LaoInputs {
+                            lao: &lighting.lao,
+                            tf,
+                            geometry: inp.geometry,
+                            volume_id: inp.volume_id,
+                            table_bake: inp.table_bake,
+                            raycast_uniforms: inp.raycast_uniforms,
+                            raycast_group: inp.raycast_group,
+                            uniform_group: &self.uniform_group,
+                        },
+                        &self.dummy_3d,
+                    )
+                    .map(|changed| occlusion_changed = changed),
+                None => Err(RenderError::Scene(lumivox_scene::SceneError::Settings(
+                    "local ambient occlusion needs a transfer function".into(),
+                ))),
+            };
+            self.builds.lao_directions = self.occlusion.directions_computed;
+        }
+        if updated.is_err() || self.builds != before || occlusion_changed {
             self.group = None;
         }
         updated?;
@@ -453,6 +490,7 @@ impl LightingPass {
         let gradient_view = view_of(&self.gradients, &self.dummy_3d.view);
         let volume_view = view_of(&self.shadow_volume, &self.dummy_3d.view);
         let map_view = view_of(&self.shadow_map, &self.dummy_map.view);
+        let ao_view = self.occlusion.view().unwrap_or(&self.dummy_3d.view).clone();
         let dsm = self
             .deep_shadow_map
             .as_ref()
@@ -481,6 +519,10 @@ impl LightingPass {
                 wgpu::BindGroupEntry {
                     binding: 4,
                     resource: dsm.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 5,
+                    resource: wgpu::BindingResource::TextureView(&ao_view),
                 },
             ],
         })
@@ -828,6 +870,14 @@ impl LightingPass {
 
     pub(crate) fn deep_shadow_map_buffer(&self) -> Option<&wgpu::Buffer> {
         self.deep_shadow_map.as_ref().map(|c| &c.resource)
+    }
+
+    pub(crate) fn lao_texture(&self) -> Option<&wgpu::Texture> {
+        self.occlusion.texture()
+    }
+
+    pub(crate) fn lao_progress(&self) -> Option<LaoProgress> {
+        self.occlusion.progress()
     }
 
     pub(crate) fn gradient_texture(&self) -> Option<&wgpu::Texture> {

@@ -5,12 +5,14 @@
 //!   fetch-only ceiling kernel that bounds its speed);
 //! - [`deferred`]: shading of the iso mode's first-hit G-buffer;
 //! - [`lighting`]: the lighting uniforms and the caches the lit modes read
-//!   (gradient volume, shadow volume, shadow map, deep shadow map);
+//!   (gradient volume, shadow volume, shadow map, deep shadow map, and the LAO map
+//!   of [`occlusion`]);
 //! - [`display`]: linear image → sRGB 8-bit image.
 
 pub mod deferred;
 pub mod display;
 pub mod lighting;
+pub mod occlusion;
 pub mod raycast;
 
 use crate::{GpuContext, RenderError};

@@ -1,6 +1,6 @@
 //! The ray-casting pass (`shaders/raycast.wgsl`) and its fetch-only ceiling
 //! (`shaders/fetch_ceiling.wgsl`). One pipeline per render mode, specialised with
-//! the `RENDER_MODE`, `SHADING`, `GRADIENT` and `SHADOWS` overrides
+//! the `RENDER_MODE`, `SHADING`, `GRADIENT`, `SHADOWS` and `AMBIENT` overrides
 //! ([`RaycastVariant`]) so that no per-sample branch on them remains; each is built
 //! the first time it is used. Group 1 is the lighting (`passes::lighting`).
 
@@ -136,6 +136,7 @@ impl RaycastPass {
                     ("SHADING", f64::from(variant.shading)),
                     ("GRADIENT", f64::from(variant.gradient)),
                     ("SHADOWS", f64::from(variant.shadows)),
+                    ("AMBIENT", f64::from(variant.ambient)),
                 ],
             )?;
             self.pipelines.insert(variant, p);
@@ -211,6 +212,8 @@ pub struct RaycastVariant {
     pub gradient: u32,
     /// `SHADOWS` (`ShadowMode::shader_id`).
     pub shadows: u32,
+    /// `AMBIENT` (`AmbientOcclusion::shader_id`).
+    pub ambient: u32,
 }
 
 impl RaycastVariant {
@@ -220,6 +223,7 @@ impl RaycastVariant {
             shading: 0,
             gradient: 0,
             shadows: 0,
+            ambient: 0,
         }
     }
 
@@ -241,8 +245,15 @@ impl RaycastVariant {
         let l = &settings.lighting;
         let kernel = settings.raycast_kernel_id();
         let lit_mode = settings.mode.composites() || settings.mode.draws_isosurfaces();
-        if l.shading == Shading::None || !lit_mode {
+        if !lit_mode {
             return Self::unshaded(kernel);
+        }
+        let ambient = l.ambient_occlusion.shader_id();
+        if l.shading == Shading::None {
+            return Self {
+                ambient,
+                ..Self::unshaded(kernel)
+            };
         }
         Self {
             mode: kernel,
@@ -253,6 +264,7 @@ impl RaycastVariant {
                 (false, lumivox_scene::GradientFilter::Sobel) => 1,
             },
             shadows: l.shadows.shader_id(),
+            ambient,
         }
     }
 }

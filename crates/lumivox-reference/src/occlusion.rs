@@ -1,0 +1,121 @@
+//! Twin of `shaders/lao_map.wgsl` and of the ambient light in
+//! `common/illumination.wgsl`, plus the brute-force reference: LAO evaluated at each
+//! sample directly, without the map. Keep in step with the WGSL.
+
+use glam::{Mat3, Mat4, UVec3, Vec3, Vec4};
+use lumivox_scene::gpu_data::{LaoUniforms, LightingUniforms};
+use lumivox_scene::occlusion::EMISSION_TABLE_LEN;
+
+use crate::lighting::sample4;
+use crate::raycast::{Inputs, classify, kept, normalised_scalar};
+
+/// Where the ray caster's ambient light comes from.
+#[derive(Debug, Clone, Copy)]
+pub enum AmbientSource<'a> {
+    /// The LAO map of `dims` voxels, as the GPU reads it.
+    Map {
+        data: &'a [[f32; 4]],
+        dims: [u32; 3],
+    },
+    /// Every direction evaluated at the sample itself (the brute-force reference;
+    /// `lao.first` 0, `lao.count` K).
+    Direct(&'a LaoUniforms),
+}
+
+// ---- lao_map.wgsl ----
+
+pub fn emission_strength(lao: &LaoUniforms, s: f32) -> f32 {
+    let x = s * (EMISSION_TABLE_LEN - 1) as f32;
+    let i = (x as usize).min(EMISSION_TABLE_LEN - 2);
+    let j = i + 1;
+    let (a, b) = (lao.emission[i / 4][i % 4], lao.emission[j / 4][j % 4]);
+    a + (b - a) * (x - i as f32)
+}
+
+/// (emitted light, occlusion light I_k) along direction k from texture position p.
+pub fn lao_direction(inp: &Inputs<'_>, lao: &LaoUniforms, p: Vec3, k: usize) -> Vec4 {
+    let u = inp.u;
+    let tex_from_scene3 = Mat3::from_mat4(Mat4::from_cols_array_2d(&u.tex_from_scene));
+    let dir = tex_from_scene3 * lao.direction(k);
+    let delta = (lao.radius_scene - lao.start_scene) / lao.samples as f32;
+    let delta_steps = delta * (dir * Vec3::from(u.volume_dims)).length() / u.step_len_voxels;
+    let mut transmittance = 1.0f32;
+    let mut light_in = 0.0f32;
+    let mut emitted = Vec3::ZERO;
+    for m in 0..lao.samples {
+        let x = p + dir * (lao.start_scene + (m as f32 + 0.5) * delta);
+        let s = normalised_scalar(inp, x);
+        let src = if kept(inp, x) {
+            classify(inp, s)
+        } else {
+            Vec4::ZERO
+        };
+        let tau = -(1.0 - src.w).max(1e-6).ln() * delta_steps;
+        let t_mid = transmittance * (-0.5 * tau).exp();
+        light_in += t_mid;
+        emitted += emission_strength(lao, s) * src.truncate() * t_mid;
+        transmittance *= (-tau).exp();
+    }
+    let n = lao.samples as f32;
+    let occlusion_light = if lao.boundary == 1 {
+        transmittance
+    } else {
+        light_in / n
+    };
+    (emitted / n).extend(occlusion_light)
+}
+
+/// The mean of directions `first .. first + count` at p, without blending.
+pub fn lao_at(inp: &Inputs<'_>, lao: &LaoUniforms, p: Vec3) -> Vec4 {
+    let mut sum = Vec4::ZERO;
+    for k in lao.first..lao.first + lao.count {
+        sum += lao_direction(inp, lao, p, k as usize);
+    }
+    sum / lao.count as f32
+}
+
+/// `lao_map_main` over the whole map: `previous` is the map of `lao.first`
+/// directions (ignored when that is 0). x fastest.
+pub fn lao_map(
+    inp: &Inputs<'_>,
+    lao: &LaoUniforms,
+    previous: Option<&[[f32; 4]]>,
+) -> Vec<[f32; 4]> {
+    let d = lao.map_dims;
+    let mut out = Vec::with_capacity((d[0] * d[1] * d[2]) as usize);
+    for z in 0..d[2] {
+        for y in 0..d[1] {
+            for x in 0..d[0] {
+                let v = UVec3::new(x, y, z);
+                let p = (v.as_vec3() + 0.5) / UVec3::from(d).as_vec3();
+                let mut sum = Vec4::ZERO;
+                for k in lao.first..lao.first + lao.count {
+                    sum += lao_direction(inp, lao, p, k as usize);
+                }
+                let stored = match previous {
+                    Some(prev) if lao.first > 0 => Vec4::from(prev[out.len()]),
+                    _ => Vec4::ZERO,
+                };
+                let blended = (sum + lao.first as f32 * stored) / (lao.first + lao.count) as f32;
+                out.push(blended.to_array());
+            }
+        }
+    }
+    out
+}
+
+// ---- common/illumination.wgsl ----
+
+/// `ambient_light`: I_bias + (1 − I_bias) (I_occlusion + I_emitted).
+pub fn ambient_light(
+    l: &LightingUniforms,
+    source: &AmbientSource<'_>,
+    inp: &Inputs<'_>,
+    p: Vec3,
+) -> Vec3 {
+    let lao = match *source {
+        AmbientSource::Map { data, dims } => sample4(data, dims, p),
+        AmbientSource::Direct(lao) => lao_at(inp, lao, p),
+    };
+    Vec3::splat(l.ao_bias) + (1.0 - l.ao_bias) * (lao.truncate() + Vec3::splat(lao.w))
+}

@@ -1,0 +1,304 @@
+//! The local ambient occlusion map (`shaders/lao_map.wgsl`; Hernell et al. 2007):
+//! an rgba16float 3D texture at the volume's or half its resolution, rgb the light
+//! emitted by the TF's emission channel, a the occlusion light of K directions.
+//!
+//! It is rebuilt when the volume, the TF (or its emission), the value range, the
+//! cuts or the LAO settings change. Built all at once, one dispatch adds every
+//! direction; progressive, each frame adds one, ping-ponging between two maps
+//! (a read_write 3D storage texture would need an adapter-specific feature), until
+//! all K are in.
+
+use lumivox_scene::gpu_data::{LaoUniforms, RaycastUniforms};
+use lumivox_scene::{LocalOcclusion, TransferFunction, VolumeGeometry};
+
+use super::lighting::{Texture, texture};
+use crate::{GpuContext, RenderError};
+
+/// How far a progressive LAO map has come.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LaoProgress {
+    /// Directions in the map.
+    pub done: u32,
+    /// K.
+    pub total: u32,
+}
+
+impl LaoProgress {
+    pub fn complete(&self) -> bool {
+        self.done >= self.total
+    }
+}
+
+/// What the map was built from (not I_bias, which the ray caster applies, nor
+/// `progressive`, which only schedules the work).
+#[derive(Debug, Clone, PartialEq)]
+struct LaoKey {
+    volume: u64,
+    table: u64,
+    lao: LocalOcclusion,
+    emission: Vec<[f32; 2]>,
+    bytes: Vec<u8>,
+}
+
+impl LaoKey {
+    fn new(
+        volume: u64,
+        table: u64,
+        lao: &LocalOcclusion,
+        tf: &TransferFunction,
+        u: &RaycastUniforms,
+    ) -> Self {
+        let mut bytes = Vec::new();
+        for part in [
+            bytemuck::bytes_of(&u.tex_from_scene),
+            bytemuck::bytes_of(&u.step_len_voxels),
+            bytemuck::bytes_of(&u.value_scale),
+            bytemuck::bytes_of(&u.value_offset),
+            bytemuck::bytes_of(&u.crop_min),
+            bytemuck::bytes_of(&u.crop_max),
+            bytemuck::bytes_of(&u.clip_count),
+            bytemuck::bytes_of(&u.clip_planes),
+        ] {
+            bytes.extend_from_slice(part);
+        }
+        Self {
+            volume,
+            table,
+            lao: LocalOcclusion {
+                bias: 0.0,
+                progressive: false,
+                ..*lao
+            },
+            emission: tf.emission.clone(),
+            bytes,
+        }
+    }
+}
+
+#[derive(Debug)]
+struct LaoMap {
+    key: LaoKey,
+    /// The map the ray caster reads, and (progressive) the one the next direction
+    /// is blended into.
+    maps: Vec<Texture>,
+    current: usize,
+    progress: LaoProgress,
+}
+
+/// One frame's inputs to the LAO map.
+pub(crate) struct LaoInputs<'a> {
+    pub lao: &'a LocalOcclusion,
+    pub tf: &'a TransferFunction,
+    pub geometry: &'a VolumeGeometry,
+    pub volume_id: u64,
+    pub table_bake: u64,
+    pub raycast_uniforms: &'a RaycastUniforms,
+    pub raycast_group: &'a wgpu::BindGroup,
+    pub uniform_group: &'a wgpu::BindGroup,
+}
+
+#[derive(Debug)]
+pub(crate) struct OcclusionPass {
+    out_layout: wgpu::BindGroupLayout,
+    layout: wgpu::PipelineLayout,
+    pipeline: Option<wgpu::ComputePipeline>,
+    uniforms: wgpu::Buffer,
+    map: Option<LaoMap>,
+    /// Directions computed, over all maps: to check reuse and to time them.
+    pub(crate) directions_computed: u64,
+}
+
+impl OcclusionPass {
+    pub fn new(
+        ctx: &GpuContext,
+        raycast_layout: &wgpu::BindGroupLayout,
+        uniform_layout: &wgpu::BindGroupLayout,
+    ) -> Self {
+        let device = &ctx.device;
+        let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty,
+            count: None,
+        };
+        let out_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("lumivox lao out"),
+            entries: &[
+                entry(
+                    0,
+                    wgpu::BindingType::StorageTexture {
+                        access: wgpu::StorageTextureAccess::WriteOnly,
+                        format: wgpu::TextureFormat::Rgba16Float,
+                        view_dimension: wgpu::TextureViewDimension::D3,
+                    },
+                ),
+                entry(
+                    1,
+                    wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D3,
+                        multisampled: false,
+                    },
+                ),
+                entry(
+                    2,
+                    wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                ),
+            ],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("lumivox lao"),
+            bind_group_layouts: &[
+                Some(raycast_layout),
+                Some(uniform_layout),
+                Some(&out_layout),
+            ],
+            immediate_size: 0,
+        });
+        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("lumivox lao uniforms"),
+            size: std::mem::size_of::<LaoUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Self {
+            out_layout,
+            layout,
+            pipeline: None,
+            uniforms,
+            map: None,
+            directions_computed: 0,
+        }
+    }
+
+    pub fn progress(&self) -> Option<LaoProgress> {
+        self.map.as_ref().map(|m| m.progress)
+    }
+
+    pub fn view(&self) -> Option<&wgpu::TextureView> {
+        self.map.as_ref().map(|m| &m.maps[m.current].view)
+    }
+
+    pub fn texture(&self) -> Option<&wgpu::Texture> {
+        self.map.as_ref().map(|m| &m.maps[m.current]._texture)
+    }
+
+    /// Brings the map up to date for this frame: starts it again if what it depends
+    /// on changed, then adds the next direction (progressive) or all of them.
+    /// Returns whether the map the ray caster reads changed.
+    pub fn update(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        inp: &LaoInputs<'_>,
+        dummy: &Texture,
+    ) -> Result<bool, RenderError> {
+        let key = LaoKey::new(
+            inp.volume_id,
+            inp.table_bake,
+            inp.lao,
+            inp.tf,
+            inp.raycast_uniforms,
+        );
+        let total = inp.lao.directions;
+        let map_count = if inp.lao.progressive && total > 1 {
+            2
+        } else {
+            1
+        };
+        let reusable = self
+            .map
+            .as_ref()
+            .is_some_and(|m| m.key == key && m.maps.len() >= map_count);
+        if !reusable {
+            self.map = None;
+            let dims = inp.lao.map_dims(inp.geometry.dims);
+            let mut maps = Vec::new();
+            for _ in 0..map_count {
+                maps.push(texture(
+                    ctx,
+                    "creating the LAO map (8 bytes per map voxel, twice when progressive; \
+                     set lao.half_resolution if the GPU has too little memory)",
+                    dims,
+                    wgpu::TextureDimension::D3,
+                    wgpu::TextureFormat::Rgba16Float,
+                )?);
+            }
+            self.map = Some(LaoMap {
+                key,
+                maps,
+                current: 0,
+                progress: LaoProgress { done: 0, total },
+            });
+        }
+        let map = self.map.as_mut().expect("made above");
+        if map.progress.complete() {
+            return Ok(!reusable);
+        }
+        let first = map.progress.done;
+        let count = if inp.lao.progressive {
+            1
+        } else {
+            total - first
+        };
+        let u = LaoUniforms::new(inp.lao, inp.tf, inp.geometry, first, count);
+        ctx.queue
+            .write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
+        let (out, previous) = if first == 0 {
+            (map.current, None)
+        } else {
+            (1 - map.current, Some(map.current))
+        };
+        let previous_view = previous.map_or(&dummy.view, |i| &map.maps[i].view);
+        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lumivox lao out"),
+            layout: &self.out_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&map.maps[out].view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(previous_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: self.uniforms.as_entire_binding(),
+                },
+            ],
+        });
+        if self.pipeline.is_none() {
+            self.pipeline = Some(super::compute_pipeline(
+                ctx,
+                &self.layout,
+                lumivox_shaders::LAO_MAP,
+                &[],
+            )?);
+        }
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("lumivox lao map"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(self.pipeline.as_ref().expect("built above"));
+        pass.set_bind_group(0, inp.raycast_group, &[]);
+        pass.set_bind_group(1, inp.uniform_group, &[]);
+        pass.set_bind_group(2, &group, &[]);
+        let w = lumivox_shaders::LAO_MAP.workgroup_size;
+        let dims = u.map_dims;
+        pass.dispatch_workgroups(
+            dims[0].div_ceil(w[0]),
+            dims[1].div_ceil(w[1]),
+            dims[2].div_ceil(w[2]),
+        );
+        drop(pass);
+        map.current = out;
+        map.progress.done = first + count;
+        self.directions_computed += u64::from(count);
+        Ok(true)
+    }
+}

@@ -1,0 +1,79 @@
+//! The LAO kernel's uniform block (`shaders/common/lao_uniforms.wgsl`).
+
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+
+use crate::occlusion::{EMISSION_TABLE_LEN, LightContribution, LocalOcclusion, MAX_LAO_DIRECTIONS};
+use crate::{TransferFunction, VolumeGeometry};
+
+/// `LaoUniforms` in WGSL. Vectors of three are padded by the scalar after them.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct LaoUniforms {
+    /// ω_k, unit vectors in scene space (w unused).
+    pub directions: [[f32; 4]; MAX_LAO_DIRECTIONS as usize],
+    /// The TF's emission strengths, four entries per element.
+    pub emission: [[f32; 4]; EMISSION_TABLE_LEN / 4],
+    pub map_dims: [u32; 3],
+    /// Directions already blended into the map (j − 1 for the first one added now).
+    pub first: u32,
+    /// Directions this dispatch adds.
+    pub count: u32,
+    /// M.
+    pub samples: u32,
+    /// 1: light enters at the sphere's boundary only.
+    pub boundary: u32,
+    /// R_Ω and a, in scene units.
+    pub radius_scene: f32,
+    pub start_scene: f32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+/// Scene units per voxel along the finest axis of `geometry`.
+pub fn finest_spacing(geometry: &VolumeGeometry) -> f32 {
+    (0..3)
+        .map(|i| {
+            let column = geometry.scene_from_tex.col(i).truncate();
+            column.length() / geometry.dims[i].max(1) as f32
+        })
+        .fold(f32::INFINITY, f32::min)
+}
+
+impl LaoUniforms {
+    /// The block for adding `count` directions after `first` to the map of a volume
+    /// placed by `geometry`.
+    pub fn new(
+        lao: &LocalOcclusion,
+        tf: &TransferFunction,
+        geometry: &VolumeGeometry,
+        first: u32,
+        count: u32,
+    ) -> Self {
+        let mut u = Self::zeroed();
+        for (out, d) in u
+            .directions
+            .iter_mut()
+            .zip(lao.polyhedron.directions(lao.directions))
+        {
+            *out = d.extend(0.0).to_array();
+        }
+        for (i, e) in tf.bake_emission().into_iter().enumerate() {
+            u.emission[i / 4][i % 4] = e;
+        }
+        let spacing = finest_spacing(geometry);
+        u.map_dims = lao.map_dims(geometry.dims);
+        u.first = first;
+        u.count = count;
+        u.samples = lao.samples;
+        u.boundary = u32::from(lao.contribution == LightContribution::Boundary);
+        u.radius_scene = lao.radius_voxels * spacing;
+        u.start_scene = lao.start_voxels * spacing;
+        u
+    }
+
+    pub fn direction(&self, k: usize) -> Vec3 {
+        Vec3::from_slice(&self.directions[k][..3])
+    }
+}

@@ -1,0 +1,316 @@
+//! Local ambient occlusion: the GPU map against its CPU twin (both light
+//! contributions, full and half resolution, with emission), progressive refinement
+//! against the map built at once, rendered images against the twin, the cached map
+//! against LAO evaluated directly at every sample, and a homogeneous medium against
+//! the closed form of the tutorial's integral.
+
+use lumivox::gpu_data::LaoUniforms;
+use lumivox::{
+    AmbientOcclusion, GpuVolume, LightContribution, Lighting, LocalOcclusion, RenderSettings,
+    RenderTarget, Shading, TransferFunction, Volume, VolumeGeometry,
+};
+use lumivox_tests::{Case, delta_e, gpu, max_abs_diff, renderer, volume_from_fn};
+
+const N: u32 = 32;
+
+fn lao_settings(lao: LocalOcclusion, shading: Shading) -> RenderSettings {
+    RenderSettings {
+        jitter: false,
+        background: [0.0, 0.0, 0.0, 1.0],
+        lighting: Lighting {
+            shading,
+            ambient_occlusion: AmbientOcclusion::Lao,
+            lao,
+            ..Lighting::default()
+        },
+        ..Default::default()
+    }
+}
+
+fn small_lao() -> LocalOcclusion {
+    LocalOcclusion {
+        directions: 8,
+        samples: 8,
+        radius_voxels: 6.0,
+        bias: 0.1,
+        ..LocalOcclusion::default()
+    }
+}
+
+/// The shadow scene (dense sphere, receiver sphere, floor), the dense sphere
+/// emitting orange light when `emits`.
+fn scene_case(lao: LocalOcclusion, shading: Shading, emits: bool, size: u32) -> Case {
+    let mut tf = lumivox::shadow_scene::transfer_function([1.0, 0.6, 0.2], 0.9);
+    if emits {
+        tf.emission = vec![[0.7, 0.0], [0.8, 2.0]];
+    }
+    Case {
+        volume: lumivox::shadow_scene::volume(N),
+        tf,
+        camera: lumivox::shadow_scene::camera(),
+        settings: lao_settings(lao, shading),
+        size: [size, size],
+    }
+}
+
+fn render_and_read_map(case: &Case) -> Vec<[f32; 4]> {
+    let ctx = gpu();
+    let mut r = renderer();
+    let volume = GpuVolume::upload(ctx, &case.volume).unwrap();
+    let mut target = RenderTarget::new(ctx, case.size[0], case.size[1]).unwrap();
+    r.render_frame(
+        ctx,
+        &volume,
+        &case.tf,
+        &case.camera,
+        &case.settings,
+        &mut target,
+    )
+    .unwrap();
+    r.read_lao_map(ctx).unwrap()
+}
+
+fn twin_map(case: &Case) -> Vec<[f32; 4]> {
+    let lao = &case.settings.lighting.lao;
+    let u = LaoUniforms::new(
+        lao,
+        &case.tf,
+        &VolumeGeometry::of(&case.volume),
+        0,
+        lao.directions,
+    );
+    case.with_twin(|inp| lumivox_reference::occlusion::lao_map(inp, &u, None))
+}
+
+fn mean_abs_diff(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(a, b)| (0..4).map(|c| (a[c] - b[c]).abs()).sum::<f32>() / 4.0)
+        .sum::<f32>()
+        / a.len() as f32
+}
+
+#[test]
+fn gpu_lao_map_equals_the_twin() {
+    for (contribution, half, emits) in [
+        (LightContribution::Samples, false, true),
+        (LightContribution::Boundary, false, false),
+        (LightContribution::Samples, true, false),
+    ] {
+        let lao = LocalOcclusion {
+            contribution,
+            half_resolution: half,
+            ..small_lao()
+        };
+        let case = scene_case(lao, Shading::None, emits, 8);
+        let gpu_map = render_and_read_map(&case);
+        let cpu_map = twin_map(&case);
+        let dims = lao.map_dims([N; 3]);
+        assert_eq!(gpu_map.len() as u32, dims[0] * dims[1] * dims[2]);
+        let (max, mean) = (
+            max_abs_diff(&gpu_map, &cpu_map),
+            mean_abs_diff(&gpu_map, &cpu_map),
+        );
+        eprintln!("{contribution:?} half {half} emits {emits}: max {max:.2e}, mean {mean:.2e}");
+        // The map occludes: its darkest voxel gets far less than full light.
+        let darkest = cpu_map.iter().map(|v| v[3]).fold(1.0, f32::min);
+        assert!(darkest < 0.6, "{contribution:?}: darkest {darkest}");
+        if emits {
+            let brightest = cpu_map.iter().map(|v| v[0]).fold(0.0, f32::max);
+            assert!(brightest > 0.1, "no emitted light ({brightest})");
+        }
+        // llvmpipe (Mesa 22.3.6): max 4.9e-4, mean 2e-5 (the map is rgba16float).
+        assert!(
+            max < 4e-3 && mean < 4e-4,
+            "{contribution:?}: {max} / {mean}"
+        );
+    }
+}
+
+#[test]
+fn progressive_map_converges_to_the_full_map_and_restarts_when_the_tf_changes() {
+    let ctx = gpu();
+    let mut r = renderer();
+    let lao = LocalOcclusion {
+        directions: 4,
+        progressive: true,
+        ..small_lao()
+    };
+    let mut case = scene_case(lao, Shading::None, false, 8);
+    let volume = GpuVolume::upload(ctx, &case.volume).unwrap();
+    let mut target = RenderTarget::new(ctx, 8, 8).unwrap();
+    let mut render = |r: &mut lumivox::Renderer, case: &Case| {
+        r.render_frame(
+            ctx,
+            &volume,
+            &case.tf,
+            &case.camera,
+            &case.settings,
+            &mut target,
+        )
+        .unwrap();
+    };
+    let before = r.cache_builds().lao_directions;
+    for j in 1..=4 {
+        render(&mut r, &case);
+        let p = r.lao_progress().unwrap();
+        assert_eq!((p.done, p.total), (j, 4), "frame {j}");
+        assert_eq!(r.cache_builds().lao_directions, before + u64::from(j));
+    }
+    assert!(r.lao_progress().unwrap().complete());
+    render(&mut r, &case);
+    assert_eq!(
+        r.cache_builds().lao_directions,
+        before + 4,
+        "a complete map is kept"
+    );
+    // I = I_new / j + (1 − 1/j) I_stored over four frames equals the mean of four
+    // directions at once.
+    let progressive = r.read_lao_map(ctx).unwrap();
+    let full = twin_map(&case);
+    let (max, mean) = (
+        max_abs_diff(&progressive, &full),
+        mean_abs_diff(&progressive, &full),
+    );
+    eprintln!("progressive vs full: max {max:.2e}, mean {mean:.2e}");
+    // llvmpipe: max 1.1e-3 (four f16 roundings), mean 4e-5.
+    assert!(max < 5e-3 && mean < 5e-4, "{max} / {mean}");
+    // A TF change starts again from one direction; a change of I_bias does not.
+    case.settings.lighting.lao.bias = 0.3;
+    render(&mut r, &case);
+    assert!(r.lao_progress().unwrap().complete());
+    case.tf.points[4][4] = 0.5;
+    render(&mut r, &case);
+    assert_eq!(r.lao_progress().unwrap().done, 1);
+}
+
+#[test]
+fn gpu_renders_equal_the_twin() {
+    for shading in [Shading::None, Shading::Phong] {
+        let case = scene_case(small_lao(), shading, true, 24);
+        let gpu_image = case.gpu().linear;
+        let cpu_image = case.cpu();
+        let (max, mean) = (
+            max_abs_diff(&gpu_image, &cpu_image),
+            mean_abs_diff(&gpu_image, &cpu_image),
+        );
+        eprintln!("{shading:?}: max |GPU − twin| {max:.2e}, mean {mean:.2e}");
+        // llvmpipe: max 2.5e-4, mean 8e-5 (the f16 map).
+        assert!(max < 2e-2 && mean < 2e-3, "{shading:?}: {max} / {mean}");
+    }
+}
+
+fn display(image: &[[f32; 4]], size: u32) -> image::RgbaImage {
+    let bytes: Vec<u8> = image
+        .iter()
+        .flat_map(|p| {
+            let srgb = |c: f32| {
+                let c = c.clamp(0.0, 1.0);
+                let s = if c <= 0.003_130_8 {
+                    12.92 * c
+                } else {
+                    1.055 * c.powf(1.0 / 2.4) - 0.055
+                };
+                (s * 255.0).round() as u8
+            };
+            [srgb(p[0]), srgb(p[1]), srgb(p[2]), 255]
+        })
+        .collect();
+    image::RgbaImage::from_raw(size, size, bytes).unwrap()
+}
+
+fn mean(v: &[f32]) -> f32 {
+    v.iter().sum::<f32>() / v.len() as f32
+}
+
+#[test]
+fn the_map_is_close_to_lao_evaluated_at_every_sample() {
+    let size = 32;
+    let mut errors = Vec::new();
+    for half in [false, true] {
+        let lao = LocalOcclusion {
+            half_resolution: half,
+            ..small_lao()
+        };
+        let case = scene_case(lao, Shading::None, false, size);
+        let map = display(&case.cpu(), size);
+        let direct = display(&case.cpu_direct_lao(), size);
+        let e = mean(&delta_e(&map, &direct));
+        errors.push(e);
+        eprintln!("map (half {half}) vs direct LAO: mean ΔE {e:.2}");
+    }
+    let mut flat = scene_case(small_lao(), Shading::None, false, size);
+    flat.settings.lighting.ambient_occlusion = AmbientOcclusion::None;
+    let direct = display(
+        &scene_case(small_lao(), Shading::None, false, size).cpu_direct_lao(),
+        size,
+    );
+    let none = mean(&delta_e(&display(&flat.cpu(), size), &direct));
+    eprintln!("no ambient occlusion vs direct LAO: mean ΔE {none:.2}");
+    // CPU twin (the same on every device): full 0.71, half 0.68, no AO 19.5.
+    assert!(errors[0] < 1.2, "full-resolution map: {}", errors[0]);
+    assert!(errors[1] < 1.2, "half-resolution map: {}", errors[1]);
+    assert!(
+        none > 10.0 * errors[0].max(errors[1]),
+        "LAO changes the image ({none})"
+    );
+}
+
+/// A volume of one value with a TF of one opacity: an infinite homogeneous medium
+/// for every voxel farther than R_Ω from the border.
+fn homogeneous(alpha_per_voxel: f32) -> (Volume, TransferFunction) {
+    let volume = volume_from_fn([40; 3], |_, _, _| 0.5);
+    let tf = TransferFunction::constant([1.0, 1.0, 1.0], alpha_per_voxel);
+    (volume, tf)
+}
+
+#[test]
+fn lao_in_a_homogeneous_medium_equals_the_closed_form() {
+    let alpha = 0.05f32;
+    let (volume, tf) = homogeneous(alpha);
+    let tau = -(1.0 - alpha).ln();
+    for contribution in [LightContribution::Samples, LightContribution::Boundary] {
+        let lao = LocalOcclusion {
+            directions: 8,
+            samples: 32,
+            radius_voxels: 12.0,
+            start_voxels: 0.5,
+            contribution,
+            ..LocalOcclusion::default()
+        };
+        let length = lao.radius_voxels - lao.start_voxels;
+        // (1/L) ∫_0^L e^{−τ s} ds, and the transmittance through the sphere.
+        let expected = match contribution {
+            LightContribution::Samples => (1.0 - (-tau * length).exp()) / (tau * length),
+            LightContribution::Boundary => (-tau * length).exp(),
+        };
+        let case = Case {
+            volume: volume.clone(),
+            tf: tf.clone(),
+            camera: lumivox::shadow_scene::camera(),
+            settings: lao_settings(lao, Shading::None),
+            size: [4, 4],
+        };
+        let map = render_and_read_map(&case);
+        let centre = (20 * 40 + 20) * 40 + 20;
+        let gpu_value = map[centre][3];
+        let u = LaoUniforms::new(&lao, &case.tf, &VolumeGeometry::of(&case.volume), 0, 8);
+        let p = glam::Vec3::splat(20.5 / 40.0);
+        let cpu_value = case.with_twin(|inp| lumivox_reference::occlusion::lao_at(inp, &u, p).w);
+        eprintln!(
+            "{contribution:?}: closed form {expected:.5}, twin {cpu_value:.5}, GPU {gpu_value:.5}"
+        );
+        // The midpoint rule's error is about (τΔ)²/24 relative; the table's f16
+        // opacity and the f16 map add the rest. llvmpipe: twin 4e-5–8e-5, GPU 5e-5–2e-4
+        // off the closed form.
+        assert!(
+            (cpu_value - expected).abs() < 2e-3,
+            "twin {cpu_value} vs {expected}"
+        );
+        assert!(
+            (gpu_value - expected).abs() < 3e-3,
+            "GPU {gpu_value} vs {expected}"
+        );
+    }
+}
