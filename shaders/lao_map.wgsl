@@ -13,6 +13,7 @@
 // which for one direction per frame is the tutorial's progressive
 // I = I_new / j + (1 − 1/j) · I_stored. Output: rgb the emitted light, a the
 // occlusion light I_k; the ray caster adds them (common/illumination.wgsl).
+// With skipping, voxels far from anything visible get I = 1 for one fetch.
 
 #import "common/raycast_bindings.wgsl"
 #import "common/ray.wgsl"
@@ -46,14 +47,26 @@ fn lao_direction(p: vec3<f32>, k: u32) -> vec4<f32> {
         let src = select(vec4<f32>(0.0), classify(s), kept(x));
         // τ_m = −ln(1 − α_step) · Δ / step.
         let tau = -log(max(1.0 - src.a, 1e-6)) * delta_steps;
-        let t_mid = transmittance * exp(-0.5 * tau);
+        let half_step = exp(-0.5 * tau);
+        let t_mid = transmittance * half_step;
         light_in += t_mid;
         emitted += emission_strength(s) * src.rgb * t_mid;
-        transmittance *= exp(-tau);
+        transmittance = t_mid * half_step;
     }
     let n = f32(lao.samples);
     let occlusion_light = select(light_in / n, transmittance, lao.boundary == 1u);
     return vec4<f32>(emitted / n, occlusion_light);
+}
+
+// Whether the ray caster can read map voxel p: with skipping on, a voxel whose
+// brick is at least 2 bricks from any brick the TF leaves visible is never within
+// the one map voxel that trilinear filtering reaches from a sample with opacity.
+fn read_by_visible_samples(p: vec3<f32>) -> bool {
+    if u.skip == 0u {
+        return true;
+    }
+    let cell = min(vec3<u32>(p * u.volume_dims / f32(u.brick_size)), u.brick_grid - 1u);
+    return textureLoad(brick_distance, vec3<i32>(cell), 0).r < 2u;
 }
 
 @compute @workgroup_size(4, 4, 4)
@@ -62,8 +75,11 @@ fn lao_map_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let p = (vec3<f32>(gid) + 0.5) / vec3<f32>(lao.map_dims);
-    var sum = vec4<f32>(0.0);
-    for (var k = lao.first; k < lao.first + lao.count; k++) {
+    // Directions added: none where nothing visible reads the voxel (it keeps
+    // I = 1), so that a workgroup in empty space costs one fetch.
+    let added = select(0u, lao.count, read_by_visible_samples(p));
+    var sum = vec4<f32>(0.0, 0.0, 0.0, f32(lao.count - added));
+    for (var k = lao.first; k < lao.first + added; k++) {
         sum += lao_direction(p, k);
     }
     let stored = textureLoad(lao_previous, gid, 0);

@@ -314,3 +314,39 @@ fn lao_in_a_homogeneous_medium_equals_the_closed_form() {
         );
     }
 }
+
+#[test]
+fn voxels_no_visible_sample_reads_are_skipped_without_changing_the_image() {
+    let ctx = gpu();
+    let mut r = renderer();
+    // A sphere large enough that voxels in empty bricks would see the material.
+    let lao = LocalOcclusion {
+        radius_voxels: 24.0,
+        ..small_lao()
+    };
+    let mut case = scene_case(lao, Shading::None, false, 48);
+    case.volume = lumivox::shadow_scene::volume(64);
+    let volume = GpuVolume::upload(ctx, &case.volume).unwrap();
+    let mut run = |skip: bool| {
+        let mut settings = case.settings.clone();
+        settings.skip = skip;
+        let mut target = RenderTarget::new(ctx, 48, 48).unwrap();
+        let frame = r
+            .render_frame(ctx, &volume, &case.tf, &case.camera, &settings, &mut target)
+            .unwrap();
+        (frame.linear, r.read_lao_map(ctx).unwrap())
+    };
+    let (image_on, map_on) = run(true);
+    let (image_off, map_off) = run(false);
+    let skipped = map_on
+        .iter()
+        .zip(&map_off)
+        .filter(|(a, b)| a[3] == 1.0 && b[3] < 0.99)
+        .count();
+    eprintln!("voxels skipped: {skipped} of {}", map_on.len());
+    // llvmpipe: 4202 of 262144 (the floor spans the volume, so few bricks are far
+    // from it).
+    assert!(skipped > 1000, "{skipped} skipped");
+    let diff = max_abs_diff(&image_on, &image_off);
+    assert!(diff < 1e-5, "skipping changed the image by {diff}");
+}

@@ -51,10 +51,11 @@ pub fn lao_direction(inp: &Inputs<'_>, lao: &LaoUniforms, p: Vec3, k: usize) -> 
             Vec4::ZERO
         };
         let tau = -(1.0 - src.w).max(1e-6).ln() * delta_steps;
-        let t_mid = transmittance * (-0.5 * tau).exp();
+        let half_step = (-0.5 * tau).exp();
+        let t_mid = transmittance * half_step;
         light_in += t_mid;
         emitted += emission_strength(lao, s) * src.truncate() * t_mid;
-        transmittance *= (-tau).exp();
+        transmittance = t_mid * half_step;
     }
     let n = lao.samples as f32;
     let occlusion_light = if lao.boundary == 1 {
@@ -74,6 +75,18 @@ pub fn lao_at(inp: &Inputs<'_>, lao: &LaoUniforms, p: Vec3) -> Vec4 {
     sum / lao.count as f32
 }
 
+pub fn read_by_visible_samples(inp: &Inputs<'_>, p: Vec3) -> bool {
+    let u = inp.u;
+    if u.skip == 0 {
+        return true;
+    }
+    let grid = UVec3::from(u.brick_grid);
+    let cell = (p * Vec3::from(u.volume_dims) / u.brick_size as f32)
+        .as_uvec3()
+        .min(grid - 1);
+    inp.brick_distance[(cell.x + grid.x * (cell.y + grid.y * cell.z)) as usize] < 2
+}
+
 /// `lao_map_main` over the whole map: `previous` is the map of `lao.first`
 /// directions (ignored when that is 0). x fastest.
 pub fn lao_map(
@@ -88,8 +101,13 @@ pub fn lao_map(
             for x in 0..d[0] {
                 let v = UVec3::new(x, y, z);
                 let p = (v.as_vec3() + 0.5) / UVec3::from(d).as_vec3();
-                let mut sum = Vec4::ZERO;
-                for k in lao.first..lao.first + lao.count {
+                let added = if read_by_visible_samples(inp, p) {
+                    lao.count
+                } else {
+                    0
+                };
+                let mut sum = Vec4::new(0.0, 0.0, 0.0, (lao.count - added) as f32);
+                for k in lao.first..lao.first + added {
                     sum += lao_direction(inp, lao, p, k as usize);
                 }
                 let stored = match previous {

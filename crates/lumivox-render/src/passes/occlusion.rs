@@ -3,7 +3,9 @@
 //! emitted by the TF's emission channel, a the occlusion light of K directions.
 //!
 //! It is rebuilt when the volume, the TF (or its emission), the value range, the
-//! cuts or the LAO settings change. Built all at once, one dispatch adds every
+//! cuts, the brick classification or the LAO settings change. With skipping on,
+//! voxels that no visible sample reads (their brick two or more bricks from any
+//! visible one) are not computed. Built all at once, one dispatch adds every
 //! direction; progressive, each frame adds one, ping-ponging between two maps
 //! (a read_write 3D storage texture would need an adapter-specific feature), until
 //! all K are in.
@@ -58,6 +60,10 @@ impl LaoKey {
             bytemuck::bytes_of(&u.crop_max),
             bytemuck::bytes_of(&u.clip_count),
             bytemuck::bytes_of(&u.clip_planes),
+            // Skipped voxels follow the brick classification of the mode.
+            bytemuck::bytes_of(&u.skip),
+            bytemuck::bytes_of(&u.iso_count),
+            bytemuck::bytes_of(&u.iso_values),
         ] {
             bytes.extend_from_slice(part);
         }
