@@ -93,7 +93,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
         "skipping" => skipping(&args),
         "shading" => shading(&args),
         "shadows" => crate::bench_light::shadows(&args),
-        other => bail!("unknown suite {other:?} (available: basic, skipping, shading, shadows)"),
+        "occlusion" => crate::bench_occlusion::occlusion(&args),
+        other => bail!(
+            "unknown suite {other:?} (available: basic, skipping, shading, shadows, occlusion)"
+        ),
     }
 }
 

@@ -61,8 +61,12 @@ fn modes() -> Vec<Mode> {
     modes
 }
 
-pub fn shadows(args: &BenchArgs) -> Result<()> {
-    let (name, volume, tf) = match &args.volume {
+/// The light suites' dataset: `--volume` with `--tf`, else bonsai (a 256³ CT) from
+/// `--data` with `generic`, else the embedded chest CT with `ct-skin-bone`.
+pub(crate) fn ct_dataset(
+    args: &BenchArgs,
+) -> Result<(String, lumivox::Volume, lumivox::TransferFunction)> {
+    Ok(match &args.volume {
         Some(p) => (
             p.display().to_string(),
             lumivox::volume::load(p)?,
@@ -86,7 +90,11 @@ pub fn shadows(args: &BenchArgs) -> Result<()> {
                 }
             }
         }
-    };
+    })
+}
+
+pub fn shadows(args: &BenchArgs) -> Result<()> {
+    let (name, volume, tf) = ct_dataset(args)?;
     let ctx = GpuContext::new()?;
     // One renderer keeps the static light's caches, the other rebuilds its own.
     let mut still = Renderer::new(&ctx)?;

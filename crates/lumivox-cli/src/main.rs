@@ -2,6 +2,7 @@
 
 mod bench;
 mod bench_light;
+mod bench_occlusion;
 mod convert;
 mod info;
 mod light_args;

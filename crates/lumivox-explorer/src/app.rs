@@ -126,6 +126,11 @@ pub fn first_look_settings(range: ValueRange) -> RenderSettings {
                     intensity: 0.5,
                 },
             ],
+            // Once turned on, LAO refines a direction per frame.
+            lao: lumivox::LocalOcclusion {
+                progressive: true,
+                ..Default::default()
+            },
             ..Lighting::default()
         },
         ..RenderSettings::default()
@@ -517,7 +522,8 @@ impl ExplorerApp {
                 );
                 ui.separator();
                 panels::shadows(ui, &mut self.settings);
-                ui.small("ambient occlusion and scattering: not in the renderer yet");
+                ui.separator();
+                panels::ambient_occlusion(ui, &mut self.settings);
             });
         egui::CollapsingHeader::new("Clipping")
             .default_open(false)
@@ -572,6 +578,10 @@ impl ExplorerApp {
                         "interactive · {:.0}% resolution",
                         self.view.scale * 100.0
                     ));
+                }
+                Showing::Full if self.view.lao_in_progress.is_some() => {
+                    let (done, total) = self.view.lao_in_progress.unwrap_or_default();
+                    ui.label(format!("ambient occlusion {done}/{total} directions"));
                 }
                 Showing::Full if stochastic => {
                     ui.label(format!(
@@ -883,6 +893,7 @@ impl ExplorerApp {
         let settled = self.dataset.is_some()
             && self.job.is_none()
             && self.view.showing == Showing::Full
+            && self.view.lao_in_progress.is_none()
             && (!is_stochastic(&self.settings) || self.view.samples() >= self.view.target_samples);
         if settled && !self.screenshot_requested {
             self.screenshot_requested = true;

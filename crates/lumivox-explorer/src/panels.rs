@@ -25,7 +25,8 @@ pub fn slider<'a, N: egui::emath::Numeric>(
 
 /// Makes the combinations the panels allow valid: deferred shading only in the iso
 /// mode and curvature only with it, shadows only with shading and a light, the
-/// shadow-volume sweep only for a directional key light within its angle.
+/// shadow-volume sweep only for a directional key light within its angle, LAO
+/// settings in their ranges.
 pub fn keep_valid(s: &mut RenderSettings) {
     s.deferred_shading &= s.mode == RenderMode::Iso;
     s.curvature_color &= s.deferred_shading;
@@ -47,6 +48,14 @@ pub fn keep_valid(s: &mut RenderSettings) {
     if ![1, 2, 4].contains(&l.shadow_volume_downsample) {
         l.shadow_volume_downsample = 2;
     }
+    let lao = &mut l.lao;
+    lao.directions = lao
+        .directions
+        .clamp(1, lumivox::occlusion::MAX_LAO_DIRECTIONS);
+    lao.samples = lao.samples.clamp(1, lumivox::occlusion::MAX_LAO_SAMPLES);
+    lao.radius_voxels = lao.radius_voxels.clamp(1.0, 256.0);
+    lao.start_voxels = lao.start_voxels.clamp(0.0, 0.5 * lao.radius_voxels);
+    lao.bias = lao.bias.clamp(0.0, 1.0);
 }
 
 /// The world-space box a volume's texture cube covers.
@@ -465,6 +474,66 @@ pub fn shadows(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
         changed |= ui
             .add(slider(&mut l.colored_shadows, 0.0..=1.0).text("coloured shadows"))
             .changed();
+    }
+    changed
+}
+
+/// Ambient light: constant or local ambient occlusion with its settings. The map
+/// refines one direction per frame (the view renders until it has them all).
+pub fn ambient_occlusion(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
+    use lumivox::{AmbientOcclusion, LightContribution, Polyhedron};
+    let l = &mut s.lighting;
+    let mut changed = false;
+    egui::ComboBox::from_label("ambient")
+        .selected_text(l.ambient_occlusion.name())
+        .show_ui(ui, |ui| {
+            for a in AmbientOcclusion::ALL {
+                changed |= ui
+                    .selectable_value(&mut l.ambient_occlusion, a, a.name())
+                    .changed();
+            }
+        });
+    if l.ambient_occlusion == AmbientOcclusion::None {
+        return changed;
+    }
+    let lao = &mut l.lao;
+    changed |= ui
+        .add(slider(&mut lao.directions, 1..=lumivox::occlusion::MAX_LAO_DIRECTIONS).text("directions K"))
+        .changed();
+    egui::ComboBox::from_label("directions from")
+        .selected_text(lao.polyhedron.name())
+        .show_ui(ui, |ui| {
+            for p in Polyhedron::ALL {
+                changed |= ui
+                    .selectable_value(&mut lao.polyhedron, p, p.name())
+                    .changed();
+            }
+        });
+    changed |= ui
+        .add(slider(&mut lao.samples, 1..=lumivox::occlusion::MAX_LAO_SAMPLES).text("samples M"))
+        .changed();
+    changed |= ui
+        .add(slider(&mut lao.radius_voxels, 2.0..=64.0).text("radius R (voxels)"))
+        .changed();
+    changed |= ui
+        .add(slider(&mut lao.bias, 0.0..=1.0).text("I_bias"))
+        .changed();
+    ui.horizontal(|ui| {
+        ui.label("light enters");
+        for c in [LightContribution::Samples, LightContribution::Boundary] {
+            changed |= ui
+                .selectable_value(&mut lao.contribution, c, c.name())
+                .changed();
+        }
+    });
+    changed |= ui
+        .checkbox(&mut lao.half_resolution, "half-resolution map")
+        .changed();
+    changed |= ui
+        .checkbox(&mut lao.progressive, "progressive (a direction per frame)")
+        .changed();
+    if s.lighting.shading == Shading::None {
+        ui.small("without shading, LAO alone lights the samples");
     }
     changed
 }

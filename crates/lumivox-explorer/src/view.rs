@@ -9,8 +9,10 @@
 //! [`IDLE_SECONDS`], the full-resolution target renders the same view, and then, if
 //! the frame has stochastic parts (ray jitter, soft shadows), adds one refined
 //! frame per UI frame to its running mean until the target sample count, unless
-//! paused. Both targets' display textures are registered with egui once and shown
-//! directly.
+//! paused. A progressive LAO map adds a direction per frame, so while it is
+//! incomplete the full-resolution frame renders again each UI frame, and refinement
+//! starts once it is complete. Both targets' display textures are registered with
+//! egui once and shown directly.
 
 use std::time::Instant;
 
@@ -62,6 +64,8 @@ pub struct ViewState {
     pub budget_ms: f32,
     pub target_samples: u32,
     pub paused: bool,
+    /// (done, K) while a progressive LAO map is still gaining directions.
+    pub lao_in_progress: Option<(u32, u32)>,
     /// GPU time per pass of the last frame (empty without timestamp queries).
     pub pass_times: Vec<PassTime>,
     /// Wall time of the last frame, submit to finish.
@@ -82,6 +86,7 @@ impl Default for ViewState {
             budget_ms: 50.0,
             target_samples: 16,
             paused: false,
+            lao_in_progress: None,
             pass_times: Vec::new(),
             frame_ms: 0.0,
             error: None,
@@ -180,7 +185,7 @@ impl ViewState {
             self.render_reduced(fc, &inputs).map(|_| true)
         } else if !self.full_current && idle {
             self.render_full(fc, &inputs)
-                .map(|_| self.wants_refinement(&inputs))
+                .map(|_| !self.full_current || self.wants_refinement(&inputs))
         } else if !self.full_current {
             // Between the last change and the idle time: wait for it.
             Ok(true)
@@ -239,7 +244,15 @@ impl ViewState {
         inputs: &FrameInputs,
     ) -> Result<(), lumivox::RenderError> {
         self.render_into(&mut fc, inputs, Showing::Full, inputs.size)?;
-        self.full_current = true;
+        // A progressive LAO map gains a direction per frame: render the full frame
+        // again until it has them all, then refine.
+        self.lao_in_progress = None;
+        if inputs.settings.lighting.ambient_occlusion != lumivox::AmbientOcclusion::None {
+            if let Some(p) = fc.renderer.lao_progress().filter(|p| !p.complete()) {
+                self.lao_in_progress = Some((p.done, p.total));
+            }
+        }
+        self.full_current = self.lao_in_progress.is_none();
         Ok(())
     }
 

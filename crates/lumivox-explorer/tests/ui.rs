@@ -33,6 +33,7 @@ fn settle(h: &mut Harness<'_, ExplorerApp>, limit: Duration) {
         let app = h.state();
         let done = !app.loading()
             && app.view.showing == Showing::Full
+            && app.view.lao_in_progress.is_none()
             && app.view.samples() >= app.view.target_samples.min(4);
         if done || started.elapsed() > limit {
             break;
@@ -64,6 +65,58 @@ fn viewport_pixels(image: &image::RgbaImage) -> Vec<[u8; 3]> {
 
 fn distance(a: [u8; 3], b: [u8; 3]) -> u32 {
     (0..3).map(|k| u32::from(a[k].abs_diff(b[k]))).sum()
+}
+
+#[test]
+fn ambient_occlusion_from_the_panel_refines_direction_by_direction() {
+    let mut h = harness();
+    settle(&mut h, Duration::from_secs(240));
+    let before = h.render().expect("render the UI");
+    h.get_by_label("ambient").click();
+    h.run_steps(2);
+    h.get_by_label("lao").click();
+    h.run_steps(2);
+    h.get_by_label("half-resolution map").click();
+    h.run_steps(2);
+    let lao = h.state().settings.lighting.lao;
+    assert_eq!(
+        h.state().settings.lighting.ambient_occlusion,
+        lumivox::AmbientOcclusion::Lao
+    );
+    assert!(lao.progressive && lao.half_resolution);
+    // Frame by frame the map gains directions until it has K, then the view refines.
+    let mut seen = std::collections::BTreeSet::new();
+    let started = Instant::now();
+    while started.elapsed() < Duration::from_secs(240) {
+        h.step();
+        if let Some((done, _)) = h.state().view.lao_in_progress {
+            seen.insert(done);
+        }
+        if h.state().view.lao_in_progress.is_none() && h.state().view.showing == Showing::Full {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    settle(&mut h, Duration::from_secs(240));
+    assert!(h.state().view.error.is_none(), "{:?}", h.state().view.error);
+    assert!(
+        seen.len() >= 2,
+        "the status showed too few partial maps: {seen:?}"
+    );
+    let after = h.render().expect("render the UI");
+    after.save(out_dir().join("lao.png")).unwrap();
+    let changed = viewport_pixels(&before)
+        .iter()
+        .zip(viewport_pixels(&after).iter())
+        .filter(|(a, b)| distance(**a, **b) > 12)
+        .count();
+    let share = changed as f64 / viewport_pixels(&before).len() as f64;
+    // lavapipe, 1280x800: LAO darkens the chest's occluded parts.
+    assert!(
+        share > 0.02,
+        "LAO changed only {:.1} % of the viewport",
+        share * 100.0
+    );
 }
 
 #[test]

@@ -1,0 +1,190 @@
+//! `lumivox bench --suite occlusion`: local ambient occlusion on a 256³ CT (the
+//! dataset of the shadows suite), one JSON object per measurement:
+//! - `lao_map`: the time to compute the whole map for K = 8 and 32 directions
+//!   (M = 16, R_Ω = 16), full and half resolution: the frame that builds it minus
+//!   the median frame that reuses it;
+//! - `lao_progressive`: a progressive frame (one direction blended in, then the ray
+//!   pass) and the direction's own cost over a frame that reuses the map;
+//! - `lao_render`: frames with a complete map against the same frames without LAO,
+//!   interleaved: LAO alone against unshaded DVR, LAO's ambient term against
+//!   Blinn–Phong (precomputed gradients, no shadows).
+
+use std::time::Instant;
+
+use anyhow::Result;
+use lumivox::{
+    AmbientOcclusion, GpuContext, GpuVolume, Lighting, LocalOcclusion, RenderSettings,
+    RenderTarget, Renderer, Shading, TransferFunction,
+};
+use serde_json::json;
+
+use crate::bench::{BenchArgs, median, ms};
+
+struct Bench<'a> {
+    ctx: GpuContext,
+    renderer: Renderer,
+    target: RenderTarget,
+    volume: GpuVolume,
+    tf: &'a TransferFunction,
+    camera: lumivox::Camera,
+}
+
+impl Bench<'_> {
+    /// Seconds for one frame, submitted and waited for.
+    fn frame(&mut self, settings: &RenderSettings) -> Result<f64> {
+        let t = Instant::now();
+        self.renderer.render(
+            &self.ctx,
+            &self.volume,
+            self.tf,
+            &self.camera,
+            settings,
+            &mut self.target,
+        )?;
+        self.ctx.wait_idle()?;
+        Ok(t.elapsed().as_secs_f64())
+    }
+}
+
+fn lao_settings(step: f32, shading: Shading, lao: Option<LocalOcclusion>) -> RenderSettings {
+    RenderSettings {
+        step_len_voxels: step,
+        jitter: false,
+        lighting: Lighting {
+            shading,
+            ambient_occlusion: if lao.is_some() {
+                AmbientOcclusion::Lao
+            } else {
+                AmbientOcclusion::None
+            },
+            lao: lao.unwrap_or_default(),
+            ..Lighting::default()
+        },
+        ..Default::default()
+    }
+}
+
+pub fn occlusion(args: &BenchArgs) -> Result<()> {
+    let (name, volume, tf) = crate::bench_light::ct_dataset(args)?;
+    let ctx = GpuContext::new()?;
+    let mut b = Bench {
+        renderer: Renderer::new(&ctx)?,
+        target: RenderTarget::new(&ctx, args.size, args.size)?,
+        volume: GpuVolume::upload_with_bricks(&ctx, &volume, args.brick_size)?,
+        tf: &tf,
+        camera: lumivox::Scene::default().camera(),
+        ctx,
+    };
+    let common = json!({
+        "suite": "occlusion",
+        "dataset": name,
+        "dims": volume.dims(),
+        "size": [args.size, args.size],
+        "step_len_voxels": args.step,
+        "adapter": b.ctx.adapter_summary(),
+    });
+    let print = |mut v: serde_json::Value| {
+        let object = v.as_object_mut().expect("an object");
+        for (k, x) in common.as_object().expect("an object") {
+            object.insert(k.clone(), x.clone());
+        }
+        println!("{v}");
+    };
+    b.renderer.prepare_all(&b.ctx)?;
+    let reuse_frames = args.frames.clamp(3, 10);
+
+    // The whole map at once: the building frame minus reusing frames.
+    for half in [false, true] {
+        for k in [8, 32] {
+            let lao = LocalOcclusion {
+                directions: k,
+                half_resolution: half,
+                ..LocalOcclusion::default()
+            };
+            let settings = lao_settings(args.step, Shading::None, Some(lao));
+            let before = b.renderer.cache_builds().lao_directions;
+            let build = b.frame(&settings)?;
+            let computed = b.renderer.cache_builds().lao_directions - before;
+            let mut reuse: Vec<f64> = (0..reuse_frames)
+                .map(|_| b.frame(&settings))
+                .collect::<Result<_>>()?;
+            let reuse = median(&mut reuse);
+            print(json!({
+                "case": "lao_map",
+                "directions": k,
+                "samples": lao.samples,
+                "radius_voxels": lao.radius_voxels,
+                "half_resolution": half,
+                "map_dims": lao.map_dims(volume.dims()),
+                "map_ms": ms(build - reuse),
+                "build_frame_ms": ms(build),
+                "reuse_frame_ms": ms(reuse),
+                "directions_computed": computed,
+            }));
+        }
+    }
+
+    // Progressive: one direction per frame.
+    let lao = LocalOcclusion {
+        directions: 32,
+        progressive: true,
+        ..LocalOcclusion::default()
+    };
+    let settings = lao_settings(args.step, Shading::None, Some(lao));
+    let mut progressive = Vec::new();
+    for j in 0..lao.directions {
+        let t = b.frame(&settings)?;
+        // The first frame also allocates and builds the pipeline.
+        if j > 0 && progressive.len() < args.frames.max(3) {
+            progressive.push(t);
+        }
+    }
+    while !b.renderer.lao_progress().is_some_and(|p| p.complete()) {
+        b.frame(&settings)?;
+    }
+    let mut reuse: Vec<f64> = (0..reuse_frames)
+        .map(|_| b.frame(&settings))
+        .collect::<Result<_>>()?;
+    let (frame, reuse) = (median(&mut progressive), median(&mut reuse));
+    print(json!({
+        "case": "lao_progressive",
+        "directions": lao.directions,
+        "frame_ms": ms(frame),
+        "direction_ms": ms(frame - reuse),
+        "reuse_frame_ms": ms(reuse),
+    }));
+
+    // Rendering with a complete map against the same frames without LAO.
+    let lao = LocalOcclusion::default();
+    let pairs = [
+        (
+            "lao_vs_unshaded",
+            lao_settings(args.step, Shading::None, Some(lao)),
+            lao_settings(args.step, Shading::None, None),
+        ),
+        (
+            "lao_phong_vs_phong",
+            lao_settings(args.step, Shading::Phong, Some(lao)),
+            lao_settings(args.step, Shading::Phong, None),
+        ),
+    ];
+    for (case, with, without) in pairs {
+        b.frame(&with)?;
+        b.frame(&without)?;
+        let (mut t_with, mut t_without) = (Vec::new(), Vec::new());
+        for _ in 0..args.frames {
+            t_with.push(b.frame(&with)?);
+            t_without.push(b.frame(&without)?);
+        }
+        let (w, wo) = (median(&mut t_with), median(&mut t_without));
+        print(json!({
+            "case": "lao_render",
+            "comparison": case,
+            "with_ms": ms(w),
+            "without_ms": ms(wo),
+            "ratio": (w / wo * 100.0).round() / 100.0,
+            "frames": args.frames,
+        }));
+    }
+    Ok(())
+}
