@@ -484,21 +484,34 @@ pub fn ambient_occlusion(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
     use lumivox::{AmbientOcclusion, LightContribution, Polyhedron};
     let l = &mut s.lighting;
     let mut changed = false;
-    egui::ComboBox::from_label("ambient")
-        .selected_text(l.ambient_occlusion.name())
-        .show_ui(ui, |ui| {
-            for a in AmbientOcclusion::ALL {
-                changed |= ui
-                    .selectable_value(&mut l.ambient_occlusion, a, a.name())
-                    .changed();
+    ui.horizontal(|ui| {
+        ui.label("ambient light");
+        for (a, text) in [
+            (AmbientOcclusion::None, "constant"),
+            (AmbientOcclusion::Lao, "local occlusion (LAO)"),
+        ] {
+            if ui
+                .selectable_value(&mut l.ambient_occlusion, a, text)
+                .changed()
+            {
+                changed = true;
+                // Interactive: the map refines a direction per frame.
+                l.lao.progressive |= a == AmbientOcclusion::Lao;
             }
-        });
+        }
+    });
     if l.ambient_occlusion == AmbientOcclusion::None {
         return changed;
     }
     let lao = &mut l.lao;
     changed |= ui
-        .add(slider(&mut lao.directions, 1..=lumivox::occlusion::MAX_LAO_DIRECTIONS).text("directions K"))
+        .add(
+            slider(
+                &mut lao.directions,
+                1..=lumivox::occlusion::MAX_LAO_DIRECTIONS,
+            )
+            .text("directions K"),
+        )
         .changed();
     egui::ComboBox::from_label("directions from")
         .selected_text(lao.polyhedron.name())

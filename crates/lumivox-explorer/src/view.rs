@@ -247,10 +247,10 @@ impl ViewState {
         // A progressive LAO map gains a direction per frame: render the full frame
         // again until it has them all, then refine.
         self.lao_in_progress = None;
-        if inputs.settings.lighting.ambient_occlusion != lumivox::AmbientOcclusion::None {
-            if let Some(p) = fc.renderer.lao_progress().filter(|p| !p.complete()) {
-                self.lao_in_progress = Some((p.done, p.total));
-            }
+        if inputs.settings.lighting.ambient_occlusion != lumivox::AmbientOcclusion::None
+            && let Some(p) = fc.renderer.lao_progress().filter(|p| !p.complete())
+        {
+            self.lao_in_progress = Some((p.done, p.total));
         }
         self.full_current = self.lao_in_progress.is_none();
         Ok(())

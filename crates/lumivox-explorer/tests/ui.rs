@@ -17,8 +17,12 @@ use lumivox_explorer::{ExplorerApp, StartOptions, gpu};
 const SIZE: [f32; 2] = [1280.0, 800.0];
 
 fn harness() -> Harness<'static, ExplorerApp> {
+    harness_of_size(SIZE)
+}
+
+fn harness_of_size(size: [f32; 2]) -> Harness<'static, ExplorerApp> {
     Harness::builder()
-        .with_size(SIZE)
+        .with_size(size)
         .with_max_steps(100_000)
         .renderer(WgpuTestRenderer::from_setup(gpu::wgpu_setup()))
         .build_eframe(|cc| ExplorerApp::new(cc, StartOptions::default()))
@@ -69,12 +73,12 @@ fn distance(a: [u8; 3], b: [u8; 3]) -> u32 {
 
 #[test]
 fn ambient_occlusion_from_the_panel_refines_direction_by_direction() {
-    let mut h = harness();
+    // Tall enough for the whole light panel; one sample per view (no refinement).
+    let mut h = harness_of_size([1000.0, 1400.0]);
+    h.state_mut().view.target_samples = 1;
     settle(&mut h, Duration::from_secs(240));
     let before = h.render().expect("render the UI");
-    h.get_by_label("ambient").click();
-    h.run_steps(2);
-    h.get_by_label("lao").click();
+    h.get_by_label("local occlusion (LAO)").click();
     h.run_steps(2);
     h.get_by_label("half-resolution map").click();
     h.run_steps(2);
