@@ -36,8 +36,8 @@ fn lao_direction(p: vec3<f32>, k: u32) -> vec4<f32> {
     let tex_from_scene3 = mat3x3<f32>(u.tex_from_scene[0].xyz, u.tex_from_scene[1].xyz, u.tex_from_scene[2].xyz);
     let dir = tex_from_scene3 * lao.directions[k].xyz;
     let delta = (lao.radius_scene - lao.start_scene) / f32(lao.samples);
-    // The table's opacity is for a step of step_len_voxels (index-space) voxels.
-    let delta_steps = delta * length(dir * u.volume_dims) / u.step_len_voxels;
+    // The table's opacity is for a step of table_step_voxels (index-space) voxels.
+    let delta_steps = delta * length(dir * u.volume_dims) / lao.table_step_voxels;
     var transmittance = 1.0;
     var light_in = 0.0;
     var emitted = vec3<f32>(0.0);
@@ -45,7 +45,7 @@ fn lao_direction(p: vec3<f32>, k: u32) -> vec4<f32> {
         let x = p + dir * (lao.start_scene + (f32(m) + 0.5) * delta);
         let s = normalised_scalar(x);
         let src = select(vec4<f32>(0.0), classify(s), kept(x));
-        // τ_m = −ln(1 − α_step) · Δ / step.
+        // τ_m = −ln(1 − α_table) · Δ / table step.
         let tau = -log(max(1.0 - src.a, 1e-6)) * delta_steps;
         let half_step = exp(-0.5 * tau);
         let t_mid = transmittance * half_step;

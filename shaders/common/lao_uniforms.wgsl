@@ -21,7 +21,8 @@ struct LaoUniforms {
     // R_Ω and a, scene units.
     radius_scene: f32,
     start_scene: f32,
-    _pad0: u32,
+    // The step (voxels) the TF table's opacities are for.
+    table_step_voxels: f32,
     _pad1: u32,
     _pad2: u32,
 }

@@ -117,13 +117,7 @@ impl Case {
             .expect("lighting uniforms");
         let lighting = &self.settings.lighting;
         let caches = TwinCaches::build(&base, &l, &texels, variant, lighting);
-        let lao = lumivox::gpu_data::LaoUniforms::new(
-            &lighting.lao,
-            &self.tf,
-            &gv.geometry,
-            0,
-            lighting.lao.directions,
-        );
+        let lao = Renderer::lao_uniforms(&gv, &self.tf, &self.settings, 0, lighting.lao.directions);
         let lao_map = (variant.ambient == 1 && !direct_lao)
             .then(|| lumivox_reference::occlusion::lao_map(&base, &lao, None));
         let ambient_source = match &lao_map {

@@ -6,8 +6,8 @@
 
 use lumivox::gpu_data::LaoUniforms;
 use lumivox::{
-    AmbientOcclusion, GpuVolume, LightContribution, Lighting, LocalOcclusion, RenderSettings,
-    RenderTarget, Shading, TransferFunction, Volume, VolumeGeometry,
+    AmbientOcclusion, GpuVolume, IsoSurface, LightContribution, Lighting, LocalOcclusion,
+    RenderMode, RenderSettings, RenderTarget, Shading, TransferFunction, Volume,
 };
 use lumivox_tests::{Case, delta_e, gpu, max_abs_diff, renderer, volume_from_fn};
 
@@ -71,15 +71,15 @@ fn render_and_read_map(case: &Case) -> Vec<[f32; 4]> {
 }
 
 fn twin_map(case: &Case) -> Vec<[f32; 4]> {
-    let lao = &case.settings.lighting.lao;
-    let u = LaoUniforms::new(
-        lao,
-        &case.tf,
-        &VolumeGeometry::of(&case.volume),
-        0,
-        lao.directions,
-    );
+    let u = lao_uniforms(case);
     case.with_twin(|inp| lumivox_reference::occlusion::lao_map(inp, &u, None))
+}
+
+/// The uniforms of the whole map (all K directions at once) for `case`.
+fn lao_uniforms(case: &Case) -> LaoUniforms {
+    let volume = GpuVolume::upload(gpu(), &case.volume).unwrap();
+    let k = case.settings.lighting.lao.directions;
+    lumivox::Renderer::lao_uniforms(&volume, &case.tf, &case.settings, 0, k)
 }
 
 fn mean_abs_diff(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
@@ -93,17 +93,25 @@ fn mean_abs_diff(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
 
 #[test]
 fn gpu_lao_map_equals_the_twin() {
-    for (contribution, half, emits) in [
-        (LightContribution::Samples, false, true),
-        (LightContribution::Boundary, false, false),
-        (LightContribution::Samples, true, false),
+    // The iso mode's table is not opacity-corrected: the map reads it per opacity
+    // unit (with Phong, which is when iso surfaces read the map).
+    for (contribution, half, emits, iso) in [
+        (LightContribution::Samples, false, true, false),
+        (LightContribution::Boundary, false, false, false),
+        (LightContribution::Samples, true, false, false),
+        (LightContribution::Samples, false, false, true),
     ] {
         let lao = LocalOcclusion {
             contribution,
             half_resolution: half,
             ..small_lao()
         };
-        let case = scene_case(lao, Shading::None, emits, 8);
+        let mut case = scene_case(lao, Shading::None, emits, 8);
+        if iso {
+            case.settings.mode = RenderMode::Iso;
+            case.settings.isosurfaces = IsoSurface::nested(&[0.7]);
+            case.settings.lighting.shading = Shading::Phong;
+        }
         let gpu_map = render_and_read_map(&case);
         let cpu_map = twin_map(&case);
         let dims = lao.map_dims([N; 3]);
@@ -112,7 +120,9 @@ fn gpu_lao_map_equals_the_twin() {
             max_abs_diff(&gpu_map, &cpu_map),
             mean_abs_diff(&gpu_map, &cpu_map),
         );
-        eprintln!("{contribution:?} half {half} emits {emits}: max {max:.2e}, mean {mean:.2e}");
+        eprintln!(
+            "{contribution:?} half {half} emits {emits} iso {iso}: max {max:.2e}, mean {mean:.2e}"
+        );
         // The map occludes: its darkest voxel gets far less than full light.
         let darkest = cpu_map.iter().map(|v| v[3]).fold(1.0, f32::min);
         assert!(darkest < 0.6, "{contribution:?}: darkest {darkest}");
@@ -187,17 +197,29 @@ fn progressive_map_converges_to_the_full_map_and_restarts_when_the_tf_changes() 
 
 #[test]
 fn gpu_renders_equal_the_twin() {
-    for shading in [Shading::None, Shading::Phong] {
-        let case = scene_case(small_lao(), shading, true, 24);
+    for (shading, mode) in [
+        (Shading::None, RenderMode::Dvr),
+        (Shading::Phong, RenderMode::Dvr),
+        (Shading::Phong, RenderMode::Iso),
+        (Shading::None, RenderMode::Hybrid),
+    ] {
+        let mut case = scene_case(small_lao(), shading, true, 24);
+        case.settings.mode = mode;
+        case.settings.isosurfaces = IsoSurface::nested(&[0.7]);
+        // Hybrid: the DVR behind a half-transparent surface shows.
+        case.settings.isosurfaces[0].opacity = 0.4;
         let gpu_image = case.gpu().linear;
         let cpu_image = case.cpu();
         let (max, mean) = (
             max_abs_diff(&gpu_image, &cpu_image),
             mean_abs_diff(&gpu_image, &cpu_image),
         );
-        eprintln!("{shading:?}: max |GPU − twin| {max:.2e}, mean {mean:.2e}");
+        eprintln!("{shading:?} {mode:?}: max |GPU − twin| {max:.2e}, mean {mean:.2e}");
         // llvmpipe: max 2.5e-4, mean 8e-5 (the f16 map).
-        assert!(max < 2e-2 && mean < 2e-3, "{shading:?}: {max} / {mean}");
+        assert!(
+            max < 2e-2 && mean < 2e-3,
+            "{shading:?} {mode:?}: {max} / {mean}"
+        );
     }
 }
 
@@ -295,7 +317,7 @@ fn lao_in_a_homogeneous_medium_equals_the_closed_form() {
         let map = render_and_read_map(&case);
         let centre = (20 * 40 + 20) * 40 + 20;
         let gpu_value = map[centre][3];
-        let u = LaoUniforms::new(&lao, &case.tf, &VolumeGeometry::of(&case.volume), 0, 8);
+        let u = lao_uniforms(&case);
         let p = glam::Vec3::splat(20.5 / 40.0);
         let cpu_value = case.with_twin(|inp| lumivox_reference::occlusion::lao_at(inp, &u, p).w);
         eprintln!(

@@ -247,9 +247,9 @@ impl ViewState {
         // A progressive LAO map gains a direction per frame: render the full frame
         // again until it has them all, then refine.
         self.lao_in_progress = None;
-        if inputs.settings.lighting.ambient_occlusion != lumivox::AmbientOcclusion::None
-            && let Some(p) = fc.renderer.lao_progress().filter(|p| !p.complete())
-        {
+        let reads_lao =
+            lumivox::passes::raycast::RaycastVariant::lighting(&inputs.settings).ambient == 1;
+        if reads_lao && let Some(p) = fc.renderer.lao_progress().filter(|p| !p.complete()) {
             self.lao_in_progress = Some((p.done, p.total));
         }
         self.full_current = self.lao_in_progress.is_none();

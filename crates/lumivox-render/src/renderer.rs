@@ -160,6 +160,25 @@ impl Renderer {
         read_half4(ctx, self.lighting.lao_texture())
     }
 
+    /// The LAO kernel's uniform block for a frame of `settings` adding `count`
+    /// directions after `first` (the CPU twin takes the same).
+    pub fn lao_uniforms(
+        volume: &GpuVolume,
+        tf: &TransferFunction,
+        settings: &RenderSettings,
+        first: u32,
+        count: u32,
+    ) -> lumivox_scene::gpu_data::LaoUniforms {
+        lumivox_scene::gpu_data::LaoUniforms::new(
+            &settings.lighting.lao,
+            tf,
+            &volume.geometry,
+            crate::transfer_table::table_step_voxels(tf, settings),
+            first,
+            count,
+        )
+    }
+
     /// How many of the LAO map's K directions are in (`None`: no frame has used
     /// LAO). A progressive map gains one per frame; render again until complete.
     pub fn lao_progress(&self) -> Option<LaoProgress> {
@@ -647,7 +666,9 @@ impl Renderer {
         let lighting_group = match encoded {
             Ok(group) => group,
             Err(e) => {
-                // The classification encoded above is never submitted.
+                // The classification and cache updates encoded above are never
+                // submitted.
+                self.lighting.forget_unsubmitted();
                 *volume
                     .bricks
                     .classified

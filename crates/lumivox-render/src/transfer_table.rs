@@ -27,6 +27,12 @@ fn correction(settings: &RenderSettings) -> Option<f32> {
         .then_some(settings.step_len_voxels)
 }
 
+/// The step, in voxels, the table's opacities are for: the ray step when the mode
+/// composites, the TF's opacity unit otherwise.
+pub fn table_step_voxels(tf: &TransferFunction, settings: &RenderSettings) -> f32 {
+    correction(settings).unwrap_or(tf.opacity_unit_voxels)
+}
+
 impl BakeKey {
     /// Compares without cloning, so an unchanged frame allocates nothing.
     fn matches(&self, tf: &TransferFunction, settings: &RenderSettings) -> bool {

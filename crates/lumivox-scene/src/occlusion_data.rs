@@ -26,7 +26,9 @@ pub struct LaoUniforms {
     /// R_Ω and a, in scene units.
     pub radius_scene: f32,
     pub start_scene: f32,
-    pub _pad0: u32,
+    /// The step, in voxels, the TF table's opacities are for: the ray step when the
+    /// mode composites (opacity-corrected), the TF's opacity unit otherwise.
+    pub table_step_voxels: f32,
     pub _pad1: u32,
     pub _pad2: u32,
 }
@@ -43,11 +45,12 @@ pub fn finest_spacing(geometry: &VolumeGeometry) -> f32 {
 
 impl LaoUniforms {
     /// The block for adding `count` directions after `first` to the map of a volume
-    /// placed by `geometry`.
+    /// placed by `geometry`, the TF table baked for steps of `table_step_voxels`.
     pub fn new(
         lao: &LocalOcclusion,
         tf: &TransferFunction,
         geometry: &VolumeGeometry,
+        table_step_voxels: f32,
         first: u32,
         count: u32,
     ) -> Self {
@@ -70,6 +73,7 @@ impl LaoUniforms {
         u.boundary = u32::from(lao.contribution == LightContribution::Boundary);
         u.radius_scene = lao.radius_voxels * spacing;
         u.start_scene = lao.start_voxels * spacing;
+        u.table_step_voxels = table_step_voxels;
         u
     }
 

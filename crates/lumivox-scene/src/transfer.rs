@@ -20,6 +20,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::SceneError;
 
+/// The largest emission strength (the LAO map stores emitted light in f16).
+pub const MAX_EMISSION: f32 = 1000.0;
+
 /// Entries of a baked transfer-function table.
 pub const TF_TABLE_LEN: usize = 1024;
 
@@ -177,8 +180,10 @@ impl TransferFunction {
             ));
         }
         for (i, p) in self.emission.iter().enumerate() {
-            if !(p[0].is_finite() && p[1].is_finite() && p[1] >= 0.0) {
-                return err(format!("emission point {i} must be finite with e >= 0"));
+            if !(p[0].is_finite() && (0.0..=MAX_EMISSION).contains(&p[1])) {
+                return err(format!(
+                    "emission point {i} must be finite with e in [0, {MAX_EMISSION}]"
+                ));
             }
             if i > 0 && p[0] < self.emission[i - 1][0] {
                 return err(format!(

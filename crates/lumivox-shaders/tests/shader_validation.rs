@@ -201,7 +201,7 @@ fn lao_uniforms_match_wgsl() {
         boundary,
         radius_scene,
         start_scene,
-        _pad0,
+        table_step_voxels,
         _pad1,
         _pad2,
     });

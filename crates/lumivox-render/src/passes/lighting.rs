@@ -456,6 +456,11 @@ impl LightingPass {
                             geometry: inp.geometry,
                             volume_id: inp.volume_id,
                             table_bake: inp.table_bake,
+                            table_step_voxels: crate::transfer_table::table_step_voxels(
+                                tf,
+                                inp.settings,
+                            ),
+                            classify_by: inp.settings.mode.classify_by(),
                             raycast_uniforms: inp.raycast_uniforms,
                             raycast_group: inp.raycast_group,
                             uniform_group: &self.uniform_group,
@@ -874,6 +879,12 @@ impl LightingPass {
 
     pub(crate) fn lao_texture(&self) -> Option<&wgpu::Texture> {
         self.occlusion.texture()
+    }
+
+    /// Forgets caches whose update was encoded into a frame that is not submitted.
+    pub(crate) fn forget_unsubmitted(&mut self) {
+        self.occlusion.forget();
+        self.group = None;
     }
 
     pub(crate) fn lao_progress(&self) -> Option<LaoProgress> {

@@ -10,7 +10,7 @@
 //! (a read_write 3D storage texture would need an adapter-specific feature), until
 //! all K are in.
 
-use lumivox_scene::gpu_data::{LaoUniforms, RaycastUniforms};
+use lumivox_scene::gpu_data::{ClassifyBy, LaoUniforms, RaycastUniforms};
 use lumivox_scene::{LocalOcclusion, TransferFunction, VolumeGeometry};
 
 use super::lighting::{Texture, texture};
@@ -37,19 +37,17 @@ impl LaoProgress {
 struct LaoKey {
     volume: u64,
     table: u64,
+    table_step_voxels: f32,
+    /// Skipped voxels follow the mode's brick classification.
+    classify_by: ClassifyBy,
     lao: LocalOcclusion,
     emission: Vec<[f32; 2]>,
     bytes: Vec<u8>,
 }
 
 impl LaoKey {
-    fn new(
-        volume: u64,
-        table: u64,
-        lao: &LocalOcclusion,
-        tf: &TransferFunction,
-        u: &RaycastUniforms,
-    ) -> Self {
+    fn new(inp: &LaoInputs<'_>) -> Self {
+        let u = inp.raycast_uniforms;
         let mut bytes = Vec::new();
         for part in [
             bytemuck::bytes_of(&u.tex_from_scene),
@@ -60,7 +58,6 @@ impl LaoKey {
             bytemuck::bytes_of(&u.crop_max),
             bytemuck::bytes_of(&u.clip_count),
             bytemuck::bytes_of(&u.clip_planes),
-            // Skipped voxels follow the brick classification of the mode.
             bytemuck::bytes_of(&u.skip),
             bytemuck::bytes_of(&u.iso_count),
             bytemuck::bytes_of(&u.iso_values),
@@ -68,14 +65,16 @@ impl LaoKey {
             bytes.extend_from_slice(part);
         }
         Self {
-            volume,
-            table,
+            volume: inp.volume_id,
+            table: inp.table_bake,
+            table_step_voxels: inp.table_step_voxels,
+            classify_by: inp.classify_by,
             lao: LocalOcclusion {
                 bias: 0.0,
                 progressive: false,
-                ..*lao
+                ..*inp.lao
             },
-            emission: tf.emission.clone(),
+            emission: inp.tf.emission.clone(),
             bytes,
         }
     }
@@ -98,6 +97,8 @@ pub(crate) struct LaoInputs<'a> {
     pub geometry: &'a VolumeGeometry,
     pub volume_id: u64,
     pub table_bake: u64,
+    pub table_step_voxels: f32,
+    pub classify_by: ClassifyBy,
     pub raycast_uniforms: &'a RaycastUniforms,
     pub raycast_group: &'a wgpu::BindGroup,
     pub uniform_group: &'a wgpu::BindGroup,
@@ -181,6 +182,11 @@ impl OcclusionPass {
         }
     }
 
+    /// Drops the map (its last update was encoded but never submitted).
+    pub fn forget(&mut self) {
+        self.map = None;
+    }
+
     pub fn progress(&self) -> Option<LaoProgress> {
         self.map.as_ref().map(|m| m.progress)
     }
@@ -203,13 +209,7 @@ impl OcclusionPass {
         inp: &LaoInputs<'_>,
         dummy: &Texture,
     ) -> Result<bool, RenderError> {
-        let key = LaoKey::new(
-            inp.volume_id,
-            inp.table_bake,
-            inp.lao,
-            inp.tf,
-            inp.raycast_uniforms,
-        );
+        let key = LaoKey::new(inp);
         let total = inp.lao.directions;
         let map_count = if inp.lao.progressive && total > 1 {
             2
@@ -251,7 +251,14 @@ impl OcclusionPass {
         } else {
             total - first
         };
-        let u = LaoUniforms::new(inp.lao, inp.tf, inp.geometry, first, count);
+        let u = LaoUniforms::new(
+            inp.lao,
+            inp.tf,
+            inp.geometry,
+            inp.table_step_voxels,
+            first,
+            count,
+        );
         ctx.queue
             .write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
         let (out, previous) = if first == 0 {

@@ -250,8 +250,14 @@ impl RaycastVariant {
         }
         let ambient = l.ambient_occlusion.shader_id();
         if l.shading == Shading::None {
+            // Unshaded isosurfaces keep their fixed headlight: only DVR samples
+            // (DVR, hybrid) take ambient occlusion without shading.
             return Self {
-                ambient,
+                ambient: if settings.mode.composites() {
+                    ambient
+                } else {
+                    0
+                },
                 ..Self::unshaded(kernel)
             };
         }
