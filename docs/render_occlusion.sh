@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Renders the ambient-occlusion pictures of docs/occlusion.md: the chest CT (embedded)
 # and the T1 MR from ../shared/data, each with gradient Phong, LAO with 1 and with 8
-# directions (LAO alone lights the samples) and Phong with LAO as its ambient term.
+# directions (LAO alone lights the samples), Phong with LAO as its ambient term, and
+# dynamic ambient occlusion.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 D=${1:-../shared/data}
@@ -17,6 +18,10 @@ for v in chest mr; do
     $R $IN --shading none $LAO --lao-directions 8 --out "$OUT/${v}_lao_k8.png" >/dev/null
     $R $IN --shading phong $LAO --lao-directions 8 --out "$OUT/${v}_phong_lao.png" >/dev/null
 done
+# Dynamic ambient occlusion (local histograms computed once per volume).
+$R --tf ct-skin-bone --shading none --ambient dao --out "$OUT/chest_dao.png" >/dev/null
+$R $MR --shading none --ambient dao --out "$OUT/mr_dao.png" >/dev/null
+$R --tf ct-skin-bone --shading phong --ambient dao --dao-bleeding 0.5 --out "$OUT/chest_phong_dao.png" >/dev/null
 # Emission: the skin of the chest lights its surroundings (c_E in the TF).
 $R --tf docs/tf/ct_skin_bone_emissive.json --shading none $LAO --lao-directions 8 \
     --out "$OUT/chest_lao_emission.png" >/dev/null

@@ -96,7 +96,7 @@ fn composite_surfaces(m: RayMarch, state: SurfaceMarch, t: f32, s: f32) -> Surfa
             let surface = u.iso_colors[k];
             var lit: vec3<f32>;
             if SHADING == 1u {
-                lit = illuminate(p, voxel_gradient(p), surface.rgb, m.view_dir, m.rotation);
+                lit = illuminate(p, voxel_gradient(p), surface.rgb, m.view_dir, m.rotation, true);
             } else {
                 lit = shade_surface(surface.rgb, scene_gradient(p), m.view_dir);
             }
@@ -119,9 +119,9 @@ fn volume_sample(m: RayMarch, state: SurfaceMarch, step: u32, t: f32, s: f32, fr
         if alpha > 0.0 {
             let p = position_at(m, t);
             if SHADING == 1u {
-                rgb = illuminate(p, voxel_gradient(p), src.rgb, m.view_dir, m.rotation);
+                rgb = illuminate(p, voxel_gradient(p), src.rgb, m.view_dir, m.rotation, false);
             } else {
-                rgb = ambient_light(p) * src.rgb;
+                rgb = ambient_light(p, false) * src.rgb;
             }
         }
         next.acc = composite(next.acc, rgb, alpha);

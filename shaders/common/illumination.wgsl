@@ -14,8 +14,10 @@
 #import "common/shadow_rays.wgsl"
 #import "common/light_space.wgsl"
 
-// AmbientOcclusion::shader_id: 0 a constant ambient light, 1 local ambient
-// occlusion, light = I_bias + (1 − I_bias) · (I_occlusion + I_emitted) from the map.
+// AmbientOcclusion::shader_id: 0 a constant ambient light; 1 local ambient
+// occlusion, light = I_bias + (1 − I_bias) · (I_occlusion + I_emitted) from the map;
+// 2 dynamic ambient occlusion, light = I_bias + (1 − I_bias) · (1 − O_env + b E_rgb)
+// with the environment E_env of the clustered local histograms.
 override AMBIENT: u32 = 0u;
 
 // ShadowMode::shader_id: 0 none, 1 rays, 2 opaque rays, 3 shadow volume, 4 shadow
@@ -37,18 +39,44 @@ fn light_visibility(j: u32, p: vec3<f32>, rotation: f32) -> vec3<f32> {
     return deep_shadow_transmittance(p);
 }
 
-// The ambient light at texture position p.
-fn ambient_light(p: vec3<f32>) -> vec3<f32> {
+// E_env at texture position p: the 8 nearest histogram points' cluster
+// environments, trilinearly weighted.
+fn dao_environment(p: vec3<f32>) -> vec4<f32> {
+    let last = vec3<i32>(textureDimensions(dao_clusters)) - 1;
+    let g = p * light.dao_grid_scale - 0.5;
+    let base = floor(g);
+    let f = g - base;
+    var e = vec4<f32>(0.0);
+    for (var k = 0u; k < 8u; k++) {
+        let o = vec3<u32>(k & 1u, (k >> 1u) & 1u, k >> 2u);
+        let cell = clamp(vec3<i32>(base) + vec3<i32>(o), vec3<i32>(0), last);
+        let w = select(1.0 - f, f, o == vec3<u32>(1u));
+        e += w.x * w.y * w.z * dao_env[textureLoad(dao_clusters, cell, 0).r];
+    }
+    return e;
+}
+
+// The ambient light at texture position p. On an isosurface the sphere's inner
+// half is the surface's own material, so dynamic ambient occlusion takes the
+// outer half's occupancy, O_env = clamp(2 α_env − 1, 0, 1).
+fn ambient_light(p: vec3<f32>, on_surface: bool) -> vec3<f32> {
     if AMBIENT == 0u {
         return vec3<f32>(1.0);
+    }
+    if AMBIENT == 2u {
+        let e = dao_environment(p);
+        let occlusion = select(e.a, clamp(2.0 * e.a - 1.0, 0.0, 1.0), on_surface);
+        return vec3<f32>(light.ao_bias)
+            + (1.0 - light.ao_bias) * (vec3<f32>(1.0 - occlusion) + light.ao_bleeding * e.rgb);
     }
     let lao = textureSampleLevel(ao_map, linear_clamp, p, 0.0);
     return vec3<f32>(light.ao_bias) + (1.0 - light.ao_bias) * (lao.rgb + vec3<f32>(lao.a));
 }
 
-// The lit colour of a sample of colour `base` at texture position p; `fetched` is
-// its gradient from fetch_sample, used when the pipeline reads precomputed ones.
-fn illuminate(p: vec3<f32>, fetched: vec3<f32>, base: vec3<f32>, view_dir: vec3<f32>, rotation: f32) -> vec3<f32> {
+// The lit colour of a sample of colour `base` at texture position p (on an
+// isosurface or not); `fetched` is its gradient from fetch_sample, used when the
+// pipeline reads precomputed ones.
+fn illuminate(p: vec3<f32>, fetched: vec3<f32>, base: vec3<f32>, view_dir: vec3<f32>, rotation: f32, on_surface: bool) -> vec3<f32> {
     var g_voxel = fetched;
     if GRADIENT != 2u {
         g_voxel = voxel_gradient(p);
@@ -64,7 +92,7 @@ fn illuminate(p: vec3<f32>, fetched: vec3<f32>, base: vec3<f32>, view_dir: vec3<
         clamp(length(g_voxel) / max(light.gradient_threshold, 1e-30), 0.0, 1.0),
         light.gradient_threshold > 0.0,
     );
-    var c = light.ambient * ambient_light(p) * base;
+    var c = light.ambient * ambient_light(p, on_surface) * base;
     for (var j = 0u; j < light.light_count; j++) {
         let l = to_light(j, p, 0u, 1u, 0.0).xyz;
         let n_dot_l = max(dot(n, l), 0.0);
@@ -84,7 +112,7 @@ fn sample_color(p: vec3<f32>, smp: Sample, src: vec4<f32>, m: RayMarch) -> vec3<
         return src.rgb;
     }
     if SHADING == 0u {
-        return ambient_light(p) * src.rgb;
+        return ambient_light(p, false) * src.rgb;
     }
-    return illuminate(p, smp.gradient, src.rgb, m.view_dir, m.rotation);
+    return illuminate(p, smp.gradient, src.rgb, m.view_dir, m.rotation, false);
 }

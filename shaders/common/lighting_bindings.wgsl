@@ -14,3 +14,7 @@
 @group(1) @binding(4) var<storage, read> dsm: array<vec4<f32>>;
 // Local ambient occlusion: rgb emitted light, a occlusion light (lao_map.wgsl).
 @group(1) @binding(5) var ao_map: texture_3d<f32>;
+// Dynamic ambient occlusion: each histogram point's cluster, and each cluster's
+// environment (rgb: bled colour c·α, a: occlusion), LocalHistograms::environment.
+@group(1) @binding(6) var dao_clusters: texture_3d<u32>;
+@group(1) @binding(7) var<storage, read> dao_env: array<vec4<f32>>;

@@ -53,9 +53,13 @@ struct LightingUniforms {
     dsm_epsilon: f32,
     // Opaque shadow rays start this far (voxels) from the sample.
     opaque_bias_voxels: f32,
-    // I_bias of local ambient occlusion: light = I_bias + (1 − I_bias) · I.
+    // I_bias of local or dynamic ambient occlusion: light = I_bias + (1 − I_bias) · I.
     ao_bias: f32,
-    _ao_pad0: u32,
+    // Dynamic ambient occlusion: the share of the environment's colour bled in.
+    ao_bleeding: f32,
     _ao_pad1: u32,
     _ao_pad2: u32,
+    // Dynamic ambient occlusion: histogram-grid units per texture unit.
+    dao_grid_scale: vec3<f32>,
+    _ao_pad3: u32,
 }

@@ -61,16 +61,19 @@ impl Case {
         let ctx = gpu();
         let gv = GpuVolume::upload(ctx, &self.volume).expect("upload");
         let mut target = RenderTarget::new(ctx, self.size[0], self.size[1]).expect("target");
-        renderer()
-            .render_frame(
-                ctx,
-                &gv,
-                &self.tf,
-                &self.camera,
-                &self.settings,
-                &mut target,
-            )
-            .expect("render")
+        let mut r = renderer();
+        if let Some(h) = self.local_histograms() {
+            r.set_local_histograms(ctx, &gv, h).expect("histograms");
+        }
+        r.render_frame(
+            ctx,
+            &gv,
+            &self.tf,
+            &self.camera,
+            &self.settings,
+            &mut target,
+        )
+        .expect("render")
     }
 
     /// Runs `f` on the CPU twin's inputs: exactly what the GPU gets for this case.
@@ -120,15 +123,24 @@ impl Case {
         let lao = Renderer::lao_uniforms(&gv, &self.tf, &self.settings, 0, lighting.lao.directions);
         let lao_map = (variant.ambient == 1 && !direct_lao)
             .then(|| lumivox_reference::occlusion::lao_map(&base, &lao, None));
-        let ambient_source = match &lao_map {
-            Some(data) => Some(lumivox_reference::occlusion::AmbientSource::Map {
+        let histograms = self.local_histograms();
+        let environment = histograms.as_ref().map(|h| h.environment(&self.tf));
+        let ambient_source = match (&lao_map, &histograms, &environment) {
+            (Some(data), _, _) => Some(lumivox_reference::occlusion::AmbientSource::Map {
                 data,
                 dims: lao.map_dims,
             }),
-            None if variant.ambient == 1 => {
+            (None, Some(h), Some(environment)) if variant.ambient == 2 => {
+                Some(lumivox_reference::occlusion::AmbientSource::Dao {
+                    clusters: &h.cluster_of,
+                    grid: h.grid_dims,
+                    environment,
+                })
+            }
+            (None, _, _) if variant.ambient == 1 => {
                 Some(lumivox_reference::occlusion::AmbientSource::Direct(&lao))
             }
-            None => None,
+            _ => None,
         };
         f(&lumivox_reference::raycast::Inputs {
             light: Some(lumivox_reference::lighting::LightInputs {
@@ -144,6 +156,15 @@ impl Case {
                 ambient_source,
             }),
             ..base
+        })
+    }
+
+    /// Dynamic ambient occlusion's histograms, when the case uses it.
+    pub fn local_histograms(&self) -> Option<lumivox::LocalHistograms> {
+        let l = &self.settings.lighting;
+        (l.ambient_occlusion == lumivox::AmbientOcclusion::Dao).then(|| {
+            lumivox::LocalHistograms::compute(&self.volume, self.settings.value_range(), &l.dao)
+                .expect("local histograms")
         })
     }
 

@@ -2,12 +2,15 @@
 //! contributions, full and half resolution, with emission), progressive refinement
 //! against the map built at once, rendered images against the twin, the cached map
 //! against LAO evaluated directly at every sample, and a homogeneous medium against
-//! the closed form of the tutorial's integral.
+//! the closed form of the tutorial's integral. Dynamic ambient occlusion: GPU
+//! against the twin, a TF change updating only the cluster environments, and the
+//! binned and clustered environments against the exact sphere averages.
 
 use lumivox::gpu_data::LaoUniforms;
 use lumivox::{
-    AmbientOcclusion, GpuVolume, IsoSurface, LightContribution, Lighting, LocalOcclusion,
-    RenderMode, RenderSettings, RenderTarget, Shading, TransferFunction, Volume,
+    AmbientOcclusion, DynamicOcclusion, GpuVolume, IsoSurface, LightContribution, Lighting,
+    LocalHistograms, LocalOcclusion, RenderMode, RenderSettings, RenderTarget, Shading,
+    TransferFunction, Volume,
 };
 use lumivox_tests::{Case, delta_e, gpu, max_abs_diff, renderer, volume_from_fn};
 
@@ -371,4 +374,189 @@ fn voxels_no_visible_sample_reads_are_skipped_without_changing_the_image() {
     assert!(skipped > 1000, "{skipped} skipped");
     let diff = max_abs_diff(&image_on, &image_off);
     assert!(diff < 1e-5, "skipping changed the image by {diff}");
+}
+
+// ---- dynamic ambient occlusion ----
+
+fn dao_case(shading: Shading, mode: RenderMode, size: u32) -> Case {
+    let mut case = scene_case(small_lao(), shading, false, size);
+    case.settings.mode = mode;
+    case.settings.isosurfaces = IsoSurface::nested(&[0.7]);
+    let l = &mut case.settings.lighting;
+    l.ambient_occlusion = AmbientOcclusion::Dao;
+    l.dao = DynamicOcclusion {
+        radius_voxels: 5.0,
+        grid_step: 2,
+        bins: 8,
+        clusters: 32,
+        bias: 0.1,
+        color_bleeding: 0.3,
+    };
+    case
+}
+
+#[test]
+fn gpu_dao_renders_equal_the_twin() {
+    for (shading, mode) in [
+        (Shading::None, RenderMode::Dvr),
+        (Shading::Phong, RenderMode::Dvr),
+        (Shading::Phong, RenderMode::Iso),
+    ] {
+        let mut case = dao_case(shading, mode, 24);
+        if mode == RenderMode::Iso {
+            // Opaque surfaces (O_env takes the outer half of the sphere): the floor
+            // and the receiver sphere above it, whose rim overhangs the floor.
+            case.tf.points[2][4] = 1.0;
+            case.tf.points[3][4] = 1.0;
+            case.settings.isosurfaces = IsoSurface::nested(&[0.4]);
+        }
+        let gpu_image = case.gpu().linear;
+        let cpu_image = case.cpu();
+        let (max, mean) = (
+            max_abs_diff(&gpu_image, &cpu_image),
+            mean_abs_diff(&gpu_image, &cpu_image),
+        );
+        let mut flat = case.clone();
+        flat.settings.lighting.ambient_occlusion = AmbientOcclusion::None;
+        let effect = mean_abs_diff(&gpu_image, &flat.gpu().linear);
+        eprintln!(
+            "DAO {shading:?} {mode:?}: max |GPU − twin| {max:.2e}, mean {mean:.2e}; \
+             mean change by DAO {effect:.2e}"
+        );
+        // llvmpipe: max 1.8e-7 (the same f32 environments on both sides).
+        assert!(
+            max < 2e-3 && mean < 2e-4,
+            "{shading:?} {mode:?}: {max} / {mean}"
+        );
+        assert!(
+            effect > 1e-4,
+            "{shading:?} {mode:?}: DAO changed the image by {effect}"
+        );
+    }
+}
+
+#[test]
+fn a_tf_change_updates_only_the_cluster_environments() {
+    let ctx = gpu();
+    let mut r = renderer();
+    let mut case = dao_case(Shading::None, RenderMode::Dvr, 24);
+    let volume = GpuVolume::upload(ctx, &case.volume).unwrap();
+    r.set_local_histograms(ctx, &volume, case.local_histograms().unwrap())
+        .unwrap();
+    let mut target = RenderTarget::new(ctx, 24, 24).unwrap();
+    let mut render = |r: &mut lumivox::Renderer, case: &Case| {
+        r.render_frame(
+            ctx,
+            &volume,
+            &case.tf,
+            &case.camera,
+            &case.settings,
+            &mut target,
+        )
+        .unwrap()
+        .linear
+    };
+    let before = r.cache_builds().dao_environments;
+    let first = render(&mut r, &case);
+    let same = render(&mut r, &case);
+    assert_eq!(
+        r.cache_builds().dao_environments,
+        before + 1,
+        "kept while the TF stays"
+    );
+    assert_eq!(first, same);
+    // The receiver and floor turn transparent: their occlusion goes.
+    case.tf.points[2][4] = 0.0;
+    case.tf.points[3][4] = 0.0;
+    let second = render(&mut r, &case);
+    assert_eq!(r.cache_builds().dao_environments, before + 2);
+    eprintln!(
+        "environment update: {:?} for {} clusters",
+        r.dao_update_time().unwrap(),
+        case.local_histograms().unwrap().cluster_count()
+    );
+    assert_ne!(first, second);
+    // The twin, with the histograms computed once and the new TF, agrees.
+    let max = max_abs_diff(&second, &case.cpu());
+    assert!(max < 2e-2, "after the TF change: {max}");
+    // Settings the histograms were not computed for are refused with advice.
+    case.settings.lighting.dao.radius_voxels = 7.0;
+    let err = r
+        .render_frame(
+            ctx,
+            &volume,
+            &case.tf,
+            &case.camera,
+            &case.settings,
+            &mut target,
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("set_local_histograms"), "{err}");
+}
+
+#[test]
+fn clustered_environments_are_close_to_the_exact_sphere_averages() {
+    let case = dao_case(Shading::None, RenderMode::Dvr, 8);
+    let dao = case.settings.lighting.dao;
+    let (h, exact) =
+        LocalHistograms::compute_with_exact(&case.volume, case.settings.value_range(), &dao)
+            .unwrap();
+    let classes = h.bin_classes(&case.tf);
+    let clustered = h.environment(&case.tf);
+    let unclustered = LocalHistograms::environment_of(&exact.histograms, &classes);
+    // The brute force: the TF's opacity at every sphere sample's exact value.
+    let n = N as i64;
+    let step = i64::from(dao.grid_step);
+    let value = |x: i64, y: i64, z: i64| -> Option<f32> {
+        ((0..n).contains(&x) && (0..n).contains(&y) && (0..n).contains(&z))
+            .then(|| case.volume.get(x as u32, y as u32, z as u32) as f32)
+    };
+    let r = dao.radius_voxels;
+    let (mut e_cluster, mut e_bins, mut e_none, mut count) = (0.0f32, 0.0f32, 0.0f32, 0);
+    for (g, c) in h.cluster_of.iter().enumerate() {
+        let gx = (g as u32 % h.grid_dims[0]) as i64;
+        let gy = (g as u32 / h.grid_dims[0] % h.grid_dims[1]) as i64;
+        let gz = (g as u32 / (h.grid_dims[0] * h.grid_dims[1])) as i64;
+        let centre = [gx * step, gy * step, gz * step].map(|v| v + (step - 1) / 2);
+        let (mut sum, mut samples) = (0.0f32, 0);
+        let reach = (r / step as f32).ceil() as i64;
+        for dz in -reach..=reach {
+            for dy in -reach..=reach {
+                for dx in -reach..=reach {
+                    let d = [dx * step, dy * step, dz * step];
+                    if ((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) as f32).sqrt() > r {
+                        continue;
+                    }
+                    samples += 1;
+                    if let Some(v) = value(centre[0] + d[0], centre[1] + d[1], centre[2] + d[2]) {
+                        sum += case.tf.eval(v)[3];
+                    }
+                }
+            }
+        }
+        let direct = sum / samples as f32;
+        e_cluster += (clustered[*c as usize][3] - direct).abs();
+        e_bins += (unclustered[g][3] - direct).abs();
+        e_none += direct;
+        count += 1;
+    }
+    let (e_cluster, e_bins, e_none) = (
+        e_cluster / count as f32,
+        e_bins / count as f32,
+        e_none / count as f32,
+    );
+    eprintln!(
+        "mean |O_env − sphere average of α|: clustered {e_cluster:.4}, binned {e_bins:.4}; \
+         mean occlusion {e_none:.4}; {} clusters of {} bins",
+        h.cluster_count(),
+        h.bins()
+    );
+    // 32³ scene, r = 5, 8 bins, 32 clusters: binned 0.0005, clustered 0.0058 against
+    // a mean occlusion of 0.034 (the CPU, the same on every device).
+    assert!(e_bins < 0.05 * e_none, "binning: {e_bins} (mean {e_none})");
+    assert!(
+        e_cluster < 0.3 * e_none,
+        "clustering: {e_cluster} (mean {e_none})"
+    );
 }

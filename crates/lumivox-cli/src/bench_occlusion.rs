@@ -5,6 +5,9 @@
 //!   the median frame that reuses it;
 //! - `lao_progressive`: a progressive frame (one direction blended in, then the ray
 //!   pass) and the direction's own cost over a frame that reuses the map;
+//! - `dao`: dynamic ambient occlusion's local histograms (once per volume, CPU),
+//!   then the environment update of a TF change (CPU, no pass over the volume) and
+//!   the frames with and after it;
 //! - `lao_render`: frames with a complete map against the same frames without LAO,
 //!   interleaved: LAO alone against unshaded DVR, LAO's ambient term against
 //!   Blinn–Phong (precomputed gradients, no shadows).
@@ -66,6 +69,11 @@ fn lao_settings(step: f32, shading: Shading, lao: Option<LocalOcclusion>) -> Ren
 
 pub fn occlusion(args: &BenchArgs) -> Result<()> {
     let (name, volume, tf) = crate::bench_light::ct_dataset(args)?;
+    // DAO's TF changes alternate between the TF and one of half its opacity.
+    let mut other_tf = tf.clone();
+    for p in &mut other_tf.points {
+        p[4] *= 0.5;
+    }
     let ctx = GpuContext::new()?;
     let mut b = Bench {
         renderer: Renderer::new(&ctx)?,
@@ -152,6 +160,48 @@ pub fn occlusion(args: &BenchArgs) -> Result<()> {
         "frame_ms": ms(frame),
         "direction_ms": ms(frame - reuse),
         "reuse_frame_ms": ms(reuse),
+    }));
+
+    // Dynamic ambient occlusion: the histograms once, then TF changes.
+    let dao = lumivox::DynamicOcclusion::default();
+    let t = Instant::now();
+    let histograms = lumivox::LocalHistograms::compute(&volume, Default::default(), &dao)?;
+    let histograms_ms = t.elapsed().as_secs_f64();
+    let clusters = histograms.cluster_count();
+    let bins = histograms.bins();
+    b.renderer
+        .set_local_histograms(&b.ctx, &b.volume, histograms)?;
+    let mut dao_settings = lao_settings(args.step, Shading::None, None);
+    dao_settings.lighting.ambient_occlusion = AmbientOcclusion::Dao;
+    dao_settings.lighting.dao = dao;
+    let tfs = [&tf, &other_tf];
+    let (mut updates, mut change_frames, mut still_frames) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 0..args.frames.max(3) + 1 {
+        b.tf = tfs[k % 2];
+        let changed = b.frame(&dao_settings)?;
+        let still = b.frame(&dao_settings)?;
+        if k > 0 {
+            updates.push(
+                b.renderer
+                    .dao_update_time()
+                    .map_or(0.0, |d| d.as_secs_f64()),
+            );
+            change_frames.push(changed);
+            still_frames.push(still);
+        }
+    }
+    b.tf = &tf;
+    let update = median(&mut updates);
+    print(json!({
+        "case": "dao",
+        "clusters": clusters,
+        "bins": bins,
+        "radius_voxels": dao.radius_voxels,
+        "grid_step": dao.grid_step,
+        "histograms_ms": ms(histograms_ms),
+        "tf_change_update_ms": (update * 1e6).round() / 1e3,
+        "tf_change_frame_ms": ms(median(&mut change_frames)),
+        "frame_ms": ms(median(&mut still_frames)),
     }));
 
     // Rendering with a complete map against the same frames without LAO.

@@ -58,8 +58,9 @@ pub struct LightArgs {
     /// Largest error of the deep shadow map's transmittance.
     #[arg(long)]
     pub dsm_epsilon: Option<f32>,
-    /// Ambient light: none (constant) or lao (local ambient occlusion). Without
-    /// --shading phong, LAO alone lights the samples.
+    /// Ambient light: none (constant), lao (local ambient occlusion) or dao (dynamic
+    /// ambient occlusion from local histograms). Without --shading phong, the
+    /// occlusion alone lights the samples.
     #[arg(long)]
     pub ambient: Option<AmbientOcclusion>,
     /// LAO directions K (1..=64).
@@ -84,6 +85,24 @@ pub struct LightArgs {
     /// The LAO map at half resolution (on/off).
     #[arg(long, value_parser = crate::render::parse_on_off)]
     pub lao_half: Option<bool>,
+    /// DAO sphere radius r, in voxels of the finest axis.
+    #[arg(long)]
+    pub dao_radius: Option<f32>,
+    /// DAO: voxels between histogram points.
+    #[arg(long)]
+    pub dao_grid_step: Option<u32>,
+    /// DAO packed histogram bins j (2..=32).
+    #[arg(long)]
+    pub dao_bins: Option<u32>,
+    /// DAO histogram clusters (1..=4096).
+    #[arg(long)]
+    pub dao_clusters: Option<u32>,
+    /// DAO I_bias (0..=1).
+    #[arg(long)]
+    pub dao_bias: Option<f32>,
+    /// DAO colour bleeding: the share of the environment's colour added (0..=1).
+    #[arg(long)]
+    pub dao_bleeding: Option<f32>,
 }
 
 fn parse_shading(s: &str) -> Result<Shading, String> {
@@ -170,6 +189,25 @@ impl LightArgs {
         }
         if let Some(v) = self.lao_half {
             lao.half_resolution = v;
+        }
+        let dao = &mut l.dao;
+        if let Some(v) = self.dao_radius {
+            dao.radius_voxels = v;
+        }
+        if let Some(v) = self.dao_grid_step {
+            dao.grid_step = v;
+        }
+        if let Some(v) = self.dao_bins {
+            dao.bins = v;
+        }
+        if let Some(v) = self.dao_clusters {
+            dao.clusters = v;
+        }
+        if let Some(v) = self.dao_bias {
+            dao.bias = v;
+        }
+        if let Some(v) = self.dao_bleeding {
+            dao.color_bleeding = v;
         }
     }
 }

@@ -242,6 +242,22 @@ pub fn run(args: RenderArgs) -> Result<()> {
     println!("upload: {:.1} ms ({:?})", ms(t), gpu_volume.format);
 
     let mut renderer = Renderer::new(&ctx)?;
+    if scene.settings.lighting.ambient_occlusion == lumivox::AmbientOcclusion::Dao {
+        let t = Instant::now();
+        let histograms = lumivox::LocalHistograms::compute(
+            &volume,
+            scene.settings.value_range(),
+            &scene.settings.lighting.dao,
+        )?;
+        println!(
+            "local histograms: {:.1} ms ({} points, {} clusters of {} bins)",
+            ms(t),
+            histograms.cluster_of.len(),
+            histograms.cluster_count(),
+            histograms.bins()
+        );
+        renderer.set_local_histograms(&ctx, &gpu_volume, histograms)?;
+    }
     let mut target = RenderTarget::new(&ctx, scene.size[0], scene.size[1])?;
     if let Some(path_file) = &args.path {
         let text = std::fs::read_to_string(path_file)

@@ -47,6 +47,10 @@ pub struct ExplorerApp {
     pub dataset: Option<Dataset>,
     /// Counts datasets opened, so that frames of two volumes never compare equal.
     generation: usize,
+    /// DAO's local histograms given to the renderer, for which volume generation.
+    local_histograms: Option<(usize, lumivox::LocalHistograms)>,
+    /// How long computing them took.
+    pub dao_ms: f64,
     pub tf: TransferFunction,
     pub settings: RenderSettings,
     pub camera: ViewCamera,
@@ -208,6 +212,8 @@ impl ExplorerApp {
             gpu,
             dataset: None,
             generation: 0,
+            local_histograms: None,
+            dao_ms: 0.0,
             tf: Preset::CtSkinBone.transfer_function(),
             settings: first_look_settings(ValueRange::Default),
             camera: ViewCamera::default(),
@@ -535,6 +541,48 @@ impl ExplorerApp {
             .show(ui, |ui| self.camera_controls(ui));
     }
 
+    /// Dynamic ambient occlusion needs the volume's local histograms for its
+    /// settings: computed here (on the CPU, once per volume and settings; a TF change
+    /// needs none).
+    fn ensure_local_histograms(&mut self) {
+        let l = &self.settings.lighting;
+        if l.ambient_occlusion != lumivox::AmbientOcclusion::Dao {
+            return;
+        }
+        let (Ok(gpu), Some(dataset)) = (&mut self.gpu, &self.dataset) else {
+            return;
+        };
+        let range = self.settings.value_range();
+        let current = self
+            .local_histograms
+            .as_ref()
+            .is_some_and(|(generation, h)| {
+                *generation == self.generation && h.matches(&l.dao, range)
+            });
+        if current {
+            return;
+        }
+        let started = std::time::Instant::now();
+        let result = lumivox::LocalHistograms::compute(&dataset.volume, range, &l.dao)
+            .map_err(|e| e.to_string())
+            .and_then(|h| {
+                gpu.renderer
+                    .set_local_histograms(&gpu.ctx, &dataset.gpu, h.clone())
+                    .map_err(|e| e.to_string())
+                    .map(|()| h)
+            });
+        match result {
+            Ok(h) => {
+                self.dao_ms = started.elapsed().as_secs_f64() * 1e3;
+                self.local_histograms = Some((self.generation, h));
+            }
+            Err(e) => {
+                self.error = Some(format!("dynamic ambient occlusion: {e}"));
+                self.settings.lighting.ambient_occlusion = lumivox::AmbientOcclusion::None;
+            }
+        }
+    }
+
     fn camera_controls(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             if ui.button("reset").clicked() {
@@ -684,6 +732,7 @@ impl ExplorerApp {
 
         // Render what this frame needs.
         panels::keep_valid(&mut self.settings);
+        self.ensure_local_histograms();
         if let (Ok(gpu), Some(dataset)) = (&mut self.gpu, &self.dataset) {
             let inputs = FrameInputs {
                 camera: self.camera.camera(),

@@ -71,6 +71,8 @@ pub struct Dataset {
     /// for the embedded dataset).
     pub volume_path: Option<PathBuf>,
     pub load_ms: f64,
+    /// The voxels, for what is computed on the CPU (DAO's local histograms).
+    pub volume: Arc<lumivox::Volume>,
 }
 
 #[derive(Debug, Clone)]
@@ -238,6 +240,7 @@ fn load(
         gpu,
         scene,
         load_ms: 0.0,
+        volume: Arc::new(volume),
     })
 }
 

@@ -56,6 +56,13 @@ pub fn keep_valid(s: &mut RenderSettings) {
     lao.radius_voxels = lao.radius_voxels.clamp(1.0, 256.0);
     lao.start_voxels = lao.start_voxels.clamp(0.0, 0.5 * lao.radius_voxels);
     lao.bias = lao.bias.clamp(0.0, 1.0);
+    let dao = &mut l.dao;
+    dao.radius_voxels = dao.radius_voxels.clamp(1.0, 64.0);
+    dao.grid_step = dao.grid_step.clamp(1, 8);
+    dao.bins = dao.bins.clamp(2, lumivox::occlusion::MAX_DAO_BINS);
+    dao.clusters = dao.clusters.clamp(1, lumivox::occlusion::MAX_DAO_CLUSTERS);
+    dao.bias = dao.bias.clamp(0.0, 1.0);
+    dao.color_bleeding = dao.color_bleeding.clamp(0.0, 1.0);
 }
 
 /// The world-space box a volume's texture cube covers.
@@ -489,6 +496,7 @@ pub fn ambient_occlusion(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
         for (a, text) in [
             (AmbientOcclusion::None, "constant"),
             (AmbientOcclusion::Lao, "local occlusion (LAO)"),
+            (AmbientOcclusion::Dao, "dynamic (DAO)"),
         ] {
             if ui
                 .selectable_value(&mut l.ambient_occlusion, a, text)
@@ -501,6 +509,33 @@ pub fn ambient_occlusion(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
         }
     });
     if l.ambient_occlusion == AmbientOcclusion::None {
+        return changed;
+    }
+    if l.ambient_occlusion == AmbientOcclusion::Dao {
+        let dao = &mut l.dao;
+        ui.small("local histograms are computed once per volume and these four settings; a TF edit only re-weighs the clusters");
+        changed |= ui
+            .add(slider(&mut dao.radius_voxels, 2.0..=32.0).text("sphere radius (voxels)"))
+            .changed();
+        changed |= ui
+            .add(slider(&mut dao.grid_step, 1..=8).text("histogram spacing (voxels)"))
+            .changed();
+        changed |= ui
+            .add(slider(&mut dao.bins, 2..=lumivox::occlusion::MAX_DAO_BINS).text("bins"))
+            .changed();
+        changed |= ui
+            .add(
+                slider(&mut dao.clusters, 1..=lumivox::occlusion::MAX_DAO_CLUSTERS)
+                    .logarithmic(true)
+                    .text("clusters"),
+            )
+            .changed();
+        changed |= ui
+            .add(slider(&mut dao.bias, 0.0..=1.0).text("I_bias"))
+            .changed();
+        changed |= ui
+            .add(slider(&mut dao.color_bleeding, 0.0..=1.0).text("colour bleeding"))
+            .changed();
         return changed;
     }
     let lao = &mut l.lao;

@@ -109,6 +109,22 @@ fn ambient_occlusion_from_the_panel_refines_direction_by_direction() {
     );
     let after = h.render().expect("render the UI");
     after.save(out_dir().join("lao.png")).unwrap();
+
+    // Dynamic ambient occlusion: the histograms are computed once, then it shows.
+    h.get_by_label("dynamic (DAO)").click();
+    h.run_steps(2);
+    settle(&mut h, Duration::from_secs(240));
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    assert!(h.state().view.error.is_none(), "{:?}", h.state().view.error);
+    assert!(h.state().dao_ms > 0.0, "no local histograms were computed");
+    let dao = h.render().expect("render the UI");
+    dao.save(out_dir().join("dao.png")).unwrap();
+    let dao_changed = viewport_pixels(&before)
+        .iter()
+        .zip(viewport_pixels(&dao).iter())
+        .filter(|(a, b)| distance(**a, **b) > 12)
+        .count();
+    assert!(dao_changed > 0, "DAO left the view unchanged");
     let changed = viewport_pixels(&before)
         .iter()
         .zip(viewport_pixels(&after).iter())

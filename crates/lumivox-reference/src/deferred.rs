@@ -120,7 +120,7 @@ pub fn shade_deferred_main(inp: &Inputs<'_>, hit: Vec4, pixel: [u32; 2]) -> [f32
             let rotation = std::f32::consts::TAU
                 * crate::raycast::pixel_random(pixel, u.frame_index ^ 0x5bd1_e995);
             let g = crate::lighting::voxel_gradient(inp, &li, p);
-            crate::lighting::illuminate(inp, &li, p, g, color, view_dir, rotation)
+            crate::lighting::illuminate(inp, &li, p, g, color, view_dir, rotation, true)
         }
         _ => shade_surface(color, gradient, view_dir),
     };

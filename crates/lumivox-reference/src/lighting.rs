@@ -31,16 +31,16 @@ pub struct LightInputs<'a> {
     pub ambient_source: Option<crate::occlusion::AmbientSource<'a>>,
 }
 
-/// The ambient light at p: 1, or local ambient occlusion's.
-pub fn ambient_of(inp: &Inputs<'_>, li: &LightInputs<'_>, p: Vec3) -> Vec3 {
+/// The ambient light at p (on an isosurface or not): 1, or ambient occlusion's.
+pub fn ambient_of(inp: &Inputs<'_>, li: &LightInputs<'_>, p: Vec3, on_surface: bool) -> Vec3 {
     if li.ambient == 0 {
         return Vec3::ONE;
     }
     let source = li
         .ambient_source
         .as_ref()
-        .expect("AMBIENT 1 reads the LAO map or evaluates LAO directly");
-    crate::occlusion::ambient_light(li.l, source, inp, p)
+        .expect("AMBIENT 1 and 2 read their source");
+    crate::occlusion::ambient_light(li.l, source, inp, p, on_surface)
 }
 
 /// Trilinear, clamp-to-edge interpolation of a 4-channel texture at `p`.
@@ -466,6 +466,7 @@ pub fn light_visibility(
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 pub fn illuminate(
     inp: &Inputs<'_>,
     li: &LightInputs<'_>,
@@ -474,6 +475,7 @@ pub fn illuminate(
     base: Vec3,
     view_dir: Vec3,
     rotation: f32,
+    on_surface: bool,
 ) -> Vec3 {
     let l = li.l;
     let g_voxel = if li.gradient == 2 {
@@ -496,7 +498,7 @@ pub fn illuminate(
     } else {
         1.0
     };
-    let mut c = l.ambient * ambient_of(inp, li, p) * base;
+    let mut c = l.ambient * ambient_of(inp, li, p, on_surface) * base;
     for j in 0..l.light_count as usize {
         let to = to_light(l, j, p, 0, 1, 0.0).truncate();
         let n_dot_l = n.dot(to).max(0.0);
@@ -520,7 +522,9 @@ pub fn illuminate(
 /// shading, ambient occlusion alone lights it.
 pub fn sample_color(inp: &Inputs<'_>, p: Vec3, smp: Sample, src: Vec4, m: &RayMarch) -> Vec3 {
     match inp.light {
-        Some(li) if li.shading == 0 && src.w > 0.0 => ambient_of(inp, &li, p) * src.truncate(),
+        Some(li) if li.shading == 0 && src.w > 0.0 => {
+            ambient_of(inp, &li, p, false) * src.truncate()
+        }
         Some(li) if li.shading == 1 && src.w > 0.0 => illuminate(
             inp,
             &li,
@@ -529,6 +533,7 @@ pub fn sample_color(inp: &Inputs<'_>, p: Vec3, smp: Sample, src: Vec4, m: &RayMa
             src.truncate(),
             m.view_dir,
             m.rotation,
+            false,
         ),
         _ => src.truncate(),
     }

@@ -20,6 +20,37 @@ pub enum AmbientSource<'a> {
     /// Every direction evaluated at the sample itself (the brute-force reference;
     /// `lao.first` 0, `lao.count` K).
     Direct(&'a LaoUniforms),
+    /// Dynamic ambient occlusion: each histogram point's cluster (`grid` points, x
+    /// fastest) and each cluster's environment.
+    Dao {
+        clusters: &'a [u32],
+        grid: [u32; 3],
+        environment: &'a [[f32; 4]],
+    },
+}
+
+/// `dao_environment`: E_env trilinearly from the 8 nearest histogram points.
+pub fn dao_environment(
+    l: &LightingUniforms,
+    clusters: &[u32],
+    grid: [u32; 3],
+    environment: &[[f32; 4]],
+    p: Vec3,
+) -> Vec4 {
+    let last = glam::IVec3::new(grid[0] as i32, grid[1] as i32, grid[2] as i32) - 1;
+    let g = p * Vec3::from(l.dao_grid_scale) - 0.5;
+    let base = g.floor();
+    let f = g - base;
+    let mut e = Vec4::ZERO;
+    for k in 0..8u32 {
+        let o = UVec3::new(k & 1, (k >> 1) & 1, k >> 2);
+        let cell = (base.as_ivec3() + o.as_ivec3()).clamp(glam::IVec3::ZERO, last);
+        let w = Vec3::select(o.cmpeq(UVec3::ONE), f, 1.0 - f);
+        let at = cell.x as usize
+            + grid[0] as usize * (cell.y as usize + grid[1] as usize * cell.z as usize);
+        e += w.x * w.y * w.z * Vec4::from(environment[clusters[at] as usize]);
+    }
+    e
 }
 
 // ---- lao_map.wgsl ----
@@ -125,16 +156,33 @@ pub fn lao_map(
 
 // ---- common/illumination.wgsl ----
 
-/// `ambient_light`: I_bias + (1 − I_bias) (I_occlusion + I_emitted).
+/// `ambient_light`: I_bias + (1 − I_bias) (I_occlusion + I_emitted) for LAO,
+/// I_bias + (1 − I_bias) (1 − O_env + b E_rgb) for DAO.
 pub fn ambient_light(
     l: &LightingUniforms,
     source: &AmbientSource<'_>,
     inp: &Inputs<'_>,
     p: Vec3,
+    on_surface: bool,
 ) -> Vec3 {
     let lao = match *source {
         AmbientSource::Map { data, dims } => sample4(data, dims, p),
         AmbientSource::Direct(lao) => lao_at(inp, lao, p),
+        AmbientSource::Dao {
+            clusters,
+            grid,
+            environment,
+        } => {
+            let e = dao_environment(l, clusters, grid, environment, p);
+            let occlusion = if on_surface {
+                (2.0 * e.w - 1.0).clamp(0.0, 1.0)
+            } else {
+                e.w
+            };
+            return Vec3::splat(l.ao_bias)
+                + (1.0 - l.ao_bias)
+                    * (Vec3::splat(1.0 - occlusion) + l.ao_bleeding * e.truncate());
+        }
     };
     Vec3::splat(l.ao_bias) + (1.0 - l.ao_bias) * (lao.truncate() + Vec3::splat(lao.w))
 }

@@ -464,6 +464,7 @@ pub fn surface_sample(
                         surface.truncate(),
                         m.view_dir,
                         m.rotation,
+                        true,
                     ),
                     _ => shade_surface(surface.truncate(), scene_gradient(inp, p), m.view_dir),
                 };
@@ -488,10 +489,19 @@ pub fn surface_sample(
             Some(li) if li.shading == 1 && alpha > 0.0 => {
                 let p = position_at(m, t);
                 let g = crate::lighting::voxel_gradient(inp, &li, p);
-                crate::lighting::illuminate(inp, &li, p, g, src.truncate(), m.view_dir, m.rotation)
+                crate::lighting::illuminate(
+                    inp,
+                    &li,
+                    p,
+                    g,
+                    src.truncate(),
+                    m.view_dir,
+                    m.rotation,
+                    false,
+                )
             }
             Some(li) if alpha > 0.0 => {
-                crate::lighting::ambient_of(inp, &li, position_at(m, t)) * src.truncate()
+                crate::lighting::ambient_of(inp, &li, position_at(m, t), false) * src.truncate()
             }
             _ => src.truncate(),
         };

@@ -179,6 +179,25 @@ impl Renderer {
         )
     }
 
+    /// Gives the renderer dynamic ambient occlusion's clustered local histograms of
+    /// `volume` (`LocalHistograms::compute` with the frame's `dao` settings and value
+    /// range), for frames with `ambient_occlusion: dao`.
+    pub fn set_local_histograms(
+        &mut self,
+        ctx: &GpuContext,
+        volume: &GpuVolume,
+        histograms: lumivox_scene::LocalHistograms,
+    ) -> Result<(), RenderError> {
+        self.lighting
+            .set_local_histograms(ctx, volume.id, histograms)
+    }
+
+    /// How long the last DAO environment update (on a TF change: one environment
+    /// per cluster on the CPU, and its upload) took.
+    pub fn dao_update_time(&self) -> Option<std::time::Duration> {
+        self.lighting.dao_update_time()
+    }
+
     /// How many of the LAO map's K directions are in (`None`: no frame has used
     /// LAO). A progressive map gains one per frame; render again until complete.
     pub fn lao_progress(&self) -> Option<LaoProgress> {

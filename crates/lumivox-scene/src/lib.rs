@@ -21,6 +21,7 @@ mod frame;
 pub mod gpu_data;
 mod light_data;
 pub mod lighting;
+mod local_histograms;
 pub mod occlusion;
 mod occlusion_data;
 mod path;
@@ -36,7 +37,10 @@ pub use lighting::{
     GradientFilter, Light, Lighting, MAX_LIGHTS, MAX_SWEEP_ANGLE_DEG, Shading, ShadowMode,
     ShadowVolumeBuild,
 };
-pub use occlusion::{AmbientOcclusion, LightContribution, LocalOcclusion, Polyhedron};
+pub use local_histograms::LocalHistograms;
+pub use occlusion::{
+    AmbientOcclusion, DynamicOcclusion, LightContribution, LocalOcclusion, Polyhedron,
+};
 pub use path::{CameraPath, Keyframe, PathSpace};
 pub use scene::{Scene, TransferFunctionSource};
 pub use settings::{

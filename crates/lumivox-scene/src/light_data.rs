@@ -52,11 +52,15 @@ pub struct LightingUniforms {
     pub map_bias: f32,
     pub dsm_epsilon: f32,
     pub opaque_bias_voxels: f32,
-    /// I_bias of local ambient occlusion.
+    /// I_bias of local or dynamic ambient occlusion.
     pub ao_bias: f32,
-    pub _ao_pad0: u32,
+    /// Dynamic ambient occlusion: the share of the environment's colour bled in.
+    pub ao_bleeding: f32,
     pub _ao_pad1: u32,
     pub _ao_pad2: u32,
+    /// Dynamic ambient occlusion: histogram-grid units per texture unit.
+    pub dao_grid_scale: [f32; 3],
+    pub _ao_pad3: u32,
 }
 
 /// Half the diagonal of the texture cube, a little enlarged: the sphere the shadow
@@ -158,10 +162,16 @@ impl LightingUniforms {
             map_bias: 0.0,
             dsm_epsilon: l.dsm_epsilon,
             opaque_bias_voxels: l.shadow_bias_voxels,
-            ao_bias: l.lao.bias,
-            _ao_pad0: 0,
+            ao_bias: match l.ambient_occlusion {
+                crate::AmbientOcclusion::Dao => l.dao.bias,
+                _ => l.lao.bias,
+            },
+            ao_bleeding: l.dao.color_bleeding,
             _ao_pad1: 0,
             _ao_pad2: 0,
+            // Grid point g sits at texture position (g + ½) · grid_step / dims.
+            dao_grid_scale: (dims / l.dao.grid_step.max(1) as f32).to_array(),
+            _ao_pad3: 0,
         };
         if u.light_count > 0 {
             let key = u.lights[0];

@@ -22,7 +22,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::SceneError;
-use crate::occlusion::{AmbientOcclusion, LocalOcclusion};
+use crate::occlusion::{AmbientOcclusion, DynamicOcclusion, LocalOcclusion};
 
 /// Most lights a frame may have.
 pub const MAX_LIGHTS: usize = 4;
@@ -387,6 +387,8 @@ pub struct Lighting {
     pub ambient_occlusion: AmbientOcclusion,
     /// Local ambient occlusion's settings (read with `ambient_occlusion: "lao"`).
     pub lao: LocalOcclusion,
+    /// Dynamic ambient occlusion's settings (read with `ambient_occlusion: "dao"`).
+    pub dao: DynamicOcclusion,
 }
 
 impl Default for Lighting {
@@ -416,6 +418,7 @@ impl Default for Lighting {
             dsm_epsilon: 0.02,
             ambient_occlusion: AmbientOcclusion::None,
             lao: LocalOcclusion::default(),
+            dao: DynamicOcclusion::default(),
         }
     }
 }
@@ -516,8 +519,10 @@ impl Lighting {
                 self.dsm_epsilon
             ));
         }
-        if self.ambient_occlusion == AmbientOcclusion::Lao {
-            self.lao.validate()?;
+        match self.ambient_occlusion {
+            AmbientOcclusion::Lao => self.lao.validate()?,
+            AmbientOcclusion::Dao => self.dao.validate()?,
+            AmbientOcclusion::None => {}
         }
         if self.shadows.is_cached() && self.shadow_volume_build == ShadowVolumeBuild::Sweep {
             match self.lights[0] {

@@ -47,16 +47,20 @@ pub enum AmbientOcclusion {
     None,
     /// Local ambient occlusion from a per-voxel map ([`LocalOcclusion`]).
     Lao,
+    /// Dynamic ambient occlusion from clustered local histograms
+    /// ([`DynamicOcclusion`], [`crate::LocalHistograms`]).
+    Dao,
 }
 
 impl AmbientOcclusion {
-    pub const ALL: [AmbientOcclusion; 2] = [Self::None, Self::Lao];
+    pub const ALL: [AmbientOcclusion; 3] = [Self::None, Self::Lao, Self::Dao];
 
     /// `override AMBIENT` of the ray caster.
     pub fn shader_id(self) -> u32 {
         match self {
             Self::None => 0,
             Self::Lao => 1,
+            Self::Dao => 2,
         }
     }
 
@@ -64,6 +68,7 @@ impl AmbientOcclusion {
         match self {
             Self::None => "none",
             Self::Lao => "lao",
+            Self::Dao => "dao",
         }
     }
 }
@@ -74,7 +79,7 @@ impl std::str::FromStr for AmbientOcclusion {
         Self::ALL
             .into_iter()
             .find(|m| m.name() == s)
-            .ok_or_else(|| format!("unknown ambient occlusion {s:?} (none, lao)"))
+            .ok_or_else(|| format!("unknown ambient occlusion {s:?} (none, lao, dao)"))
     }
 }
 
@@ -350,6 +355,80 @@ impl LocalOcclusion {
         } else {
             dims
         }
+    }
+}
+
+/// Most packed histogram bins of dynamic ambient occlusion.
+pub const MAX_DAO_BINS: u32 = 32;
+/// Most histogram clusters of dynamic ambient occlusion.
+pub const MAX_DAO_CLUSTERS: u32 = 4096;
+
+/// Dynamic ambient occlusion (Ropinski et al. 2008): the environment of each voxel
+/// from a local histogram over a sphere, compressed to `bins` packed bins and
+/// clustered into `clusters` representative histograms, so that a TF change
+/// recomputes one environment per cluster and no sample of the volume
+/// ([`crate::LocalHistograms`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DynamicOcclusion {
+    /// The sphere's radius r, in voxels of the finest axis (round in world units).
+    pub radius_voxels: f32,
+    /// Volume voxels between histogram points (and between the sphere's samples).
+    pub grid_step: u32,
+    /// j, packed bins, 2..=[`MAX_DAO_BINS`].
+    pub bins: u32,
+    /// Representative histograms, 1..=[`MAX_DAO_CLUSTERS`].
+    pub clusters: u32,
+    /// I_bias: the least light a sample gets, 0..=1.
+    pub bias: f32,
+    /// How much of the environment's colour is added as bled light, 0..=1.
+    pub color_bleeding: f32,
+}
+
+impl Default for DynamicOcclusion {
+    fn default() -> Self {
+        Self {
+            radius_voxels: 8.0,
+            grid_step: 2,
+            bins: 16,
+            clusters: 256,
+            bias: 0.1,
+            color_bleeding: 0.0,
+        }
+    }
+}
+
+impl DynamicOcclusion {
+    pub fn validate(&self) -> Result<(), SceneError> {
+        let err = |m: String| Err(SceneError::Settings(m));
+        if !(self.radius_voxels >= 1.0 && self.radius_voxels <= 64.0) {
+            return err(format!(
+                "dao radius_voxels {} must be in [1, 64]",
+                self.radius_voxels
+            ));
+        }
+        if !(1..=8).contains(&self.grid_step) {
+            return err(format!("dao grid_step {} must be in 1..=8", self.grid_step));
+        }
+        if !(2..=MAX_DAO_BINS).contains(&self.bins) {
+            return err(format!(
+                "dao bins {} must be in 2..={MAX_DAO_BINS}",
+                self.bins
+            ));
+        }
+        if !(1..=MAX_DAO_CLUSTERS).contains(&self.clusters) {
+            return err(format!(
+                "dao clusters {} must be in 1..={MAX_DAO_CLUSTERS}",
+                self.clusters
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.bias) || !(0.0..=1.0).contains(&self.color_bleeding) {
+            return err(format!(
+                "dao bias {} and color_bleeding {} must be in [0, 1]",
+                self.bias, self.color_bleeding
+            ));
+        }
+        Ok(())
     }
 }
 

@@ -179,9 +179,11 @@ fn lighting_uniforms_match_wgsl() {
             dsm_epsilon,
             opaque_bias_voxels,
             ao_bias,
-            _ao_pad0,
+            ao_bleeding,
             _ao_pad1,
             _ao_pad2,
+            dao_grid_scale,
+            _ao_pad3,
         });
         assert_eq!(host, wgsl_layout(&module, "LightingUniforms"), "{file}");
     }

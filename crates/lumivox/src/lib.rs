@@ -39,11 +39,12 @@ pub mod bricks {
     pub use lumivox_scene::bricks::*;
 }
 pub use lumivox_scene::{
-    AmbientOcclusion, Camera, CameraBasis, CameraPath, ClipPlane, CropBox, GradientFilter,
-    IsoSurface, Keyframe, Light, LightContribution, Lighting, LocalOcclusion, MAX_CLIP_PLANES,
-    MAX_ISOSURFACES, PathSpace, Polyhedron, Preset, Projection, RenderMode, RenderSettings, Scene,
-    SceneError, Shading, ShadowMode, ShadowVolumeBuild, TransferFunction, TransferFunctionSource,
-    VolumeGeometry, gpu_data, lighting, occlusion, texels,
+    AmbientOcclusion, Camera, CameraBasis, CameraPath, ClipPlane, CropBox, DynamicOcclusion,
+    GradientFilter, IsoSurface, Keyframe, Light, LightContribution, Lighting, LocalHistograms,
+    LocalOcclusion, MAX_CLIP_PLANES, MAX_ISOSURFACES, PathSpace, Polyhedron, Preset, Projection,
+    RenderMode, RenderSettings, Scene, SceneError, Shading, ShadowMode, ShadowVolumeBuild,
+    TransferFunction, TransferFunctionSource, VolumeGeometry, gpu_data, lighting, occlusion,
+    texels,
 };
 pub use lumivox_shaders as shaders;
 pub use lumivox_volume as volume;

@@ -30,6 +30,8 @@ pub struct CacheBuilds {
     pub deep_shadow_map: u64,
     /// LAO directions computed (K per full map, one per progressive frame).
     pub lao_directions: u64,
+    /// DAO environment updates (one per TF change; no pass over the volume).
+    pub dao_environments: u64,
 }
 
 /// What a shadow cache was built from: the volume, the TF table's bake, and every
@@ -139,6 +141,7 @@ pub struct LightingPass {
     dummy_3d: Texture,
     dummy_map: Texture,
     dummy_dsm: wgpu::Buffer,
+    dummy_ids: Texture,
     gradients: Option<Cached<(u64, GradientFilter), Texture>>,
     shadow_volume: Option<Cached<ShadowKey, Texture>>,
     shadow_map: Option<Cached<ShadowKey, Texture>>,
@@ -245,6 +248,15 @@ pub(crate) fn bind_group_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
                 ),
                 entry(4, buffer(B::Storage { read_only: true }, false)),
                 entry(5, float3d),
+                entry(
+                    6,
+                    wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Uint,
+                        view_dimension: D::D3,
+                        multisampled: false,
+                    },
+                ),
+                entry(7, buffer(B::Storage { read_only: true }, false)),
             ],
         })
 }
@@ -334,6 +346,14 @@ impl LightingPass {
             wgpu::TextureFormat::R32Float,
         )
         .expect("a 1-texel texture");
+        let dummy_ids = texture(
+            ctx,
+            "lumivox unused DAO clusters",
+            [1, 1, 1],
+            wgpu::TextureDimension::D3,
+            wgpu::TextureFormat::R32Uint,
+        )
+        .expect("a 1-texel texture");
         let dummy_dsm = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("lumivox unused deep shadow map"),
             size: 16,
@@ -360,6 +380,7 @@ impl LightingPass {
             dummy_3d,
             dummy_map,
             dummy_dsm,
+            dummy_ids,
             gradients: None,
             shadow_volume: None,
             shadow_map: None,
@@ -474,6 +495,18 @@ impl LightingPass {
             };
             self.builds.lao_directions = self.occlusion.directions_computed;
         }
+        if inp.build_caches && variant.ambient == 2 && updated.is_ok() {
+            updated = match inp.tf {
+                Some(tf) => {
+                    self.occlusion
+                        .update_dao(ctx, inp.volume_id, inp.settings, tf, inp.table_bake)
+                }
+                None => Err(RenderError::Scene(lumivox_scene::SceneError::Settings(
+                    "dynamic ambient occlusion needs a transfer function".into(),
+                ))),
+            };
+            self.builds.dao_environments = self.occlusion.dao_updates;
+        }
         if updated.is_err() || self.builds != before || occlusion_changed {
             self.group = None;
         }
@@ -496,6 +529,10 @@ impl LightingPass {
         let volume_view = view_of(&self.shadow_volume, &self.dummy_3d.view);
         let map_view = view_of(&self.shadow_map, &self.dummy_map.view);
         let ao_view = self.occlusion.view().unwrap_or(&self.dummy_3d.view).clone();
+        let (ids_view, environment) = self
+            .occlusion
+            .dao_resources()
+            .unwrap_or((&self.dummy_ids.view, &self.dummy_dsm));
         let dsm = self
             .deep_shadow_map
             .as_ref()
@@ -528,6 +565,14 @@ impl LightingPass {
                 wgpu::BindGroupEntry {
                     binding: 5,
                     resource: wgpu::BindingResource::TextureView(&ao_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 6,
+                    resource: wgpu::BindingResource::TextureView(ids_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 7,
+                    resource: environment.as_entire_binding(),
                 },
             ],
         })
@@ -879,6 +924,22 @@ impl LightingPass {
 
     pub(crate) fn lao_texture(&self) -> Option<&wgpu::Texture> {
         self.occlusion.texture()
+    }
+
+    /// Uploads dynamic ambient occlusion's histograms of a volume.
+    pub(crate) fn set_local_histograms(
+        &mut self,
+        ctx: &GpuContext,
+        volume_id: u64,
+        histograms: lumivox_scene::LocalHistograms,
+    ) -> Result<(), RenderError> {
+        self.group = None;
+        self.occlusion.set_histograms(ctx, volume_id, histograms)
+    }
+
+    /// How long the last DAO environment update took.
+    pub(crate) fn dao_update_time(&self) -> Option<std::time::Duration> {
+        self.occlusion.dao_update
     }
 
     /// Forgets caches whose update was encoded into a frame that is not submitted.

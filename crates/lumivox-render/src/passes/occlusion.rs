@@ -1,4 +1,12 @@
-//! The local ambient occlusion map (`shaders/lao_map.wgsl`; Hernell et al. 2007):
+//! Ambient occlusion's GPU data.
+//!
+//! **Dynamic ambient occlusion** (Ropinski et al. 2008): the clustered local
+//! histograms (`lumivox_scene::LocalHistograms`, computed once per volume on the
+//! CPU) as an r32uint 3D texture of cluster ids and a storage buffer of one
+//! environment per cluster, which a TF change recomputes on the CPU from the
+//! cluster histograms alone and uploads (C × 16 bytes).
+//!
+//! **Local ambient occlusion**: the map (`shaders/lao_map.wgsl`; Hernell et al. 2007):
 //! an rgba16float 3D texture at the volume's or half its resolution, rgb the light
 //! emitted by the TF's emission channel, a the occlusion light of K directions.
 //!
@@ -11,7 +19,9 @@
 //! all K are in.
 
 use lumivox_scene::gpu_data::{ClassifyBy, LaoUniforms, RaycastUniforms};
-use lumivox_scene::{LocalOcclusion, TransferFunction, VolumeGeometry};
+use lumivox_scene::{
+    LocalHistograms, LocalOcclusion, RenderSettings, TransferFunction, VolumeGeometry,
+};
 
 use super::lighting::{Texture, texture};
 use crate::{GpuContext, RenderError};
@@ -104,8 +114,25 @@ pub(crate) struct LaoInputs<'a> {
     pub uniform_group: &'a wgpu::BindGroup,
 }
 
+/// Dynamic ambient occlusion's histograms on the GPU.
+#[derive(Debug)]
+struct DaoData {
+    volume: u64,
+    histograms: LocalHistograms,
+    _ids: wgpu::Texture,
+    ids_view: wgpu::TextureView,
+    environment: wgpu::Buffer,
+    /// The TF table bake the environments were computed for.
+    environment_of: Option<u64>,
+}
+
 #[derive(Debug)]
 pub(crate) struct OcclusionPass {
+    dao: Option<DaoData>,
+    /// How long the last environment update took (CPU computation and upload).
+    pub(crate) dao_update: Option<std::time::Duration>,
+    /// Environment updates, over all histograms.
+    pub(crate) dao_updates: u64,
     out_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
     pipeline: Option<wgpu::ComputePipeline>,
@@ -173,6 +200,9 @@ impl OcclusionPass {
             mapped_at_creation: false,
         });
         Self {
+            dao: None,
+            dao_update: None,
+            dao_updates: 0,
             out_layout,
             layout,
             pipeline: None,
@@ -180,6 +210,119 @@ impl OcclusionPass {
             map: None,
             directions_computed: 0,
         }
+    }
+
+    /// Uploads the clustered local histograms of the volume `volume_id`.
+    pub fn set_histograms(
+        &mut self,
+        ctx: &GpuContext,
+        volume_id: u64,
+        histograms: LocalHistograms,
+    ) -> Result<(), RenderError> {
+        let limits = ctx.device.limits();
+        let [x, y, z] = histograms.grid_dims;
+        let max = limits.max_texture_dimension_3d;
+        if x.max(y).max(z) > max {
+            return Err(RenderError::OverLimit {
+                what: "the DAO histogram grid (raise dao.grid_step)",
+                bytes: u64::from(x.max(y).max(z)),
+                limit: u64::from(max),
+            });
+        }
+        if histograms.cluster_of.len() != (x as usize) * (y as usize) * (z as usize) {
+            return Err(RenderError::UnsupportedVolume(
+                "local histograms whose cluster ids do not fill their grid".into(),
+            ));
+        }
+        let env_bytes = (histograms.cluster_count().max(1) * 16) as u64;
+        let ids = ctx.scoped(
+            "creating the DAO cluster ids (4 bytes per histogram point)",
+            |d| {
+                d.create_texture(&wgpu::TextureDescriptor {
+                    label: Some("lumivox dao clusters"),
+                    size: wgpu::Extent3d {
+                        width: x,
+                        height: y,
+                        depth_or_array_layers: z,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D3,
+                    format: wgpu::TextureFormat::R32Uint,
+                    usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                    view_formats: &[],
+                })
+            },
+        )?;
+        ctx.queue.write_texture(
+            ids.as_image_copy(),
+            bytemuck::cast_slice(&histograms.cluster_of),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(4 * x),
+                rows_per_image: Some(y),
+            },
+            ids.size(),
+        );
+        let environment = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("lumivox dao environment"),
+            size: env_bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let ids_view = ids.create_view(&Default::default());
+        self.dao = Some(DaoData {
+            volume: volume_id,
+            histograms,
+            _ids: ids,
+            ids_view,
+            environment,
+            environment_of: None,
+        });
+        Ok(())
+    }
+
+    /// Brings the clusters' environments up to date with the frame's TF: on a TF
+    /// change, `LocalHistograms::environment` (no pass over the volume) and an
+    /// upload.
+    pub fn update_dao(
+        &mut self,
+        ctx: &GpuContext,
+        volume_id: u64,
+        settings: &RenderSettings,
+        tf: &TransferFunction,
+        table_bake: u64,
+    ) -> Result<(), RenderError> {
+        let dao = &settings.lighting.dao;
+        let Some(data) = self
+            .dao
+            .as_mut()
+            .filter(|d| d.volume == volume_id && d.histograms.matches(dao, settings.value_range()))
+        else {
+            return Err(RenderError::Scene(lumivox_scene::SceneError::Settings(
+                "dynamic ambient occlusion needs the volume's local histograms for these \
+                 dao settings and value range: compute them with \
+                 lumivox::LocalHistograms::compute and pass them to \
+                 Renderer::set_local_histograms"
+                    .into(),
+            )));
+        };
+        if data.environment_of == Some(table_bake) {
+            return Ok(());
+        }
+        let started = std::time::Instant::now();
+        let environment = data.histograms.environment(tf);
+        ctx.queue
+            .write_buffer(&data.environment, 0, bytemuck::cast_slice(&environment));
+        data.environment_of = Some(table_bake);
+        self.dao_update = Some(started.elapsed());
+        self.dao_updates += 1;
+        Ok(())
+    }
+
+    /// The cluster ids and the environments, once histograms are set.
+    pub fn dao_resources(&self) -> Option<(&wgpu::TextureView, &wgpu::Buffer)> {
+        self.dao.as_ref().map(|d| (&d.ids_view, &d.environment))
     }
 
     /// Drops the map (its last update was encoded but never submitted).
