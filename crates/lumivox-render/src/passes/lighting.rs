@@ -67,19 +67,11 @@ impl ShadowKey {
         key_light.gradient_threshold = 0.0;
         key_light.pcf_radius = 0;
         key_light.map_bias = 0.0;
+        key_light.ao_bias = 0.0;
+        key_light.ao_bleeding = 0.0;
+        key_light.dao_grid_scale = [0.0; 3];
         let mut bytes = bytemuck::bytes_of(&key_light).to_vec();
-        for part in [
-            bytemuck::bytes_of(&u.tex_from_scene),
-            bytemuck::bytes_of(&u.step_len_voxels),
-            bytemuck::bytes_of(&u.value_scale),
-            bytemuck::bytes_of(&u.value_offset),
-            bytemuck::bytes_of(&u.crop_min),
-            bytemuck::bytes_of(&u.crop_max),
-            bytemuck::bytes_of(&u.clip_count),
-            bytemuck::bytes_of(&u.clip_planes),
-        ] {
-            bytes.extend_from_slice(part);
-        }
+        bytes.extend(medium_bytes(u));
         Self {
             volume,
             table,
@@ -87,6 +79,25 @@ impl ShadowKey {
             bytes,
         }
     }
+}
+
+/// The ray-caster uniforms that decide which medium a volume cache sees: placement,
+/// step (the table's opacity correction), value mapping and cuts.
+pub(crate) fn medium_bytes(u: &RaycastUniforms) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    for part in [
+        bytemuck::bytes_of(&u.tex_from_scene),
+        bytemuck::bytes_of(&u.step_len_voxels),
+        bytemuck::bytes_of(&u.value_scale),
+        bytemuck::bytes_of(&u.value_offset),
+        bytemuck::bytes_of(&u.crop_min),
+        bytemuck::bytes_of(&u.crop_max),
+        bytemuck::bytes_of(&u.clip_count),
+        bytemuck::bytes_of(&u.clip_planes),
+    ] {
+        bytes.extend_from_slice(part);
+    }
+    bytes
 }
 
 #[derive(Debug)]

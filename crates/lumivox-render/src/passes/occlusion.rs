@@ -58,16 +58,9 @@ struct LaoKey {
 impl LaoKey {
     fn new(inp: &LaoInputs<'_>) -> Self {
         let u = inp.raycast_uniforms;
-        let mut bytes = Vec::new();
+        let mut bytes = super::lighting::medium_bytes(u);
+        // Skipped voxels also follow the brick classification.
         for part in [
-            bytemuck::bytes_of(&u.tex_from_scene),
-            bytemuck::bytes_of(&u.step_len_voxels),
-            bytemuck::bytes_of(&u.value_scale),
-            bytemuck::bytes_of(&u.value_offset),
-            bytemuck::bytes_of(&u.crop_min),
-            bytemuck::bytes_of(&u.crop_max),
-            bytemuck::bytes_of(&u.clip_count),
-            bytemuck::bytes_of(&u.clip_planes),
             bytemuck::bytes_of(&u.skip),
             bytemuck::bytes_of(&u.iso_count),
             bytemuck::bytes_of(&u.iso_values),
