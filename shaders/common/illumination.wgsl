@@ -43,7 +43,7 @@ fn light_visibility(j: u32, p: vec3<f32>, rotation: f32) -> vec3<f32> {
 // environments, trilinearly weighted.
 fn dao_environment(p: vec3<f32>) -> vec4<f32> {
     let last = vec3<i32>(textureDimensions(dao_clusters)) - 1;
-    let g = p * light.dao_grid_scale - 0.5;
+    let g = p * light.dao_grid_scale - light.dao_grid_offset;
     let base = floor(g);
     let f = g - base;
     var e = vec4<f32>(0.0);

@@ -59,7 +59,8 @@ struct LightingUniforms {
     ao_bleeding: f32,
     _ao_pad1: u32,
     _ao_pad2: u32,
-    // Dynamic ambient occlusion: histogram-grid units per texture unit.
+    // Dynamic ambient occlusion: histogram point g = p · dao_grid_scale −
+    // dao_grid_offset at texture position p.
     dao_grid_scale: vec3<f32>,
-    _ao_pad3: u32,
+    dao_grid_offset: f32,
 }

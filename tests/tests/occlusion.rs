@@ -560,3 +560,39 @@ fn clustered_environments_are_close_to_the_exact_sphere_averages() {
         "clustering: {e_cluster} (mean {e_none})"
     );
 }
+
+#[test]
+fn each_histogram_point_is_read_where_it_was_sampled() {
+    for step in [1, 2, 3, 4] {
+        let mut case = dao_case(Shading::None, RenderMode::Dvr, 8);
+        case.settings.lighting.dao.grid_step = step;
+        let h = case.local_histograms().unwrap();
+        let env = h.environment(&case.tf);
+        let gv = GpuVolume::upload(gpu(), &case.volume).unwrap();
+        let l = lumivox::Renderer::lighting_uniforms(&gv, &case.camera, &case.settings, [8, 8])
+            .unwrap();
+        let half = (step - 1) / 2;
+        for g in [
+            [0u32, 0, 0],
+            [3, 5, 2],
+            [h.grid_dims[0] - 2, 1, h.grid_dims[2] - 2],
+        ] {
+            // The point's centre voxel, as LocalHistograms samples it.
+            let voxel = g.map(|c| (c * step + half) as f32);
+            let p = glam::Vec3::from(voxel.map(|v| (v + 0.5) / N as f32));
+            let read = lumivox_reference::occlusion::dao_environment(
+                &l,
+                &h.cluster_of,
+                h.grid_dims,
+                &env,
+                p,
+            );
+            let at = (g[0] + h.grid_dims[0] * (g[1] + h.grid_dims[1] * g[2])) as usize;
+            let own = glam::Vec4::from(env[h.cluster_of[at] as usize]);
+            assert!(
+                (read - own).abs().max_element() < 1e-6,
+                "step {step}, point {g:?}: read {read} where its cluster has {own}"
+            );
+        }
+    }
+}

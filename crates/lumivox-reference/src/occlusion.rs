@@ -38,7 +38,7 @@ pub fn dao_environment(
     p: Vec3,
 ) -> Vec4 {
     let last = glam::IVec3::new(grid[0] as i32, grid[1] as i32, grid[2] as i32) - 1;
-    let g = p * Vec3::from(l.dao_grid_scale) - 0.5;
+    let g = p * Vec3::from(l.dao_grid_scale) - l.dao_grid_offset;
     let base = g.floor();
     let f = g - base;
     let mut e = Vec4::ZERO;

@@ -58,9 +58,10 @@ pub struct LightingUniforms {
     pub ao_bleeding: f32,
     pub _ao_pad1: u32,
     pub _ao_pad2: u32,
-    /// Dynamic ambient occlusion: histogram-grid units per texture unit.
+    /// Dynamic ambient occlusion: histogram point g = p · dao_grid_scale −
+    /// dao_grid_offset at texture position p.
     pub dao_grid_scale: [f32; 3],
-    pub _ao_pad3: u32,
+    pub dao_grid_offset: f32,
 }
 
 /// Half the diagonal of the texture cube, a little enlarged: the sphere the shadow
@@ -169,9 +170,12 @@ impl LightingUniforms {
             ao_bleeding: l.dao.color_bleeding,
             _ao_pad1: 0,
             _ao_pad2: 0,
-            // Grid point g sits at texture position (g + ½) · grid_step / dims.
+            // Point g sits at voxel g · step + ⌊(step − 1) / 2⌋, texture position
+            // (g · step + ⌊(step − 1) / 2⌋ + ½) / dims (LocalHistograms).
             dao_grid_scale: (dims / l.dao.grid_step.max(1) as f32).to_array(),
-            _ao_pad3: 0,
+            dao_grid_offset: ((l.dao.grid_step.max(1) - 1) / 2) as f32
+                / l.dao.grid_step.max(1) as f32
+                + 0.5 / l.dao.grid_step.max(1) as f32,
         };
         if u.light_count > 0 {
             let key = u.lights[0];

@@ -201,6 +201,13 @@ impl LocalHistograms {
     ) -> Result<(Self, ExactHistograms), SceneError> {
         settings.validate()?;
         let dims = volume.dims();
+        let half_step = (settings.grid_step - 1) / 2;
+        if dims.iter().any(|&n| n <= half_step) {
+            return Err(SceneError::Settings(format!(
+                "dao grid_step {} is too large for a volume of {dims:?} voxels; lower it",
+                settings.grid_step
+            )));
+        }
         let [lo, hi] = volume.normalization_range(value_range);
         let span = if hi > lo { hi - lo } else { 1.0 };
         let [nx, ny, nz] = dims.map(|n| n as usize);

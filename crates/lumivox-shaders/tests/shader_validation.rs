@@ -183,7 +183,7 @@ fn lighting_uniforms_match_wgsl() {
             _ao_pad1,
             _ao_pad2,
             dao_grid_scale,
-            _ao_pad3,
+            dao_grid_offset,
         });
         assert_eq!(host, wgsl_layout(&module, "LightingUniforms"), "{file}");
     }

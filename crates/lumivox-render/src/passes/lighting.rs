@@ -70,6 +70,7 @@ impl ShadowKey {
         key_light.ao_bias = 0.0;
         key_light.ao_bleeding = 0.0;
         key_light.dao_grid_scale = [0.0; 3];
+        key_light.dao_grid_offset = 0.0;
         let mut bytes = bytemuck::bytes_of(&key_light).to_vec();
         bytes.extend(medium_bytes(u));
         Self {

@@ -222,9 +222,21 @@ impl OcclusionPass {
                 limit: u64::from(max),
             });
         }
-        if histograms.cluster_of.len() != (x as usize) * (y as usize) * (z as usize) {
+        let bins = histograms.bin_edges.len().saturating_sub(1);
+        let clusters = histograms.clusters.len().checked_div(bins).unwrap_or(0);
+        let consistent = bins > 0
+            && clusters > 0
+            && histograms.clusters.len() == clusters * bins
+            && histograms.cluster_of.len() == (x as usize) * (y as usize) * (z as usize)
+            && histograms
+                .cluster_of
+                .iter()
+                .all(|&c| (c as usize) < clusters);
+        if !consistent {
             return Err(RenderError::UnsupportedVolume(
-                "local histograms whose cluster ids do not fill their grid".into(),
+                "local histograms whose bins, clusters and cluster ids do not agree \
+                 (make them with LocalHistograms::compute)"
+                    .into(),
             ));
         }
         let env_bytes = (histograms.cluster_count().max(1) * 16) as u64;
