@@ -1,14 +1,17 @@
 //! Local ambient occlusion on the embedded chest CT at 512², 0.5-voxel steps: the
 //! whole half-resolution map for K = 8 (rebuilt every iteration), a progressive
 //! frame (one direction of a map blended in, then the frame), and frames reading a
-//! complete map against the same frames without it. `lumivox bench --suite
-//! occlusion` prints the full-resolution cases on bonsai as JSON with the ratios.
+//! complete map against the same frames without it. Global light propagation: the
+//! update after a light move (half-resolution segments and SVR, one in-scattering
+//! direction), and frames reading complete maps. `lumivox bench --suite occlusion`
+//! and `--suite global` print the full-resolution cases on bonsai as JSON with the
+//! ratios.
 //! `LUMIVOX_BENCH_SMOKE=1` uses the 32³ shadow test scene at 48² for a quick check.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use lumivox::{
-    AmbientOcclusion, GpuContext, GpuVolume, Lighting, LocalOcclusion, RenderSettings,
-    RenderTarget, Renderer, Shading,
+    AmbientOcclusion, GlobalLight, GpuContext, GpuVolume, Light, Lighting, LocalOcclusion,
+    RenderSettings, RenderTarget, Renderer, Shading,
 };
 
 fn occlusion(c: &mut Criterion) {
@@ -96,6 +99,30 @@ fn occlusion(c: &mut Criterion) {
     ] {
         group.bench_function(name, |b| b.iter(|| frame(&mut renderer, &s)));
     }
+    let global_settings = |light: [f32; 3], global: GlobalLight| {
+        let mut s = settings(Shading::None, None);
+        s.lighting.lights = vec![Light::directional(light)];
+        s.lighting.global_light = global;
+        s
+    };
+    let global = GlobalLight {
+        enabled: true,
+        half_resolution: true,
+        directions: 1,
+        ..GlobalLight::default()
+    };
+    group.bench_function("global_light_move_half", |b| {
+        b.iter(|| {
+            // The light alternates between two directions: everything is rebuilt.
+            k += 1;
+            let x = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
+            frame(&mut renderer, &global_settings([x, -0.6, -1.0], global));
+        })
+    });
+    let static_global = global_settings([1.0, -0.6, -1.0], global);
+    group.bench_function("global_light_static_half", |b| {
+        b.iter(|| frame(&mut renderer, &static_global))
+    });
     group.finish();
 }
 

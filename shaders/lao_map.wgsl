@@ -58,17 +58,6 @@ fn lao_direction(p: vec3<f32>, k: u32) -> vec4<f32> {
     return vec4<f32>(emitted / n, occlusion_light);
 }
 
-// Whether the ray caster can read map voxel p: with skipping on, a voxel whose
-// brick is at least 2 bricks from any brick the TF leaves visible is never within
-// the one map voxel that trilinear filtering reaches from a sample with opacity.
-fn read_by_visible_samples(p: vec3<f32>) -> bool {
-    if u.skip == 0u {
-        return true;
-    }
-    let cell = min(vec3<u32>(p * u.volume_dims / f32(u.brick_size)), u.brick_grid - 1u);
-    return textureLoad(brick_distance, vec3<i32>(cell), 0).r < 2u;
-}
-
 @compute @workgroup_size(4, 4, 4)
 fn lao_map_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if any(gid >= lao.map_dims) {

@@ -20,11 +20,19 @@
 // with the environment E_env of the clustered local histograms.
 override AMBIENT: u32 = 0u;
 
+// 1: the key light's visibility is global light propagation's,
+// I_bias + (1 − I_bias) · I_s from the in-scattering map (Hernell et al. 2008).
+override GLOBAL: u32 = 0u;
+
 // ShadowMode::shader_id: 0 none, 1 rays, 2 opaque rays, 3 shadow volume, 4 shadow
 // map, 5 deep shadow map.
 override SHADOWS: u32 = 0u;
 
 fn light_visibility(j: u32, p: vec3<f32>, rotation: f32) -> vec3<f32> {
+    if GLOBAL == 1u && j == 0u {
+        let scattered = textureSampleLevel(global_map, linear_clamp, p, 0.0).rgb;
+        return vec3<f32>(light.global_bias) + (1.0 - light.global_bias) * scattered;
+    }
     if SHADOWS == 1u || SHADOWS == 2u {
         return soft_transmittance(j, p, rotation, SHADOWS == 2u);
     }
@@ -106,10 +114,15 @@ fn illuminate(p: vec3<f32>, fetched: vec3<f32>, base: vec3<f32>, view_dir: vec3<
 }
 
 // A classified sample's colour: lit when shading is on and it has any opacity;
-// without shading, ambient occlusion alone lights it (g = light · c · α).
+// without shading, ambient occlusion alone lights it (g = light · c · α), or with
+// global light the gradient-free g = (k_a A + k_d L_0 V_0) · c · α of the key light.
 fn sample_color(p: vec3<f32>, smp: Sample, src: vec4<f32>, m: RayMarch) -> vec3<f32> {
     if src.a <= 0.0 {
         return src.rgb;
+    }
+    if SHADING == 0u && GLOBAL == 1u {
+        let key = light.diffuse * light.lights[0].radiance.rgb * light_visibility(0u, p, 0.0);
+        return (light.ambient * ambient_light(p, false) + key) * src.rgb;
     }
     if SHADING == 0u {
         return ambient_light(p, false) * src.rgb;

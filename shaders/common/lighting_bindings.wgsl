@@ -18,3 +18,6 @@
 // environment (rgb: bled colour c·α, a: occlusion), LocalHistograms::environment.
 @group(1) @binding(6) var dao_clusters: texture_3d<u32>;
 @group(1) @binding(7) var<storage, read> dao_env: array<vec4<f32>>;
+// Global light propagation: the key light's in-scattered light I_s (rgb) per map
+// voxel (global_light_scatter.wgsl).
+@group(1) @binding(8) var global_map: texture_3d<f32>;

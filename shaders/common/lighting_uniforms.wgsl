@@ -57,7 +57,9 @@ struct LightingUniforms {
     ao_bias: f32,
     // Dynamic ambient occlusion: the share of the environment's colour bled in.
     ao_bleeding: f32,
-    _ao_pad1: u32,
+    // I_bias of global light propagation: the key light's visibility is
+    // I_bias + (1 − I_bias) · I_s.
+    global_bias: f32,
     _ao_pad2: u32,
     // Dynamic ambient occlusion: histogram point g = p · dao_grid_scale −
     // dao_grid_offset at texture position p.

@@ -100,6 +100,18 @@ fn kept(p: vec3<f32>) -> bool {
     return inside;
 }
 
+// Whether the ray caster can read map voxel p: with skipping on, a voxel whose
+// brick is at least 2 bricks from any brick the TF leaves visible is never within
+// the one map voxel that trilinear filtering reaches from a sample with opacity
+// (the LAO and in-scattering maps).
+fn read_by_visible_samples(p: vec3<f32>) -> bool {
+    if u.skip == 0u {
+        return true;
+    }
+    let cell = min(vec3<u32>(p * u.volume_dims / f32(u.brick_size)), u.brick_grid - 1u);
+    return textureLoad(brick_distance, vec3<i32>(cell), 0).r < 2u;
+}
+
 // The part of the ray kept by the clip planes: each plane p keeps p · (x, 1) ≥ 0,
 // i.e. s0 + t·rate ≥ 0 along the ray, which bounds t from one side.
 fn clip_segment(origin: vec3<f32>, dir: vec3<f32>, segment: vec2<f32>) -> vec2<f32> {

@@ -81,11 +81,13 @@ impl Case {
         self.with_twin_ambient(false, f)
     }
 
-    /// [`Case::with_twin`]; with `direct_lao`, local ambient occlusion is evaluated
-    /// at every sample instead of read from the map (the brute-force reference).
+    /// [`Case::with_twin`]; with `brute_force`, local ambient occlusion is evaluated
+    /// at every sample instead of read from the map, and global light's
+    /// in-scattering map is built from the direct light by full ray integration
+    /// instead of the segments and the SVR (the brute-force references).
     pub fn with_twin_ambient<R>(
         &self,
-        direct_lao: bool,
+        brute_force: bool,
         f: impl FnOnce(&lumivox_reference::raycast::Inputs<'_>) -> R,
     ) -> R {
         let ctx = gpu();
@@ -112,7 +114,7 @@ impl Case {
             light: None,
         };
         let variant = lumivox::passes::raycast::RaycastVariant::lighting(&self.settings);
-        if variant.shading == 0 && variant.ambient == 0 {
+        if variant.shading == 0 && variant.ambient == 0 && variant.global == 0 {
             return f(&base);
         }
         // The lit pipeline: the twin builds the caches the frame reads itself.
@@ -121,7 +123,12 @@ impl Case {
         let lighting = &self.settings.lighting;
         let caches = TwinCaches::build(&base, &l, &texels, variant, lighting);
         let lao = Renderer::lao_uniforms(&gv, &self.tf, &self.settings, 0, lighting.lao.directions);
-        let lao_map = (variant.ambient == 1 && !direct_lao)
+        let global_map = (variant.global == 1).then(|| {
+            let g = self.global_uniforms(&gv);
+            self.twin_global_light(&base, &l, &g, brute_force).scatter
+        });
+        let global_dims = lighting.global_light.map_dims(self.volume.dims());
+        let lao_map = (variant.ambient == 1 && !brute_force)
             .then(|| lumivox_reference::occlusion::lao_map(&base, &lao, None));
         let histograms = self.local_histograms();
         let environment = histograms.as_ref().map(|h| h.environment(&self.tf));
@@ -154,9 +161,45 @@ impl Case {
                 deep_shadow_map: caches.deep_shadow_map.as_deref(),
                 ambient: variant.ambient,
                 ambient_source,
+                global: variant.global,
+                global_map: global_map.as_deref().map(|m| (m, global_dims)),
             }),
             ..base
         })
+    }
+
+    /// The global-light kernels' uniforms for all J directions at once.
+    pub fn global_uniforms(&self, gv: &GpuVolume) -> lumivox::gpu_data::GlobalUniforms {
+        let j = self.settings.lighting.global_light.directions;
+        Renderer::global_uniforms(gv, &self.tf, &self.settings, 0, j)
+    }
+
+    /// The twin's global light: segments, SVR and the in-scattering map (built
+    /// from full ray integration instead of the first two with `brute_force`).
+    pub fn twin_global_light(
+        &self,
+        inp: &lumivox_reference::raycast::Inputs<'_>,
+        l: &lumivox::gpu_data::LightingUniforms,
+        g: &lumivox::gpu_data::GlobalUniforms,
+        brute_force: bool,
+    ) -> lumivox::GlobalLightMaps {
+        use lumivox_reference::global_light as twin;
+        let segments = twin::segments(inp, l, g);
+        let svr = twin::svr(inp, l, g, &segments);
+        let source = if brute_force {
+            twin::DirectLight::FullIntegration
+        } else {
+            twin::DirectLight::Piecewise {
+                segments: &segments,
+                svr: &svr,
+            }
+        };
+        let scatter = twin::scatter(inp, l, g, source, None);
+        lumivox::GlobalLightMaps {
+            segments,
+            svr,
+            scatter,
+        }
     }
 
     /// Dynamic ambient occlusion's histograms, when the case uses it.

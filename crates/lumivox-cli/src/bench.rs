@@ -27,6 +27,9 @@
 //! Suite `shadows`: see `bench_light` (per lighting and shadow mode, static and
 //! moving light).
 //!
+//! Suites `occlusion` and `global`: see `bench_occlusion` (LAO, DAO) and
+//! `bench_global` (global light propagation).
+//!
 //! Suite `skipping`, one object per dataset (bonsai and engine from `--data`, the
 //! embedded chest CT, or `--volume`), with its preset, ERT at 0.99 as by default:
 //! - `skip_on_ms`, `skip_off_ms`, `skip_speedup`: DVR frame times, the cases
@@ -94,8 +97,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
         "shading" => shading(&args),
         "shadows" => crate::bench_light::shadows(&args),
         "occlusion" => crate::bench_occlusion::occlusion(&args),
+        "global" => crate::bench_global::global(&args),
         other => bail!(
-            "unknown suite {other:?} (available: basic, skipping, shading, shadows, occlusion)"
+            "unknown suite {other:?} (available: basic, skipping, shading, shadows, occlusion, \
+             global)"
         ),
     }
 }

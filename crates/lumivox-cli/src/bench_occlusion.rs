@@ -23,18 +23,62 @@ use serde_json::json;
 
 use crate::bench::{BenchArgs, median, ms};
 
-struct Bench<'a> {
-    ctx: GpuContext,
-    renderer: Renderer,
-    target: RenderTarget,
-    volume: GpuVolume,
-    tf: &'a TransferFunction,
-    camera: lumivox::Camera,
+/// A renderer, target and volume for timing whole frames (also the global suite's).
+pub(crate) struct Bench<'a> {
+    pub ctx: GpuContext,
+    pub renderer: Renderer,
+    pub target: RenderTarget,
+    pub volume: GpuVolume,
+    pub tf: &'a TransferFunction,
+    pub camera: lumivox::Camera,
 }
 
-impl Bench<'_> {
+impl<'a> Bench<'a> {
+    pub fn new(
+        args: &BenchArgs,
+        volume: &lumivox::Volume,
+        tf: &'a TransferFunction,
+    ) -> Result<Self> {
+        let ctx = GpuContext::new()?;
+        let mut renderer = Renderer::new(&ctx)?;
+        renderer.prepare_all(&ctx)?;
+        Ok(Self {
+            renderer,
+            target: RenderTarget::new(&ctx, args.size, args.size)?,
+            volume: GpuVolume::upload_with_bricks(&ctx, volume, args.brick_size)?,
+            tf,
+            camera: lumivox::Scene::default().camera(),
+            ctx,
+        })
+    }
+
+    /// Prints each measurement as one JSON line, with the suite's common fields.
+    pub fn printer(
+        &self,
+        suite: &str,
+        dataset: &str,
+        volume: &lumivox::Volume,
+        args: &BenchArgs,
+    ) -> impl Fn(serde_json::Value) + use<> {
+        let common = json!({
+            "suite": suite,
+            "dataset": dataset,
+            "dims": volume.dims(),
+            "size": [args.size, args.size],
+            "step_len_voxels": args.step,
+            "adapter": self.ctx.adapter_summary(),
+        });
+        move |mut v: serde_json::Value| {
+            let object = v.as_object_mut().expect("an object");
+            for (k, x) in common.as_object().expect("an object") {
+                object.insert(k.clone(), x.clone());
+            }
+            println!("{v}");
+        }
+    }
+
     /// Seconds for one frame, submitted and waited for.
-    fn frame(&mut self, settings: &RenderSettings) -> Result<f64> {
+    pub fn frame(&mut self, settings: &RenderSettings) -> Result<f64> {
         let t = Instant::now();
         self.renderer.render(
             &self.ctx,
@@ -74,31 +118,8 @@ pub fn occlusion(args: &BenchArgs) -> Result<()> {
     for p in &mut other_tf.points {
         p[4] *= 0.5;
     }
-    let ctx = GpuContext::new()?;
-    let mut b = Bench {
-        renderer: Renderer::new(&ctx)?,
-        target: RenderTarget::new(&ctx, args.size, args.size)?,
-        volume: GpuVolume::upload_with_bricks(&ctx, &volume, args.brick_size)?,
-        tf: &tf,
-        camera: lumivox::Scene::default().camera(),
-        ctx,
-    };
-    let common = json!({
-        "suite": "occlusion",
-        "dataset": name,
-        "dims": volume.dims(),
-        "size": [args.size, args.size],
-        "step_len_voxels": args.step,
-        "adapter": b.ctx.adapter_summary(),
-    });
-    let print = |mut v: serde_json::Value| {
-        let object = v.as_object_mut().expect("an object");
-        for (k, x) in common.as_object().expect("an object") {
-            object.insert(k.clone(), x.clone());
-        }
-        println!("{v}");
-    };
-    b.renderer.prepare_all(&b.ctx)?;
+    let mut b = Bench::new(args, &volume, &tf)?;
+    let print = b.printer("occlusion", &name, &volume, args);
     let reuse_frames = args.frames.clamp(3, 10);
 
     // The whole map at once: the building frame minus reusing frames.

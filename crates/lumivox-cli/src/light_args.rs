@@ -103,6 +103,38 @@ pub struct LightArgs {
     /// DAO colour bleeding: the share of the environment's colour added (0..=1).
     #[arg(long)]
     pub dao_bleeding: Option<f32>,
+    /// Global light propagation of the first light (on/off): piecewise-integrated
+    /// direct light and in-scattering light the samples, with or without
+    /// --shading phong. It replaces the scene's cached shadows (volume, map, deep).
+    #[arg(long, value_parser = crate::render::parse_on_off)]
+    pub global_light: Option<bool>,
+    /// Global light: local segment length L, in voxels of the finest axis.
+    #[arg(long)]
+    pub global_segment: Option<f32>,
+    /// Global light: volume voxels per shadow-volume-representation voxel (1..=16).
+    #[arg(long)]
+    pub global_svr_downsample: Option<u32>,
+    /// Global light: in-scattering directions J (1..=64).
+    #[arg(long)]
+    pub global_directions: Option<u32>,
+    /// Global light: polyhedron of the in-scattering directions.
+    #[arg(long)]
+    pub global_polyhedron: Option<Polyhedron>,
+    /// Global light: samples M per in-scattering direction (1..=64).
+    #[arg(long)]
+    pub global_samples: Option<u32>,
+    /// Global light: in-scattering radius R_Ω, in voxels of the finest axis.
+    #[arg(long)]
+    pub global_radius: Option<f32>,
+    /// Global light: Henyey–Greenstein g of the phase function (−0.9..=0.9).
+    #[arg(long)]
+    pub global_anisotropy: Option<f32>,
+    /// Global light: I_bias, the least light (0..=1).
+    #[arg(long)]
+    pub global_bias: Option<f32>,
+    /// Global light: segment and in-scattering maps at half resolution (on/off).
+    #[arg(long, value_parser = crate::render::parse_on_off)]
+    pub global_half: Option<bool>,
 }
 
 fn parse_shading(s: &str) -> Result<Shading, String> {
@@ -150,11 +182,11 @@ impl LightArgs {
             l.gradient = g;
         }
         macro_rules! set {
-            ($($field:ident => $target:ident),*) => {
-                $(if let Some(v) = self.$field { l.$target = v; })*
+            ($target:expr; $($field:ident => $member:ident),* $(,)?) => {
+                $(if let Some(v) = self.$field { $target.$member = v; })*
             };
         }
-        set!(
+        set!(l;
             precomputed_gradients => precomputed_gradients,
             two_sided => two_sided,
             soft_samples => soft_samples,
@@ -166,48 +198,42 @@ impl LightArgs {
             pcf_radius => pcf_radius,
             dsm_keys => dsm_keys,
             dsm_epsilon => dsm_epsilon,
-            ambient => ambient_occlusion
+            ambient => ambient_occlusion,
         );
-        let lao = &mut l.lao;
-        if let Some(v) = self.lao_directions {
-            lao.directions = v;
-        }
-        if let Some(v) = self.lao_polyhedron {
-            lao.polyhedron = v;
-        }
-        if let Some(v) = self.lao_samples {
-            lao.samples = v;
-        }
-        if let Some(v) = self.lao_radius {
-            lao.radius_voxels = v;
-        }
-        if let Some(v) = self.lao_bias {
-            lao.bias = v;
-        }
-        if let Some(v) = self.lao_contribution {
-            lao.contribution = v;
-        }
-        if let Some(v) = self.lao_half {
-            lao.half_resolution = v;
-        }
-        let dao = &mut l.dao;
-        if let Some(v) = self.dao_radius {
-            dao.radius_voxels = v;
-        }
-        if let Some(v) = self.dao_grid_step {
-            dao.grid_step = v;
-        }
-        if let Some(v) = self.dao_bins {
-            dao.bins = v;
-        }
-        if let Some(v) = self.dao_clusters {
-            dao.clusters = v;
-        }
-        if let Some(v) = self.dao_bias {
-            dao.bias = v;
-        }
-        if let Some(v) = self.dao_bleeding {
-            dao.color_bleeding = v;
+        set!(l.lao;
+            lao_directions => directions,
+            lao_polyhedron => polyhedron,
+            lao_samples => samples,
+            lao_radius => radius_voxels,
+            lao_bias => bias,
+            lao_contribution => contribution,
+            lao_half => half_resolution,
+        );
+        set!(l.dao;
+            dao_radius => radius_voxels,
+            dao_grid_step => grid_step,
+            dao_bins => bins,
+            dao_clusters => clusters,
+            dao_bias => bias,
+            dao_bleeding => color_bleeding,
+        );
+        set!(l.global_light;
+            global_light => enabled,
+            global_segment => segment_voxels,
+            global_svr_downsample => svr_downsample,
+            global_directions => directions,
+            global_polyhedron => polyhedron,
+            global_samples => samples,
+            global_radius => radius_voxels,
+            global_anisotropy => anisotropy,
+            global_bias => bias,
+            global_half => half_resolution,
+        );
+        // Global light shadows the key light itself: it replaces a cached shadow
+        // mode the scene asked for, unless --shadows names one (then validation says
+        // they do not go together).
+        if l.global_light.enabled && self.shadows.is_none() && l.shadows.is_cached() {
+            l.shadows = ShadowMode::None;
         }
     }
 }

@@ -1,6 +1,7 @@
 //! `lumivox`: render volumes to PNG/EXR, inspect them, and benchmark the kernels.
 
 mod bench;
+mod bench_global;
 mod bench_light;
 mod bench_occlusion;
 mod convert;

@@ -530,6 +530,8 @@ impl ExplorerApp {
                 panels::shadows(ui, &mut self.settings);
                 ui.separator();
                 panels::ambient_occlusion(ui, &mut self.settings);
+                ui.separator();
+                panels::global_light(ui, &mut self.settings);
             });
         egui::CollapsingHeader::new("Clipping")
             .default_open(false)
@@ -627,9 +629,9 @@ impl ExplorerApp {
                         self.view.scale * 100.0
                     ));
                 }
-                Showing::Full if self.view.lao_in_progress.is_some() => {
-                    let (done, total) = self.view.lao_in_progress.unwrap_or_default();
-                    ui.label(format!("ambient occlusion {done}/{total} directions"));
+                Showing::Full if self.view.map_in_progress.is_some() => {
+                    let (what, done, total) = self.view.map_in_progress.unwrap_or_default();
+                    ui.label(format!("{what} {done}/{total} directions"));
                 }
                 Showing::Full if stochastic => {
                     ui.label(format!(
@@ -942,7 +944,7 @@ impl ExplorerApp {
         let settled = self.dataset.is_some()
             && self.job.is_none()
             && self.view.showing == Showing::Full
-            && self.view.lao_in_progress.is_none()
+            && self.view.map_in_progress.is_none()
             && (!is_stochastic(&self.settings) || self.view.samples() >= self.view.target_samples);
         if settled && !self.screenshot_requested {
             self.screenshot_requested = true;

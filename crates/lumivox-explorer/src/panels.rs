@@ -586,6 +586,72 @@ pub fn ambient_occlusion(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
     changed
 }
 
+/// Global light propagation of the key light (Hernell et al. 2008). Moving the
+/// light rebuilds the segments and the SVR and restarts the in-scattering, which
+/// refines a direction per frame.
+pub fn global_light(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
+    let l = &mut s.lighting;
+    let g = &mut l.global_light;
+    let mut changed = false;
+    if ui
+        .checkbox(&mut g.enabled, "global light propagation (key light)")
+        .changed()
+    {
+        changed = true;
+        // Interactive: the in-scattering refines a direction per frame; the key
+        // light's cached shadows give way to the global light's.
+        g.progressive |= g.enabled;
+        if g.enabled && l.shadows.is_cached() {
+            l.shadows = ShadowMode::None;
+        }
+    }
+    if !g.enabled {
+        return changed;
+    }
+    changed |= ui
+        .add(slider(&mut g.segment_voxels, 2.0..=32.0).text("segment length L (voxels)"))
+        .changed();
+    changed |= ui
+        .add(slider(&mut g.svr_downsample, 1..=16).text("SVR voxels per side (volume voxels)"))
+        .changed();
+    changed |= ui
+        .add(
+            slider(
+                &mut g.directions,
+                1..=lumivox::occlusion::MAX_LAO_DIRECTIONS,
+            )
+            .text("in-scattering directions J"),
+        )
+        .changed();
+    changed |= ui
+        .add(
+            slider(
+                &mut g.samples,
+                1..=lumivox::global_light::MAX_SCATTER_SAMPLES,
+            )
+            .text("in-scattering samples M"),
+        )
+        .changed();
+    changed |= ui
+        .add(slider(&mut g.radius_voxels, 1.0..=64.0).text("in-scattering radius (voxels)"))
+        .changed();
+    let g_max = lumivox::global_light::MAX_ANISOTROPY;
+    changed |= ui
+        .add(slider(&mut g.anisotropy, -g_max..=g_max).text("phase anisotropy g"))
+        .changed();
+    changed |= ui
+        .add(slider(&mut g.bias, 0.0..=1.0).text("global I_bias"))
+        .changed();
+    changed |= ui
+        .checkbox(&mut g.half_resolution, "half-resolution maps")
+        .changed();
+    changed |= ui
+        .checkbox(&mut g.progressive, "progressive in-scattering")
+        .changed();
+    ui.small("move the key light in Shading: the segments and the SVR follow it");
+    changed
+}
+
 /// The normals a clip plane can take from the buttons.
 const AXES: [(&str, [f32; 3]); 6] = [
     ("+X", [1.0, 0.0, 0.0]),

@@ -64,8 +64,9 @@ pub struct ViewState {
     pub budget_ms: f32,
     pub target_samples: u32,
     pub paused: bool,
-    /// (done, K) while a progressive LAO map is still gaining directions.
-    pub lao_in_progress: Option<(u32, u32)>,
+    /// (what, done, total) while a progressive map (LAO, or global light's
+    /// in-scattering) is still gaining directions.
+    pub map_in_progress: Option<(&'static str, u32, u32)>,
     /// GPU time per pass of the last frame (empty without timestamp queries).
     pub pass_times: Vec<PassTime>,
     /// Wall time of the last frame, submit to finish.
@@ -86,7 +87,7 @@ impl Default for ViewState {
             budget_ms: 50.0,
             target_samples: 16,
             paused: false,
-            lao_in_progress: None,
+            map_in_progress: None,
             pass_times: Vec::new(),
             frame_ms: 0.0,
             error: None,
@@ -244,15 +245,21 @@ impl ViewState {
         inputs: &FrameInputs,
     ) -> Result<(), lumivox::RenderError> {
         self.render_into(&mut fc, inputs, Showing::Full, inputs.size)?;
-        // A progressive LAO map gains a direction per frame: render the full frame
-        // again until it has them all, then refine.
-        self.lao_in_progress = None;
-        let reads_lao =
-            lumivox::passes::raycast::RaycastVariant::lighting(&inputs.settings).ambient == 1;
-        if reads_lao && let Some(p) = fc.renderer.lao_progress().filter(|p| !p.complete()) {
-            self.lao_in_progress = Some((p.done, p.total));
+        // A progressive LAO or in-scattering map gains a direction per frame:
+        // render the full frame again until it has them all, then refine.
+        self.map_in_progress = None;
+        let variant = lumivox::passes::raycast::RaycastVariant::lighting(&inputs.settings);
+        let incomplete = |p: Option<lumivox::LaoProgress>| p.filter(|p| !p.complete());
+        if variant.ambient == 1
+            && let Some(p) = incomplete(fc.renderer.lao_progress())
+        {
+            self.map_in_progress = Some(("ambient occlusion", p.done, p.total));
+        } else if variant.global == 1
+            && let Some(p) = incomplete(fc.renderer.global_light_progress())
+        {
+            self.map_in_progress = Some(("global light", p.done, p.total));
         }
-        self.full_current = self.lao_in_progress.is_none();
+        self.full_current = self.map_in_progress.is_none();
         Ok(())
     }
 

@@ -37,7 +37,7 @@ fn settle(h: &mut Harness<'_, ExplorerApp>, limit: Duration) {
         let app = h.state();
         let done = !app.loading()
             && app.view.showing == Showing::Full
-            && app.view.lao_in_progress.is_none()
+            && app.view.map_in_progress.is_none()
             && app.view.samples() >= app.view.target_samples.min(4);
         if done || started.elapsed() > limit {
             break;
@@ -93,10 +93,10 @@ fn ambient_occlusion_from_the_panel_refines_direction_by_direction() {
     let started = Instant::now();
     while started.elapsed() < Duration::from_secs(240) {
         h.step();
-        if let Some((done, _)) = h.state().view.lao_in_progress {
+        if let Some((_, done, _)) = h.state().view.map_in_progress {
             seen.insert(done);
         }
-        if h.state().view.lao_in_progress.is_none() && h.state().view.showing == Showing::Full {
+        if h.state().view.map_in_progress.is_none() && h.state().view.showing == Showing::Full {
             break;
         }
         std::thread::sleep(Duration::from_millis(20));
@@ -267,4 +267,31 @@ fn a_raw_file_without_a_sidecar_is_described_then_opened() {
     assert!(sidecar_path.is_file(), "the sidecar was saved");
     // Now it opens without asking.
     assert!(!lumivox_explorer::loader::needs_raw_description(&path));
+}
+
+#[test]
+fn the_global_light_panel_turns_it_on_progressive_in_place_of_cached_shadows() {
+    let mut settings = lumivox::RenderSettings::default();
+    settings.lighting.shading = lumivox::Shading::Phong;
+    settings.lighting.shadows = lumivox::ShadowMode::Volume;
+    let mut h = Harness::new_ui_state(
+        |ui, s: &mut lumivox::RenderSettings| {
+            lumivox_explorer::panels::global_light(ui, s);
+        },
+        settings,
+    );
+    h.run();
+    // Off: only the checkbox.
+    assert!(h.query_by_label("progressive in-scattering").is_none());
+    h.get_by_label("global light propagation (key light)")
+        .click();
+    h.run();
+    let l = &h.state().lighting;
+    assert!(l.global_light.enabled && l.global_light.progressive);
+    assert_eq!(l.shadows, lumivox::ShadowMode::None);
+    assert!(l.validate().is_ok());
+    h.get_by_label("half-resolution maps").click();
+    h.run();
+    assert!(h.state().lighting.global_light.half_resolution);
+    assert!(h.query_by_label("progressive in-scattering").is_some());
 }

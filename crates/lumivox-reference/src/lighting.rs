@@ -29,6 +29,9 @@ pub struct LightInputs<'a> {
     /// `AMBIENT` (`RaycastVariant`), and where its light comes from when 1.
     pub ambient: u32,
     pub ambient_source: Option<crate::occlusion::AmbientSource<'a>>,
+    /// `GLOBAL`, and the in-scattering map it reads (data, dims).
+    pub global: u32,
+    pub global_map: Option<(&'a [[f32; 4]], [u32; 3])>,
 }
 
 /// The ambient light at p (on an isosurface or not): 1, or ambient occlusion's.
@@ -61,7 +64,7 @@ pub fn sample4(data: &[[f32; 4]], dims: [u32; 3], p: Vec3) -> Vec4 {
     x00.lerp(x10, f.y).lerp(x01.lerp(x11, f.y), f.z)
 }
 
-fn tex_from_scene3(inp: &Inputs<'_>) -> Mat3 {
+pub fn tex_from_scene3(inp: &Inputs<'_>) -> Mat3 {
     Mat3::from_mat4(Mat4::from_cols_array_2d(&inp.u.tex_from_scene))
 }
 
@@ -180,7 +183,7 @@ pub fn to_light(l: &LightingUniforms, j: usize, p: Vec3, k: u32, n: u32, rotatio
     d.extend(dist)
 }
 
-fn chroma_factors(l: &LightingUniforms, c: Vec3) -> Vec3 {
+pub fn chroma_factors(l: &LightingUniforms, c: Vec3) -> Vec3 {
     let mean = (c.x + c.y + c.z) / 3.0;
     Vec3::ONE + l.colored_shadows * (Vec3::splat(mean) - c)
 }
@@ -436,6 +439,11 @@ pub fn light_visibility(
     rotation: f32,
 ) -> Vec3 {
     let l = li.l;
+    if li.global == 1 && j == 0 {
+        let (data, dims) = li.global_map.expect("GLOBAL 1 reads the in-scattering map");
+        let scattered = sample4(data, dims, p).truncate();
+        return Vec3::splat(l.global_bias) + (1.0 - l.global_bias) * scattered;
+    }
     if li.shadows == 1 || li.shadows == 2 {
         return soft_transmittance(inp, l, j, p, rotation, li.shadows == 2);
     }
@@ -522,6 +530,12 @@ pub fn illuminate(
 /// shading, ambient occlusion alone lights it.
 pub fn sample_color(inp: &Inputs<'_>, p: Vec3, smp: Sample, src: Vec4, m: &RayMarch) -> Vec3 {
     match inp.light {
+        Some(li) if li.shading == 0 && li.global == 1 && src.w > 0.0 => {
+            let l = li.l;
+            let radiance = Vec3::from_slice(&l.lights[0].radiance[..3]);
+            let key = l.diffuse * radiance * light_visibility(inp, &li, 0, p, 0.0);
+            (l.ambient * ambient_of(inp, &li, p, false) + key) * src.truncate()
+        }
         Some(li) if li.shading == 0 && src.w > 0.0 => {
             ambient_of(inp, &li, p, false) * src.truncate()
         }

@@ -27,7 +27,7 @@ pub use context::{AdapterChoice, GpuContext};
 pub use error::RenderError;
 pub use geometry::GeometryLayer;
 pub use passes::occlusion::LaoProgress;
-pub use renderer::Renderer;
+pub use renderer::{GlobalLightMaps, Renderer};
 pub use target::{Frame, RenderTarget};
 pub use timing::PassTime;
 pub use volume_texture::GpuVolume;

@@ -179,6 +179,43 @@ impl Renderer {
         )
     }
 
+    /// The global-light kernels' uniform block for a frame of `settings` adding
+    /// `count` in-scattering directions after `first` (the CPU twin takes the same).
+    pub fn global_uniforms(
+        volume: &GpuVolume,
+        tf: &TransferFunction,
+        settings: &RenderSettings,
+        first: u32,
+        count: u32,
+    ) -> lumivox_scene::gpu_data::GlobalUniforms {
+        lumivox_scene::gpu_data::GlobalUniforms::new(
+            &settings.lighting.global_light,
+            &volume.geometry,
+            crate::transfer_table::table_step_voxels(tf, settings),
+            first,
+            count,
+        )
+    }
+
+    /// The global light the last frame with `global_light.enabled` read: the local
+    /// segments' RGB transmittance T_lp per map voxel, the SVR's T_g per SVR voxel,
+    /// and the in-scattered light I_s (rgb; a the phase weights so far) per map
+    /// voxel, x fastest.
+    pub fn read_global_light(&self, ctx: &GpuContext) -> Result<GlobalLightMaps, RenderError> {
+        let [segments, svr, scatter] = self.lighting.global_light_textures();
+        Ok(GlobalLightMaps {
+            segments: read_half4(ctx, segments)?,
+            svr: read_half4(ctx, svr)?,
+            scatter: read_half4(ctx, scatter)?,
+        })
+    }
+
+    /// How many of the in-scattering map's J directions are in (`None`: no frame
+    /// has used global light). Progressive, one more per frame.
+    pub fn global_light_progress(&self) -> Option<LaoProgress> {
+        self.lighting.global_light_progress()
+    }
+
     /// Gives the renderer dynamic ambient occlusion's clustered local histograms of
     /// `volume` (`LocalHistograms::compute` with the frame's `dao` settings and value
     /// range), for frames with `ambient_occlusion: dao`.
@@ -801,6 +838,14 @@ fn encode_classification(
         &tf_table.opacity_prefix,
         key,
     )
+}
+
+/// The global light's caches as [`Renderer::read_global_light`] reads them.
+#[derive(Debug, Clone)]
+pub struct GlobalLightMaps {
+    pub segments: Vec<[f32; 4]>,
+    pub svr: Vec<[f32; 4]>,
+    pub scatter: Vec<[f32; 4]>,
 }
 
 fn no_cache() -> RenderError {

@@ -18,6 +18,8 @@ pub mod bricks;
 mod camera;
 mod error;
 mod frame;
+pub mod global_light;
+mod global_light_data;
 pub mod gpu_data;
 mod light_data;
 pub mod lighting;
@@ -33,6 +35,7 @@ mod transfer;
 pub use camera::{Camera, CameraBasis, Projection};
 pub use error::SceneError;
 pub use frame::VolumeGeometry;
+pub use global_light::GlobalLight;
 pub use lighting::{
     GradientFilter, Light, Lighting, MAX_LIGHTS, MAX_SWEEP_ANGLE_DEG, Shading, ShadowMode,
     ShadowVolumeBuild,

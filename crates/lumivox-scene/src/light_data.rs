@@ -56,7 +56,8 @@ pub struct LightingUniforms {
     pub ao_bias: f32,
     /// Dynamic ambient occlusion: the share of the environment's colour bled in.
     pub ao_bleeding: f32,
-    pub _ao_pad1: u32,
+    /// I_bias of global light propagation.
+    pub global_bias: f32,
     pub _ao_pad2: u32,
     /// Dynamic ambient occlusion: histogram point g = p · dao_grid_scale −
     /// dao_grid_offset at texture position p.
@@ -168,7 +169,7 @@ impl LightingUniforms {
                 _ => l.lao.bias,
             },
             ao_bleeding: l.dao.color_bleeding,
-            _ao_pad1: 0,
+            global_bias: l.global_light.bias,
             _ao_pad2: 0,
             // Point g sits at voxel g · step + ⌊(step − 1) / 2⌋, texture position
             // (g · step + ⌊(step − 1) / 2⌋ + ½) / dims (LocalHistograms).

@@ -22,6 +22,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::SceneError;
+use crate::global_light::GlobalLight;
 use crate::occlusion::{AmbientOcclusion, DynamicOcclusion, LocalOcclusion};
 
 /// Most lights a frame may have.
@@ -389,6 +390,9 @@ pub struct Lighting {
     pub lao: LocalOcclusion,
     /// Dynamic ambient occlusion's settings (read with `ambient_occlusion: "dao"`).
     pub dao: DynamicOcclusion,
+    /// Global light propagation of the key light (Hernell et al. 2008): its
+    /// samples' light from the in-scattering map instead of shadows.
+    pub global_light: GlobalLight,
 }
 
 impl Default for Lighting {
@@ -419,6 +423,7 @@ impl Default for Lighting {
             ambient_occlusion: AmbientOcclusion::None,
             lao: LocalOcclusion::default(),
             dao: DynamicOcclusion::default(),
+            global_light: GlobalLight::default(),
         }
     }
 }
@@ -518,6 +523,18 @@ impl Lighting {
                 "dsm_epsilon {} must be in (0, 1)",
                 self.dsm_epsilon
             ));
+        }
+        if self.global_light.enabled {
+            self.global_light.validate()?;
+            if self.lights.is_empty() {
+                return err("global light needs a light (--light dir:X,Y,Z or point:X,Y,Z)".into());
+            }
+            if self.shadows.is_cached() {
+                return err(format!(
+                    "global light already shadows the key light; use shadows none or rays,                      not {}",
+                    self.shadows.name()
+                ));
+            }
         }
         match self.ambient_occlusion {
             AmbientOcclusion::Lao => self.lao.validate()?,

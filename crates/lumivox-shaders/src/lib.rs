@@ -114,6 +114,27 @@ pub const LAO_MAP: Kernel = Kernel {
     workgroup_size: [4, 4, 4],
 };
 
+/// One thread per global-light segment-map voxel, 4³ per group.
+pub const GLOBAL_LIGHT_SEGMENTS: Kernel = Kernel {
+    file: "global_light_segments.wgsl",
+    entry_point: "global_light_segments_main",
+    workgroup_size: [4, 4, 4],
+};
+
+/// One thread per shadow-volume-representation voxel, 4³ per group.
+pub const GLOBAL_LIGHT_SVR: Kernel = Kernel {
+    file: "global_light_svr.wgsl",
+    entry_point: "global_light_svr_main",
+    workgroup_size: [4, 4, 4],
+};
+
+/// One thread per in-scattering-map voxel, 4³ per group.
+pub const GLOBAL_LIGHT_SCATTER: Kernel = Kernel {
+    file: "global_light_scatter.wgsl",
+    entry_point: "global_light_scatter_main",
+    workgroup_size: [4, 4, 4],
+};
+
 /// Every kernel the renderer builds pipelines for.
 pub const KERNELS: &[Kernel] = &[
     RAYCAST,
@@ -130,6 +151,9 @@ pub const KERNELS: &[Kernel] = &[
     SHADOW_MAP,
     DEEP_SHADOW_MAP,
     LAO_MAP,
+    GLOBAL_LIGHT_SEGMENTS,
+    GLOBAL_LIGHT_SVR,
+    GLOBAL_LIGHT_SCATTER,
 ];
 
 #[derive(Debug, thiserror::Error)]

@@ -180,7 +180,7 @@ fn lighting_uniforms_match_wgsl() {
             opaque_bias_voxels,
             ao_bias,
             ao_bleeding,
-            _ao_pad1,
+            global_bias,
             _ao_pad2,
             dao_grid_scale,
             dao_grid_offset,
@@ -208,6 +208,34 @@ fn lao_uniforms_match_wgsl() {
         _pad2,
     });
     assert_eq!(host, wgsl_layout(&module, "LaoUniforms"));
+}
+
+#[test]
+fn global_uniforms_match_wgsl() {
+    use lumivox_scene::gpu_data::GlobalUniforms;
+    for file in [
+        "global_light_segments.wgsl",
+        "global_light_svr.wgsl",
+        "global_light_scatter.wgsl",
+    ] {
+        let (module, _) = validate(file).unwrap();
+        let host = host_layout!(GlobalUniforms {
+            directions,
+            map_dims,
+            first,
+            svr_dims,
+            count,
+            samples,
+            segment_scene,
+            radius_scene,
+            anisotropy,
+            table_step_voxels,
+            svr_downsample,
+            _pad1,
+            _pad2,
+        });
+        assert_eq!(host, wgsl_layout(&module, "GlobalUniforms"), "{file}");
+    }
 }
 
 #[test]

@@ -30,8 +30,8 @@ pub mod output;
 pub mod shadow_scene;
 
 pub use lumivox_render::{
-    AdapterChoice, Frame, GeometryLayer, GpuContext, GpuVolume, LaoProgress, PassTime, RenderError,
-    RenderTarget, Renderer, passes, wgpu,
+    AdapterChoice, Frame, GeometryLayer, GlobalLightMaps, GpuContext, GpuVolume, LaoProgress,
+    PassTime, RenderError, RenderTarget, Renderer, passes, wgpu,
 };
 /// The brick grid: layout and apron ([`lumivox_scene::bricks`]) and its GPU side.
 pub mod bricks {
@@ -40,11 +40,11 @@ pub mod bricks {
 }
 pub use lumivox_scene::{
     AmbientOcclusion, Camera, CameraBasis, CameraPath, ClipPlane, CropBox, DynamicOcclusion,
-    GradientFilter, IsoSurface, Keyframe, Light, LightContribution, Lighting, LocalHistograms,
-    LocalOcclusion, MAX_CLIP_PLANES, MAX_ISOSURFACES, PathSpace, Polyhedron, Preset, Projection,
-    RenderMode, RenderSettings, Scene, SceneError, Shading, ShadowMode, ShadowVolumeBuild,
-    TransferFunction, TransferFunctionSource, VolumeGeometry, gpu_data, lighting, occlusion,
-    texels,
+    GlobalLight, GradientFilter, IsoSurface, Keyframe, Light, LightContribution, Lighting,
+    LocalHistograms, LocalOcclusion, MAX_CLIP_PLANES, MAX_ISOSURFACES, PathSpace, Polyhedron,
+    Preset, Projection, RenderMode, RenderSettings, Scene, SceneError, Shading, ShadowMode,
+    ShadowVolumeBuild, TransferFunction, TransferFunctionSource, VolumeGeometry, global_light,
+    gpu_data, lighting, occlusion, texels,
 };
 pub use lumivox_shaders as shaders;
 pub use lumivox_volume as volume;

@@ -9,6 +9,7 @@
 //! | shadow map (r32float first-hit depth) | `shadow_map.wgsl` | the same |
 //! | deep shadow map (N keys per texel, storage buffer) | `deep_shadow_map.wgsl` | the same |
 //! | LAO map (rgba16float, emitted and occlusion light) | `lao_map.wgsl` ([`super::occlusion`]) | the TF, the value range, the cuts, the volume or the LAO settings |
+//! | global light: segments, SVR, in-scattering (rgba16float) | `global_light_*.wgsl` ([`super::global_light`]) | the key light's place, the TF, the value range, the cuts, the volume or the global-light settings, each stage only when its inputs changed |
 //!
 //! The cache kernels take the ray caster's bind group 0 (volume, TF, bricks,
 //! uniforms), the lighting uniforms alone as group 1, and their output as group 2.
@@ -17,6 +18,7 @@ use lumivox_scene::gpu_data::{LightingUniforms, RaycastUniforms};
 use lumivox_scene::{GradientFilter, RenderSettings, ShadowMode};
 
 use super::compute_pipeline;
+use super::global_light::{GlobalInputs, GlobalLightPass};
 use super::occlusion::{LaoInputs, LaoProgress, OcclusionPass};
 use crate::{GpuContext, RenderError};
 
@@ -32,6 +34,11 @@ pub struct CacheBuilds {
     pub lao_directions: u64,
     /// DAO environment updates (one per TF change; no pass over the volume).
     pub dao_environments: u64,
+    /// Global light: local segment maps, shadow volume representations and
+    /// in-scattering directions computed.
+    pub global_segments: u64,
+    pub global_svr: u64,
+    pub global_directions: u64,
 }
 
 /// What a shadow cache was built from: the volume, the TF table's bake, and every
@@ -159,6 +166,7 @@ pub struct LightingPass {
     shadow_map: Option<Cached<ShadowKey, Texture>>,
     deep_shadow_map: Option<Cached<ShadowKey, wgpu::Buffer>>,
     occlusion: OcclusionPass,
+    global: GlobalLightPass,
     /// Group 1 over the current caches; made again only when one is rebuilt.
     group: Option<wgpu::BindGroup>,
     pub(crate) builds: CacheBuilds,
@@ -269,6 +277,7 @@ pub(crate) fn bind_group_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
                     },
                 ),
                 entry(7, buffer(B::Storage { read_only: true }, false)),
+                entry(8, float3d),
             ],
         })
 }
@@ -398,6 +407,7 @@ impl LightingPass {
             shadow_map: None,
             deep_shadow_map: None,
             occlusion: OcclusionPass::new(ctx, raycast_layout, &uniform_layout),
+            global: GlobalLightPass::new(ctx, raycast_layout, &uniform_layout),
             group: None,
             builds: CacheBuilds::default(),
         }
@@ -519,6 +529,40 @@ impl LightingPass {
             };
             self.builds.dao_environments = self.occlusion.dao_updates;
         }
+        if inp.build_caches && variant.global == 1 && updated.is_ok() {
+            updated = match inp.tf {
+                Some(tf) => self
+                    .global
+                    .update(
+                        ctx,
+                        encoder,
+                        &GlobalInputs {
+                            global: &lighting.global_light,
+                            geometry: inp.geometry,
+                            volume_id: inp.volume_id,
+                            table_bake: inp.table_bake,
+                            table_step_voxels: crate::transfer_table::table_step_voxels(
+                                tf,
+                                inp.settings,
+                            ),
+                            classify_by: inp.settings.mode.classify_by(),
+                            raycast_uniforms: inp.raycast_uniforms,
+                            lighting_uniforms: inp.lighting_uniforms,
+                            raycast_group: inp.raycast_group,
+                            uniform_group: &self.uniform_group,
+                        },
+                        &self.dummy_3d,
+                    )
+                    .map(|changed| occlusion_changed |= changed),
+                None => Err(RenderError::Scene(lumivox_scene::SceneError::Settings(
+                    "global light needs a transfer function".into(),
+                ))),
+            };
+            let b = self.global.builds;
+            self.builds.global_segments = b.segments;
+            self.builds.global_svr = b.svr;
+            self.builds.global_directions = b.directions;
+        }
         if updated.is_err() || self.builds != before || occlusion_changed {
             self.group = None;
         }
@@ -541,6 +585,7 @@ impl LightingPass {
         let volume_view = view_of(&self.shadow_volume, &self.dummy_3d.view);
         let map_view = view_of(&self.shadow_map, &self.dummy_map.view);
         let ao_view = self.occlusion.view().unwrap_or(&self.dummy_3d.view).clone();
+        let global_view = self.global.view().unwrap_or(&self.dummy_3d.view).clone();
         let (ids_view, environment) = self
             .occlusion
             .dao_resources()
@@ -585,6 +630,10 @@ impl LightingPass {
                 wgpu::BindGroupEntry {
                     binding: 7,
                     resource: environment.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 8,
+                    resource: wgpu::BindingResource::TextureView(&global_view),
                 },
             ],
         })
@@ -957,11 +1006,21 @@ impl LightingPass {
     /// Forgets caches whose update was encoded into a frame that is not submitted.
     pub(crate) fn forget_unsubmitted(&mut self) {
         self.occlusion.forget();
+        self.global.forget();
         self.group = None;
     }
 
     pub(crate) fn lao_progress(&self) -> Option<LaoProgress> {
         self.occlusion.progress()
+    }
+
+    pub(crate) fn global_light_progress(&self) -> Option<LaoProgress> {
+        self.global.progress()
+    }
+
+    /// The global light's segments, SVR and in-scattering map.
+    pub(crate) fn global_light_textures(&self) -> [Option<&wgpu::Texture>; 3] {
+        self.global.textures()
     }
 
     pub(crate) fn gradient_texture(&self) -> Option<&wgpu::Texture> {

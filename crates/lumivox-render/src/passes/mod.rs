@@ -6,11 +6,12 @@
 //! - [`deferred`]: shading of the iso mode's first-hit G-buffer;
 //! - [`lighting`]: the lighting uniforms and the caches the lit modes read
 //!   (gradient volume, shadow volume, shadow map, deep shadow map, and the LAO map
-//!   of [`occlusion`]);
+//!   of [`occlusion`], the global light of [`global_light`]);
 //! - [`display`]: linear image → sRGB 8-bit image.
 
 pub mod deferred;
 pub mod display;
+pub mod global_light;
 pub mod lighting;
 pub mod occlusion;
 pub mod raycast;

@@ -137,6 +137,7 @@ impl RaycastPass {
                     ("GRADIENT", f64::from(variant.gradient)),
                     ("SHADOWS", f64::from(variant.shadows)),
                     ("AMBIENT", f64::from(variant.ambient)),
+                    ("GLOBAL", f64::from(variant.global)),
                 ],
             )?;
             self.pipelines.insert(variant, p);
@@ -214,6 +215,8 @@ pub struct RaycastVariant {
     pub shadows: u32,
     /// `AMBIENT` (`AmbientOcclusion::shader_id`).
     pub ambient: u32,
+    /// `GLOBAL`: 1 when global light propagation lights the key light.
+    pub global: u32,
 }
 
 impl RaycastVariant {
@@ -224,6 +227,7 @@ impl RaycastVariant {
             gradient: 0,
             shadows: 0,
             ambient: 0,
+            global: 0,
         }
     }
 
@@ -249,15 +253,16 @@ impl RaycastVariant {
             return Self::unshaded(kernel);
         }
         let ambient = l.ambient_occlusion.shader_id();
+        let global = u32::from(l.global_light.enabled);
         if l.shading == Shading::None {
             // Unshaded isosurfaces keep their fixed headlight: only DVR samples
-            // (DVR, hybrid) take ambient occlusion without shading.
+            // (DVR, hybrid) take ambient occlusion and global light without shading.
+            if !settings.mode.composites() {
+                return Self::unshaded(kernel);
+            }
             return Self {
-                ambient: if settings.mode.composites() {
-                    ambient
-                } else {
-                    0
-                },
+                ambient,
+                global,
                 ..Self::unshaded(kernel)
             };
         }
@@ -271,6 +276,7 @@ impl RaycastVariant {
             },
             shadows: l.shadows.shader_id(),
             ambient,
+            global,
         }
     }
 }
