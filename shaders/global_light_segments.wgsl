@@ -32,8 +32,9 @@ fn global_light_segments_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let p = map_voxel_position(gid);
     var t = vec3<f32>(1.0);
-    if segment_reaches_visible(p) {
-        let to = to_light(0u, p, 0u, 1u, 0.0);
+    let to = to_light(0u, p, 0u, 1u, 0.0);
+    // (A point light at the voxel's centre: no segment.)
+    if to.w > 0.0 && segment_reaches_visible(p) {
         t = shadow_transmittance(p, vec4<f32>(to.xyz, min(gl.segment_scene, to.w)), false);
     }
     textureStore(global_out, gid, vec4<f32>(t, 1.0));

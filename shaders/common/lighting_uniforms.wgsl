@@ -26,7 +26,7 @@ struct LightingUniforms {
     // |∇s| per voxel from which a sample is fully shaded (0: always).
     gradient_threshold: f32,
     shadow_step_voxels: f32,
-    // Table opacity (for a step of step_len_voxels) at which a shadow ray is blocked.
+    // Table opacity (for a step of table_step_voxels) at which a shadow ray is blocked.
     opaque_alpha: f32,
     colored_shadows: f32,
     // Shadow map and deep shadow map: the key light's rays in texture space. Parallel:
@@ -60,7 +60,9 @@ struct LightingUniforms {
     // I_bias of global light propagation: the key light's visibility is
     // I_bias + (1 − I_bias) · I_s.
     global_bias: f32,
-    _ao_pad2: u32,
+    // The step (voxels) the TF table's opacities are for: the ray step when the
+    // mode composites, the TF's opacity unit otherwise.
+    table_step_voxels: f32,
     // Dynamic ambient occlusion: histogram point g = p · dao_grid_scale −
     // dao_grid_offset at texture position p.
     dao_grid_scale: vec3<f32>,

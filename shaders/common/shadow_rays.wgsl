@@ -1,7 +1,8 @@
 // Shadow rays (tutorial, "Shadow Rays"): from a point towards a light, the
 // transmittance of the TF's medium, marched in steps of Δs = shadow_step_voxels.
 //
-// The baked table's opacity a is for a step of Δ = step_len_voxels, so a step of Δs
+// The baked table's opacity a is for a step of Δ = table_step_voxels (the ray step
+// when the mode composites, the TF's opacity unit otherwise), so a step of Δs
 // has optical depth τ = −ln(1 − a) · Δs / Δ, and T = exp(−Σ τ). With coloured
 // shadows (the tutorial's colour bleeding) each channel's extinction is scaled by
 //     f_c = 1 + b · (mean(c) − c_c),   b = colored_shadows ∈ [0, 1],
@@ -70,7 +71,7 @@ fn step_optical_depth(p: vec3<f32>, voxels: f32, opaque: bool) -> vec3<f32> {
     if opaque {
         return select(vec3<f32>(0.0), vec3<f32>(1e30), src.a >= light.opaque_alpha);
     }
-    let tau = -log(max(1.0 - src.a, 1e-6)) * voxels / u.step_len_voxels;
+    let tau = -log(max(1.0 - src.a, 1e-6)) * voxels / light.table_step_voxels;
     return tau * chroma_factors(src.rgb);
 }
 

@@ -118,7 +118,7 @@ impl Case {
             return f(&base);
         }
         // The lit pipeline: the twin builds the caches the frame reads itself.
-        let l = Renderer::lighting_uniforms(&gv, &self.camera, &self.settings, self.size)
+        let l = Renderer::lighting_uniforms(&gv, &self.tf, &self.camera, &self.settings, self.size)
             .expect("lighting uniforms");
         let lighting = &self.settings.lighting;
         let caches = TwinCaches::build(&base, &l, &texels, variant, lighting);

@@ -209,8 +209,8 @@ fn progressive_in_scattering_converges_to_the_map_built_at_once() {
 
 #[test]
 fn piecewise_direct_light_is_close_to_full_integration_for_every_segment_length() {
-    // Mean |I_d − I_d,full| over the map voxels the ray caster reads, and the same
-    // for the in-scattering map, by segment length and SVR downsampling.
+    // Mean |I_d − I_d,full| over every 7th map voxel, and the same over the whole
+    // in-scattering map, by segment length and SVR downsampling.
     let mut rows = Vec::new();
     for segment_voxels in [4.0, 8.0, 16.0, 32.0] {
         for svr_downsample in [1, 2, 4] {

@@ -569,8 +569,14 @@ fn each_histogram_point_is_read_where_it_was_sampled() {
         let h = case.local_histograms().unwrap();
         let env = h.environment(&case.tf);
         let gv = GpuVolume::upload(gpu(), &case.volume).unwrap();
-        let l = lumivox::Renderer::lighting_uniforms(&gv, &case.camera, &case.settings, [8, 8])
-            .unwrap();
+        let l = lumivox::Renderer::lighting_uniforms(
+            &gv,
+            &case.tf,
+            &case.camera,
+            &case.settings,
+            [8, 8],
+        )
+        .unwrap();
         let half = (step - 1) / 2;
         for g in [
             [0u32, 0, 0],

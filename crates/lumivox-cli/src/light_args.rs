@@ -229,10 +229,11 @@ impl LightArgs {
             global_bias => bias,
             global_half => half_resolution,
         );
-        // Global light shadows the key light itself: it replaces a cached shadow
-        // mode the scene asked for, unless --shadows names one (then validation says
-        // they do not go together).
-        if l.global_light.enabled && self.shadows.is_none() && l.shadows.is_cached() {
+        // Global light shadows the key light itself: --global-light on replaces a
+        // cached shadow mode the scene asked for, unless --shadows names one (then
+        // validation says they do not go together, as it does for a scene file
+        // that asks for both).
+        if self.global_light == Some(true) && self.shadows.is_none() && l.shadows.is_cached() {
             l.shadows = ShadowMode::None;
         }
     }

@@ -25,8 +25,10 @@ pub fn slider<'a, N: egui::emath::Numeric>(
 
 /// Makes the combinations the panels allow valid: deferred shading only in the iso
 /// mode and curvature only with it, shadows only with shading and a light, the
-/// shadow-volume sweep only for a directional key light within its angle, LAO
-/// settings in their ranges.
+/// shadow-volume sweep only for a directional key light within its angle, global
+/// light only with a light and without a cached shadow mode (picking one turns
+/// global light off; turning global light on clears it), LAO settings in their
+/// ranges.
 pub fn keep_valid(s: &mut RenderSettings) {
     s.deferred_shading &= s.mode == RenderMode::Iso;
     s.curvature_color &= s.deferred_shading;
@@ -47,6 +49,9 @@ pub fn keep_valid(s: &mut RenderSettings) {
     }
     if ![1, 2, 4].contains(&l.shadow_volume_downsample) {
         l.shadow_volume_downsample = 2;
+    }
+    if l.lights.is_empty() || l.shadows.is_cached() {
+        l.global_light.enabled = false;
     }
     let lao = &mut l.lao;
     lao.directions = lao

@@ -107,10 +107,10 @@ pub fn segment_transmittance(
     g: &GlobalUniforms,
     p: Vec3,
 ) -> Vec3 {
-    if !segment_reaches_visible(inp, l, g, p) {
+    let to = to_light(l, 0, p, 0, 1, 0.0);
+    if !(to.w > 0.0 && segment_reaches_visible(inp, l, g, p)) {
         return Vec3::ONE;
     }
-    let to = to_light(l, 0, p, 0, 1, 0.0);
     shadow_transmittance(
         inp,
         l,

@@ -203,7 +203,7 @@ pub fn step_optical_depth(
             Vec3::ZERO
         };
     }
-    let tau = -(1.0 - src.w).max(1e-6).ln() * voxels / inp.u.step_len_voxels;
+    let tau = -(1.0 - src.w).max(1e-6).ln() * voxels / l.table_step_voxels;
     tau * chroma_factors(l, src.truncate())
 }
 

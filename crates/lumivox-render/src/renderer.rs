@@ -135,12 +135,19 @@ impl Renderer {
     /// The lighting uniforms a frame of `volume` with these parameters uses.
     pub fn lighting_uniforms(
         volume: &GpuVolume,
+        tf: &TransferFunction,
         camera: &Camera,
         settings: &RenderSettings,
         size: [u32; 2],
     ) -> Result<LightingUniforms, RenderError> {
         let basis = camera.basis(size[0], size[1])?;
-        Ok(LightingUniforms::new(settings, &volume.geometry, &basis)?)
+        let table_step = crate::transfer_table::table_step_voxels(tf, settings);
+        Ok(LightingUniforms::new(
+            settings,
+            &volume.geometry,
+            &basis,
+            table_step,
+        )?)
     }
 
     /// How many times each light cache has been built by this renderer.
@@ -552,7 +559,6 @@ impl Renderer {
     ) -> Result<wgpu::SubmissionIndex, RenderError> {
         let size = [target.width, target.height];
         let mut uniforms = Self::uniforms(volume, camera, settings, size)?;
-        let lighting_uniforms = Self::lighting_uniforms(volume, camera, settings, size)?;
         let geometry_views = match geometry {
             Some(g) => {
                 g.validate(size)?;
@@ -569,6 +575,20 @@ impl Renderer {
         if let Some(tf) = tf {
             self.tf_table.update(ctx, tf, settings);
         }
+        // The step the bound table is for (frames before any TF, e.g. surface hits
+        // only, light nothing).
+        let table_step = self
+            .tf_table
+            .baked_tf()
+            .map_or(settings.step_len_voxels, |tf| {
+                crate::transfer_table::table_step_voxels(tf, settings)
+            });
+        let lighting_uniforms = LightingUniforms::new(
+            settings,
+            &volume.geometry,
+            &camera.basis(size[0], size[1])?,
+            table_step,
+        )?;
         ctx.queue
             .write_buffer(&target.uniforms, 0, bytemuck::bytes_of(&uniforms));
         ctx.queue.write_buffer(

@@ -5,7 +5,7 @@
 //! s_{k+1} = s_k + L·l (l towards the light, L the segment length):
 //!
 //! * **local segments**: at every map voxel x, α_lp(x) = 1 − Π_n (1 − α_n) over the
-//!   samples of the segment [x, x + L·l], at the volume's resolution (stored as the
+//!   samples of the segment [x, x + L·l], at the map's resolution (stored as the
 //!   RGB transmittance T_lp = 1 − α_lp, coloured by `colored_shadows`);
 //! * **the shadow volume representation (SVR)**: at coarser points, the global
 //!   opacity α_g(x) = 1 − Π_k (1 − α_lp(x + k·L·l)), one lookup per segment instead

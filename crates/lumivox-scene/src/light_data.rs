@@ -58,7 +58,9 @@ pub struct LightingUniforms {
     pub ao_bleeding: f32,
     /// I_bias of global light propagation.
     pub global_bias: f32,
-    pub _ao_pad2: u32,
+    /// The step, in voxels, the TF table's opacities are for (the ray step when the
+    /// mode composites, the TF's opacity unit otherwise).
+    pub table_step_voxels: f32,
     /// Dynamic ambient occlusion: histogram point g = p · dao_grid_scale −
     /// dao_grid_offset at texture position p.
     pub dao_grid_scale: [f32; 3],
@@ -77,13 +79,15 @@ pub fn perpendicular_basis(w: Vec3) -> (Vec3, Vec3) {
 }
 
 impl LightingUniforms {
-    /// The block for a frame of a volume placed by `geometry`, seen by `camera`.
-    /// Fails where the key light cannot be cached: a point light inside the volume's
-    /// bounding sphere with a shadow map or deep shadow map.
+    /// The block for a frame of a volume placed by `geometry`, seen by `camera`, its
+    /// TF table baked for steps of `table_step_voxels`. Fails where the key light
+    /// cannot be cached: a point light inside the volume's bounding sphere with a
+    /// shadow map or deep shadow map.
     pub fn new(
         settings: &RenderSettings,
         geometry: &VolumeGeometry,
         camera: &CameraBasis,
+        table_step_voxels: f32,
     ) -> Result<Self, SceneError> {
         let l = &settings.lighting;
         let scene_from_world = geometry.scene_from_world;
@@ -146,7 +150,7 @@ impl LightingUniforms {
             gradient_threshold: l.gradient_threshold,
             shadow_step_voxels: l.shadow_step_voxels,
             // A per-voxel opacity o is 1 − (1 − o)^Δ for the table's step of Δ voxels.
-            opaque_alpha: 1.0 - (1.0 - l.opaque_threshold).powf(settings.step_len_voxels),
+            opaque_alpha: 1.0 - (1.0 - l.opaque_threshold).powf(table_step_voxels),
             colored_shadows: l.colored_shadows,
             light_origin: [0.0; 3],
             light_perspective: 0,
@@ -170,7 +174,7 @@ impl LightingUniforms {
             },
             ao_bleeding: l.dao.color_bleeding,
             global_bias: l.global_light.bias,
-            _ao_pad2: 0,
+            table_step_voxels,
             // Point g sits at voxel g · step + ⌊(step − 1) / 2⌋, texture position
             // (g · step + ⌊(step − 1) / 2⌋ + ½) / dims (LocalHistograms).
             dao_grid_scale: (dims / l.dao.grid_step.max(1) as f32).to_array(),

@@ -531,7 +531,7 @@ impl Lighting {
             }
             if self.shadows.is_cached() {
                 return err(format!(
-                    "global light already shadows the key light; use shadows none or rays,                      not {}",
+                    "global light already shadows the key light; use shadows none or rays, not {}",
                     self.shadows.name()
                 ));
             }

@@ -181,7 +181,7 @@ fn lighting_uniforms_match_wgsl() {
             ao_bias,
             ao_bleeding,
             global_bias,
-            _ao_pad2,
+            table_step_voxels,
             dao_grid_scale,
             dao_grid_offset,
         });
