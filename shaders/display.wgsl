@@ -5,16 +5,21 @@
 //
 //     S_n = S_(n−1) + C_n   (S_1 = C_1),      display = encode(S_n / n)
 //
-// `encode` clamps to [0, 1] and applies the sRGB transfer function
-// (IEC 61966-2-1) to colour; alpha stays linear. With n = 1 this is the plain
-// conversion of the frame just rendered.
+// `encode` scales colour by the exposure 2^EV, tone-maps it into [0, 1]
+//     clamp     x
+//     reinhard  x · L_d / L,  L_d = L / (1 + L),  L = luminance(x) (Reinhard et al. 2002)
+//     aces      x (2.51 x + 0.03) / (x (2.43 x + 0.59) + 0.14)  (Narkowicz 2015)
+// then clamps and applies the sRGB transfer function (IEC 61966-2-1); alpha stays
+// linear. With n = 1 this is the plain conversion of the frame just rendered.
 
 struct DisplayUniforms {
     // Frames in the mean, this one included (≥ 1).
     samples: u32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
+    // ToneMap::shader_id.
+    tone_map: u32,
+    // 2^exposure_stops.
+    exposure: f32,
+    _pad: u32,
 }
 
 @group(0) @binding(0) var linear_image: texture_2d<f32>;
@@ -29,6 +34,18 @@ fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
     return select(high, low, x <= vec3<f32>(0.0031308));
 }
 
+fn tone_map(c: vec3<f32>) -> vec3<f32> {
+    let x = max(c * d.exposure, vec3<f32>(0.0));
+    if d.tone_map == 1u {
+        let l = dot(x, vec3<f32>(0.2126, 0.7152, 0.0722));
+        return x / (1.0 + l);
+    }
+    if d.tone_map == 2u {
+        return x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14);
+    }
+    return x;
+}
+
 @compute @workgroup_size(8, 8, 1)
 fn display_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let size = textureDimensions(linear_image);
@@ -40,5 +57,5 @@ fn display_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let sum = select(c, running_sum[i] + c, d.samples > 1u);
     running_sum[i] = sum;
     let mean = sum / f32(max(d.samples, 1u));
-    textureStore(display_image, gid.xy, vec4<f32>(srgb_encode(mean.rgb), clamp(mean.a, 0.0, 1.0)));
+    textureStore(display_image, gid.xy, vec4<f32>(srgb_encode(tone_map(mean.rgb)), clamp(mean.a, 0.0, 1.0)));
 }

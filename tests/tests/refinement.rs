@@ -137,3 +137,67 @@ fn refinement_reuses_the_light_caches() {
     }
     assert_eq!(r.cache_builds(), built, "refinement rebuilt a cache");
 }
+
+/// Exposure and tone mapping in the display pass: the GPU's display image against
+/// the twin's for every operator, on an HDR frame (a light 6× as bright, Phong).
+#[test]
+fn tone_mapping_matches_the_twin_and_compresses_highlights() {
+    let ctx = gpu();
+    let volume = lumivox::shadow_scene::volume(32);
+    let tf = lumivox::shadow_scene::transfer_function([1.0, 0.6, 0.2], 0.9);
+    let camera = lumivox::shadow_scene::camera();
+    let gv = GpuVolume::upload(ctx, &volume).unwrap();
+    let mut r = renderer();
+    let mut target = RenderTarget::new(ctx, 32, 32).unwrap();
+    let mut saturated = Vec::new();
+    for (tone_map, stops) in [
+        (lumivox::ToneMap::Clamp, 0.0),
+        (lumivox::ToneMap::Clamp, 1.0),
+        (lumivox::ToneMap::Reinhard, 0.0),
+        (lumivox::ToneMap::Aces, -0.5),
+    ] {
+        let mut settings = RenderSettings {
+            jitter: false,
+            exposure_stops: stops,
+            tone_map,
+            ..RenderSettings::default()
+        };
+        settings.lighting.shading = lumivox::Shading::Phong;
+        settings.lighting.lights = vec![lumivox::Light::Directional {
+            direction: lumivox::shadow_scene::LIGHT_TRAVEL,
+            color: [1.0, 1.0, 1.0],
+            intensity: 6.0,
+            angular_radius_deg: 0.0,
+        }];
+        let frame = r
+            .render_frame(ctx, &gv, &tf, &camera, &settings, &mut target)
+            .unwrap();
+        let hdr = frame.linear.iter().filter(|p| p[0] > 1.0).count();
+        assert!(hdr > 20, "only {hdr} pixels above 1");
+        let d = lumivox::gpu_data::DisplayUniforms::new(1, &settings);
+        let off_by = frame
+            .display
+            .chunks_exact(4)
+            .zip(&frame.linear)
+            .map(|(got, lin)| {
+                let want = lumivox_reference::display::display_main_with(&d, *lin);
+                (0..4).map(|k| got[k].abs_diff(want[k])).max().unwrap()
+            })
+            .max()
+            .unwrap();
+        // One 8-bit level: pow and division rounding at level boundaries (lavapipe).
+        assert!(off_by <= 1, "{tone_map:?} {stops}: off by {off_by} levels");
+        let at_white = frame
+            .display
+            .chunks_exact(4)
+            .filter(|p| p[..3].contains(&255))
+            .count();
+        saturated.push(at_white);
+    }
+    // Brighter exposure saturates more; both curves keep most highlights below white.
+    assert!(saturated[1] > saturated[0], "{saturated:?}");
+    assert!(
+        saturated[2] < saturated[0] && saturated[3] < saturated[0],
+        "{saturated:?}"
+    );
+}

@@ -66,7 +66,15 @@ pub struct RenderArgs {
     /// Keep only these voxels: X0:X1,Y0:Y1,Z0:Z1 (half-open, fractions allowed).
     #[arg(long, value_parser = parse_crop)]
     pub crop: Option<lumivox::CropBox>,
-    /// Output image: .png (8-bit sRGB) or .exr (linear float).
+    /// Exposure of the display image, in stops (2^EV times the linear image; not
+    /// applied to .exr output).
+    #[arg(long, allow_hyphen_values = true)]
+    pub exposure: Option<f32>,
+    /// Tone mapping of the display image: clamp (default), reinhard or aces.
+    #[arg(long)]
+    pub tonemap: Option<lumivox::ToneMap>,
+    /// Output image: .png (8-bit sRGB, exposed and tone-mapped) or .exr (linear
+    /// float).
     #[arg(long, short, default_value = "lumivox.png")]
     pub out: PathBuf,
     /// Frames to render for timing (the first one is reported separately).
@@ -223,6 +231,12 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     s.deferred_shading |= args.deferred || args.curvature;
     s.curvature_color |= args.curvature;
+    if let Some(ev) = args.exposure {
+        s.exposure_stops = ev;
+    }
+    if let Some(t) = args.tonemap {
+        s.tone_map = t;
+    }
     args.light.apply(&mut s.lighting);
     s.validate()?;
     let tf = scene.transfer_function()?;

@@ -110,6 +110,16 @@ pub fn mode_and_sampling(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
     changed |= ui
         .add(slider(&mut s.ert_threshold, 0.5..=1.0).text("early termination α"))
         .changed();
+    let ev = lumivox::MAX_EXPOSURE_STOPS;
+    changed |= ui
+        .add(slider(&mut s.exposure_stops, -ev..=ev).text("exposure (stops)"))
+        .changed();
+    ui.horizontal(|ui| {
+        ui.label("tone map");
+        for t in lumivox::ToneMap::ALL {
+            changed |= ui.selectable_value(&mut s.tone_map, t, t.name()).changed();
+        }
+    });
     changed
 }
 

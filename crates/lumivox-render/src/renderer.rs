@@ -594,7 +594,10 @@ impl Renderer {
         ctx.queue.write_buffer(
             &target.display_uniforms,
             0,
-            bytemuck::bytes_of(&[target.samples, 0, 0, 0]),
+            bytemuck::bytes_of(&lumivox_scene::gpu_data::DisplayUniforms::new(
+                target.samples,
+                settings,
+            )),
         );
         let mut encoder = ctx
             .device

@@ -229,3 +229,27 @@ impl BrickUniforms {
         }
     }
 }
+
+/// `DisplayUniforms` of `shaders/display.wgsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct DisplayUniforms {
+    /// Frames in the running mean, this one included (≥ 1).
+    pub samples: u32,
+    /// `ToneMap::shader_id`.
+    pub tone_map: u32,
+    /// 2^exposure_stops.
+    pub exposure: f32,
+    pub _pad: u32,
+}
+
+impl DisplayUniforms {
+    pub fn new(samples: u32, settings: &RenderSettings) -> Self {
+        Self {
+            samples,
+            tone_map: settings.tone_map.shader_id(),
+            exposure: settings.exposure_stops.exp2(),
+            _pad: 0,
+        }
+    }
+}

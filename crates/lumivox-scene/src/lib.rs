@@ -47,6 +47,7 @@ pub use occlusion::{
 pub use path::{CameraPath, Keyframe, PathSpace};
 pub use scene::{Scene, TransferFunctionSource};
 pub use settings::{
-    ClipPlane, CropBox, IsoSurface, MAX_CLIP_PLANES, MAX_ISOSURFACES, RenderMode, RenderSettings,
+    ClipPlane, CropBox, IsoSurface, MAX_CLIP_PLANES, MAX_EXPOSURE_STOPS, MAX_ISOSURFACES,
+    RenderMode, RenderSettings, ToneMap,
 };
 pub use transfer::{Preset, TF_TABLE_LEN, TransferFunction};

@@ -132,6 +132,59 @@ pub struct RenderSettings {
     pub curvature_color: bool,
     /// Shading, lights and shadows ([`Lighting`]).
     pub lighting: Lighting,
+    /// Display: the linear image is scaled by 2^exposure_stops, then tone-mapped
+    /// (`tone_map`) and sRGB-encoded. The linear image (EXR output) is untouched.
+    pub exposure_stops: f32,
+    pub tone_map: ToneMap,
+}
+
+/// Most stops of exposure either way.
+pub const MAX_EXPOSURE_STOPS: f32 = 16.0;
+
+/// How linear radiance becomes display values in [0, 1] (before sRGB encoding).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ToneMap {
+    /// Clamp each channel to [0, 1] (LDR renders look as they are).
+    #[default]
+    Clamp,
+    /// Reinhard et al. 2002's global operator on luminance, L_d = L / (1 + L), the
+    /// colour scaled by L_d / L (hue kept; channels clamped after).
+    Reinhard,
+    /// Narkowicz's 2015 fit of the ACES filmic curve, per channel:
+    /// x (2.51 x + 0.03) / (x (2.43 x + 0.59) + 0.14).
+    Aces,
+}
+
+impl ToneMap {
+    pub const ALL: [ToneMap; 3] = [Self::Clamp, Self::Reinhard, Self::Aces];
+
+    /// The id `display.wgsl` knows the operator by.
+    pub fn shader_id(self) -> u32 {
+        match self {
+            Self::Clamp => 0,
+            Self::Reinhard => 1,
+            Self::Aces => 2,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Clamp => "clamp",
+            Self::Reinhard => "reinhard",
+            Self::Aces => "aces",
+        }
+    }
+}
+
+impl std::str::FromStr for ToneMap {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| format!("unknown tone map {s:?} (clamp, reinhard, aces)"))
+    }
 }
 
 /// Most isosurfaces a frame may have.
@@ -231,6 +284,8 @@ impl Default for RenderSettings {
             deferred_shading: false,
             curvature_color: false,
             lighting: Lighting::default(),
+            exposure_stops: 0.0,
+            tone_map: ToneMap::Clamp,
         }
     }
 }
@@ -247,6 +302,12 @@ impl RenderSettings {
             return Err(SceneError::Settings(format!(
                 "ert_threshold {} must be positive",
                 self.ert_threshold
+            )));
+        }
+        if !(self.exposure_stops.abs() <= MAX_EXPOSURE_STOPS) {
+            return Err(SceneError::Settings(format!(
+                "exposure_stops {} must be in [−{MAX_EXPOSURE_STOPS}, {MAX_EXPOSURE_STOPS}]",
+                self.exposure_stops
             )));
         }
         if self.background.iter().any(|c| !c.is_finite()) {

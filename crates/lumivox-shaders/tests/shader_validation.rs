@@ -211,6 +211,19 @@ fn lao_uniforms_match_wgsl() {
 }
 
 #[test]
+fn display_uniforms_match_wgsl() {
+    use lumivox_scene::gpu_data::DisplayUniforms;
+    let (module, _) = validate("display.wgsl").unwrap();
+    let host = host_layout!(DisplayUniforms {
+        samples,
+        tone_map,
+        exposure,
+        _pad,
+    });
+    assert_eq!(host, wgsl_layout(&module, "DisplayUniforms"));
+}
+
+#[test]
 fn global_uniforms_match_wgsl() {
     use lumivox_scene::gpu_data::GlobalUniforms;
     for file in [

@@ -41,10 +41,10 @@ pub mod bricks {
 pub use lumivox_scene::{
     AmbientOcclusion, Camera, CameraBasis, CameraPath, ClipPlane, CropBox, DynamicOcclusion,
     GlobalLight, GradientFilter, IsoSurface, Keyframe, Light, LightContribution, Lighting,
-    LocalHistograms, LocalOcclusion, MAX_CLIP_PLANES, MAX_ISOSURFACES, PathSpace, Polyhedron,
-    Preset, Projection, RenderMode, RenderSettings, Scene, SceneError, Shading, ShadowMode,
-    ShadowVolumeBuild, TransferFunction, TransferFunctionSource, VolumeGeometry, global_light,
-    gpu_data, lighting, occlusion, texels,
+    LocalHistograms, LocalOcclusion, MAX_CLIP_PLANES, MAX_EXPOSURE_STOPS, MAX_ISOSURFACES,
+    PathSpace, Polyhedron, Preset, Projection, RenderMode, RenderSettings, Scene, SceneError,
+    Shading, ShadowMode, ShadowVolumeBuild, ToneMap, TransferFunction, TransferFunctionSource,
+    VolumeGeometry, global_light, gpu_data, lighting, occlusion, texels,
 };
 pub use lumivox_shaders as shaders;
 pub use lumivox_volume as volume;
