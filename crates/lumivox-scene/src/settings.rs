@@ -304,7 +304,7 @@ impl RenderSettings {
                 self.ert_threshold
             )));
         }
-        if !(self.exposure_stops.abs() <= MAX_EXPOSURE_STOPS) {
+        if self.exposure_stops.is_nan() || self.exposure_stops.abs() > MAX_EXPOSURE_STOPS {
             return Err(SceneError::Settings(format!(
                 "exposure_stops {} must be in [−{MAX_EXPOSURE_STOPS}, {MAX_EXPOSURE_STOPS}]",
                 self.exposure_stops
