@@ -16,6 +16,7 @@
 
 pub mod bricks;
 mod camera;
+pub mod environment;
 mod error;
 mod frame;
 pub mod global_light;
@@ -33,6 +34,7 @@ pub mod texels;
 mod transfer;
 
 pub use camera::{Camera, CameraBasis, Projection};
+pub use environment::{EnvironmentMap, Sky};
 pub use error::SceneError;
 pub use frame::VolumeGeometry;
 pub use global_light::GlobalLight;

@@ -26,6 +26,7 @@
 //! `lumivox-shaders` (the WGSL kernels) and `lumivox-render` (the wgpu renderer).
 
 pub mod assets;
+pub mod environment;
 pub mod output;
 pub mod shadow_scene;
 
@@ -40,11 +41,11 @@ pub mod bricks {
 }
 pub use lumivox_scene::{
     AmbientOcclusion, Camera, CameraBasis, CameraPath, ClipPlane, CropBox, DynamicOcclusion,
-    GlobalLight, GradientFilter, IsoSurface, Keyframe, Light, LightContribution, Lighting,
-    LocalHistograms, LocalOcclusion, MAX_CLIP_PLANES, MAX_EXPOSURE_STOPS, MAX_ISOSURFACES,
-    PathSpace, Polyhedron, Preset, Projection, RenderMode, RenderSettings, Scene, SceneError,
-    Shading, ShadowMode, ShadowVolumeBuild, ToneMap, TransferFunction, TransferFunctionSource,
-    VolumeGeometry, global_light, gpu_data, lighting, occlusion, texels,
+    EnvironmentMap, GlobalLight, GradientFilter, IsoSurface, Keyframe, Light, LightContribution,
+    Lighting, LocalHistograms, LocalOcclusion, MAX_CLIP_PLANES, MAX_EXPOSURE_STOPS,
+    MAX_ISOSURFACES, PathSpace, Polyhedron, Preset, Projection, RenderMode, RenderSettings, Scene,
+    SceneError, Shading, ShadowMode, ShadowVolumeBuild, Sky, ToneMap, TransferFunction,
+    TransferFunctionSource, VolumeGeometry, global_light, gpu_data, lighting, occlusion, texels,
 };
 pub use lumivox_shaders as shaders;
 pub use lumivox_volume as volume;
