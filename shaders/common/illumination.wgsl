@@ -13,6 +13,7 @@
 #import "common/gradients.wgsl"
 #import "common/shadow_rays.wgsl"
 #import "common/light_space.wgsl"
+#import "common/environment.wgsl"
 
 // AmbientOcclusion::shader_id: 0 a constant ambient light; 1 local ambient
 // occlusion, light = I_bias + (1 − I_bias) · (I_occlusion + I_emitted) from the map;
@@ -23,6 +24,11 @@ override AMBIENT: u32 = 0u;
 // 1: the key light's visibility is global light propagation's,
 // I_bias + (1 − I_bias) · I_s from the in-scattering map (Hernell et al. 2008).
 override GLOBAL: u32 = 0u;
+
+// 1: the environment lights shaded samples, diffuse from the irradiance map and
+// specular from lobe directions (common/environment.wgsl):
+//     c += I_env (k_d c_s mix(D̄, D(n), w) + k_s w S)
+override ENVIRONMENT: u32 = 0u;
 
 // ShadowMode::shader_id: 0 none, 1 rays, 2 opaque rays, 3 shadow volume, 4 shadow
 // map, 5 deep shadow map.
@@ -101,6 +107,16 @@ fn illuminate(p: vec3<f32>, fetched: vec3<f32>, base: vec3<f32>, view_dir: vec3<
         light.gradient_threshold > 0.0,
     );
     var c = light.ambient * ambient_light(p, on_surface) * base;
+    if ENVIRONMENT == 1u {
+        let diffuse = mix(light.env_mean, light.env_intensity * env_lookup(env_irradiance, n), w);
+        let shininess = select(
+            light.shininess,
+            1.0 + (light.shininess - 1.0) * w,
+            light.env_gradient_shininess == 1u,
+        );
+        let specular = light.env_intensity * env_specular(n, view_dir, shininess, rotation);
+        c += light.diffuse * diffuse * base + light.specular * w * specular;
+    }
     for (var j = 0u; j < light.light_count; j++) {
         let l = to_light(j, p, 0u, 1u, 0.0).xyz;
         let n_dot_l = max(dot(n, l), 0.0);

@@ -21,3 +21,7 @@
 // Global light propagation: the key light's in-scattered light I_s (rgb) per map
 // voxel (global_light_scatter.wgsl).
 @group(1) @binding(8) var global_map: texture_3d<f32>;
+// Environment light: the equirectangular radiance map and its diffuse (Lambert)
+// irradiance map, world directions (lumivox_scene::environment).
+@group(1) @binding(9) var env_map: texture_2d<f32>;
+@group(1) @binding(10) var env_irradiance: texture_2d<f32>;

@@ -67,4 +67,14 @@ struct LightingUniforms {
     // dao_grid_offset at texture position p.
     dao_grid_scale: vec3<f32>,
     dao_grid_offset: f32,
+    // Environment light: the map's mean radiance × intensity (the diffuse light
+    // where the gradient is too weak for a normal), the intensity, specular
+    // directions per sample and frame, 0 lobe / 1 cone sampling, 1: the lobe's
+    // exponent follows the gradient, and the cone blend's α.
+    env_mean: vec3<f32>,
+    env_intensity: f32,
+    env_samples: u32,
+    env_sampling: u32,
+    env_gradient_shininess: u32,
+    env_cone_alpha: f32,
 }

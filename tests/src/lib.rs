@@ -58,10 +58,21 @@ pub struct Case {
 
 impl Case {
     pub fn gpu(&self) -> Frame {
+        self.gpu_with_environment(None)
+    }
+
+    /// [`Case::gpu`] lit by `environment` where the settings ask for one.
+    pub fn gpu_with_environment(
+        &self,
+        environment: Option<&lumivox::environment::PreparedEnvironment>,
+    ) -> Frame {
         let ctx = gpu();
         let gv = GpuVolume::upload(ctx, &self.volume).expect("upload");
         let mut target = RenderTarget::new(ctx, self.size[0], self.size[1]).expect("target");
         let mut r = renderer();
+        if let Some(env) = environment {
+            r.set_environment(ctx, env).expect("environment");
+        }
         if let Some(h) = self.local_histograms() {
             r.set_local_histograms(ctx, &gv, h).expect("histograms");
         }
@@ -87,6 +98,16 @@ impl Case {
     /// instead of the segments and the SVR (the brute-force references).
     pub fn with_twin_ambient<R>(
         &self,
+        brute_force: bool,
+        f: impl FnOnce(&lumivox_reference::raycast::Inputs<'_>) -> R,
+    ) -> R {
+        self.with_twin_environment(None, brute_force, f)
+    }
+
+    /// [`Case::with_twin_ambient`] with the environment the frame is lit by.
+    pub fn with_twin_environment<R>(
+        &self,
+        env_light: Option<&lumivox::environment::PreparedEnvironment>,
         brute_force: bool,
         f: impl FnOnce(&lumivox_reference::raycast::Inputs<'_>) -> R,
     ) -> R {
@@ -118,8 +139,14 @@ impl Case {
             return f(&base);
         }
         // The lit pipeline: the twin builds the caches the frame reads itself.
-        let l = Renderer::lighting_uniforms(&gv, &self.tf, &self.camera, &self.settings, self.size)
-            .expect("lighting uniforms");
+        let mut l =
+            Renderer::lighting_uniforms(&gv, &self.tf, &self.camera, &self.settings, self.size)
+                .expect("lighting uniforms");
+        if let Some(env) = env_light {
+            l.env_mean = env
+                .mean
+                .map(|m| m * self.settings.lighting.environment.intensity);
+        }
         let lighting = &self.settings.lighting;
         let caches = TwinCaches::build(&base, &l, &texels, variant, lighting);
         let lao = Renderer::lao_uniforms(&gv, &self.tf, &self.settings, 0, lighting.lao.directions);
@@ -163,6 +190,8 @@ impl Case {
                 ambient_source,
                 global: variant.global,
                 global_map: global_map.as_deref().map(|m| (m, global_dims)),
+                environment: variant.environment,
+                environment_maps: env_light,
             }),
             ..base
         })

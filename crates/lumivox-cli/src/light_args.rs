@@ -132,6 +132,18 @@ pub struct LightArgs {
     /// Global light: I_bias, the least light (0..=1).
     #[arg(long)]
     pub global_bias: Option<f32>,
+    /// Environment light: radiance scale.
+    #[arg(long)]
+    pub env_intensity: Option<f32>,
+    /// Environment light: specular directions per sample and frame (0..=64).
+    #[arg(long)]
+    pub env_samples: Option<u32>,
+    /// Environment light: specular sampling, lobe (importance) or cone (blend).
+    #[arg(long)]
+    pub env_sampling: Option<lumivox::environment::SpecularSampling>,
+    /// Environment light: the lobe's exponent follows the gradient's confidence.
+    #[arg(long, value_parser = crate::render::parse_on_off)]
+    pub env_gradient_shininess: Option<bool>,
     /// Global light: segment and in-scattering maps at half resolution (on/off).
     #[arg(long, value_parser = crate::render::parse_on_off)]
     pub global_half: Option<bool>,
@@ -228,6 +240,12 @@ impl LightArgs {
             global_anisotropy => anisotropy,
             global_bias => bias,
             global_half => half_resolution,
+        );
+        set!(l.environment;
+            env_intensity => intensity,
+            env_samples => samples,
+            env_sampling => sampling,
+            env_gradient_shininess => shininess_from_gradient,
         );
         // Global light shadows the key light itself: --global-light on replaces a
         // cached shadow mode the scene asked for, unless --shadows names one (then

@@ -80,6 +80,14 @@ pub struct RenderArgs {
     /// Frames to render for timing (the first one is reported separately).
     #[arg(long, default_value_t = 3)]
     pub frames: u32,
+    /// Samples per pixel of the written image: frames with new jitter, soft-shadow
+    /// and environment directions, averaged (progressive refinement).
+    #[arg(long, default_value_t = 1)]
+    pub spp: u32,
+    /// Environment light for shaded samples: an equirectangular OpenEXR file, or
+    /// `sky` for the generated sky with a sun (turns on lighting.environment).
+    #[arg(long)]
+    pub env: Option<String>,
 }
 
 pub(crate) fn parse_on_off(s: &str) -> Result<bool, String> {
@@ -272,6 +280,26 @@ pub fn run(args: RenderArgs) -> Result<()> {
         );
         renderer.set_local_histograms(&ctx, &gpu_volume, histograms)?;
     }
+    if let Some(env) = &args.env {
+        scene.settings.lighting.environment.enabled = true;
+        scene.settings.validate()?;
+        let t = Instant::now();
+        let map = if env == "sky" {
+            lumivox::Sky::default().render(1024, 512)
+        } else {
+            lumivox::environment::load_exr(env)?
+        };
+        let prepared = lumivox::environment::PreparedEnvironment::new(&map);
+        renderer.set_environment(&ctx, &prepared)?;
+        println!(
+            "environment: {env} ({}x{}), irradiance map filtered in {:.1} ms",
+            map.width,
+            map.height,
+            ms(t)
+        );
+    } else if scene.settings.lighting.environment.enabled {
+        anyhow::bail!("lighting.environment is on: give its map with --env FILE.exr or --env sky");
+    }
     let mut target = RenderTarget::new(&ctx, scene.size[0], scene.size[1])?;
     if let Some(path_file) = &args.path {
         let text = std::fs::read_to_string(path_file)
@@ -320,6 +348,20 @@ pub fn run(args: RenderArgs) -> Result<()> {
             frame_ms[frame_ms.len() / 2],
             frame_ms.len()
         );
+    }
+    for _ in 1..args.spp.max(1) {
+        renderer.refine(
+            &ctx,
+            &gpu_volume,
+            &tf,
+            &camera,
+            &scene.settings,
+            &mut target,
+        )?;
+    }
+    if args.spp > 1 {
+        ctx.wait_idle()?;
+        println!("samples per pixel: {}", target.samples());
     }
     let frame = target.read_frame(&ctx)?;
     lumivox::output::save(&frame, &args.out)?;

@@ -49,6 +49,9 @@ pub struct ExplorerApp {
     generation: usize,
     /// DAO's local histograms given to the renderer, for which volume generation.
     local_histograms: Option<(usize, lumivox::LocalHistograms)>,
+    /// Whether the renderer holds the generated sky (given once, when the
+    /// environment light is first turned on).
+    environment_set: bool,
     /// How long computing them took.
     pub dao_ms: f64,
     pub tf: TransferFunction,
@@ -213,6 +216,7 @@ impl ExplorerApp {
             dataset: None,
             generation: 0,
             local_histograms: None,
+            environment_set: false,
             dao_ms: 0.0,
             tf: Preset::CtSkinBone.transfer_function(),
             settings: first_look_settings(ValueRange::Default),
@@ -532,6 +536,8 @@ impl ExplorerApp {
                 panels::ambient_occlusion(ui, &mut self.settings);
                 ui.separator();
                 panels::global_light(ui, &mut self.settings);
+                ui.separator();
+                panels::environment_light(ui, &mut self.settings);
             });
         egui::CollapsingHeader::new("Clipping")
             .default_open(false)
@@ -581,6 +587,26 @@ impl ExplorerApp {
             Err(e) => {
                 self.error = Some(format!("dynamic ambient occlusion: {e}"));
                 self.settings.lighting.ambient_occlusion = lumivox::AmbientOcclusion::None;
+            }
+        }
+    }
+
+    /// The environment light reads the generated sky: given to the renderer the
+    /// first time it is switched on (about a second to filter its irradiance).
+    fn ensure_environment(&mut self) {
+        if !self.settings.lighting.environment.enabled || self.environment_set {
+            return;
+        }
+        let Ok(gpu) = &mut self.gpu else {
+            return;
+        };
+        let sky = lumivox::Sky::default().render(1024, 512);
+        let prepared = lumivox::environment::PreparedEnvironment::new(&sky);
+        match gpu.renderer.set_environment(&gpu.ctx, &prepared) {
+            Ok(()) => self.environment_set = true,
+            Err(e) => {
+                self.error = Some(format!("environment light: {e}"));
+                self.settings.lighting.environment.enabled = false;
             }
         }
     }
@@ -735,6 +761,7 @@ impl ExplorerApp {
         // Render what this frame needs.
         panels::keep_valid(&mut self.settings);
         self.ensure_local_histograms();
+        self.ensure_environment();
         if let (Ok(gpu), Some(dataset)) = (&mut self.gpu, &self.dataset) {
             let inputs = FrameInputs {
                 camera: self.camera.camera(),

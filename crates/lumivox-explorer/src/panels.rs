@@ -53,6 +53,7 @@ pub fn keep_valid(s: &mut RenderSettings) {
     if l.lights.is_empty() || l.shadows.is_cached() {
         l.global_light.enabled = false;
     }
+    l.environment.enabled &= l.shading != Shading::None;
     let lao = &mut l.lao;
     lao.directions = lao
         .directions
@@ -664,6 +665,41 @@ pub fn global_light(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
         .checkbox(&mut g.progressive, "progressive in-scattering")
         .changed();
     ui.small("move the key light in Shading: the segments and the SVR follow it");
+    changed
+}
+
+/// Environment light (the generated sky) on shaded samples: diffuse from its
+/// irradiance map, specular from sampled lobe directions, new ones each refined
+/// frame.
+pub fn environment_light(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
+    use lumivox::environment::{MAX_ENVIRONMENT_SAMPLES, SpecularSampling};
+    let shaded = s.lighting.shading != Shading::None;
+    let e = &mut s.lighting.environment;
+    let mut changed = ui
+        .add_enabled(
+            shaded,
+            egui::Checkbox::new(&mut e.enabled, "environment light (sky)"),
+        )
+        .on_disabled_hover_text("needs shading")
+        .changed();
+    if !e.enabled {
+        return changed;
+    }
+    changed |= ui
+        .add(slider(&mut e.intensity, 0.0..=4.0).text("environment intensity"))
+        .changed();
+    changed |= ui
+        .add(slider(&mut e.samples, 0..=MAX_ENVIRONMENT_SAMPLES).text("specular directions"))
+        .changed();
+    ui.horizontal(|ui| {
+        ui.label("specular sampling");
+        for m in SpecularSampling::ALL {
+            changed |= ui.selectable_value(&mut e.sampling, m, m.name()).changed();
+        }
+    });
+    changed |= ui
+        .checkbox(&mut e.shininess_from_gradient, "shininess from gradient")
+        .changed();
     changed
 }
 

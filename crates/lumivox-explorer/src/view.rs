@@ -106,7 +106,9 @@ pub fn is_stochastic(settings: &RenderSettings) -> bool {
         Light::Headlight { .. } => false,
     });
     let soft_shadows = soft_light && settings.lighting.shadows != ShadowMode::None;
-    settings.jitter || soft_shadows
+    let env = &settings.lighting.environment;
+    let environment = env.enabled && env.samples > 0;
+    settings.jitter || soft_shadows || environment
 }
 
 /// The device, renderer and volume a frame is made with.

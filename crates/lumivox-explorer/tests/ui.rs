@@ -295,3 +295,32 @@ fn the_global_light_panel_turns_it_on_progressive_in_place_of_cached_shadows() {
     assert!(h.state().lighting.global_light.half_resolution);
     assert!(h.query_by_label("progressive in-scattering").is_some());
 }
+
+#[test]
+fn the_environment_panel_needs_shading_and_shows_its_settings_when_on() {
+    let mut settings = lumivox::RenderSettings::default();
+    settings.lighting.shading = lumivox::Shading::Phong;
+    let mut h = Harness::new_ui_state(
+        |ui, s: &mut lumivox::RenderSettings| {
+            lumivox_explorer::panels::environment_light(ui, s);
+        },
+        settings,
+    );
+    h.run();
+    assert!(h.query_by_label("shininess from gradient").is_none());
+    h.get_by_label("environment light (sky)").click();
+    h.run();
+    assert!(h.state().lighting.environment.enabled);
+    assert!(h.state().lighting.validate().is_ok());
+    h.get_by_label("cone").click();
+    h.run();
+    assert_eq!(
+        h.state().lighting.environment.sampling,
+        lumivox::environment::SpecularSampling::Cone
+    );
+    // Without shading, keep_valid turns it off.
+    let mut s = h.state().clone();
+    s.lighting.shading = lumivox::Shading::None;
+    lumivox_explorer::panels::keep_valid(&mut s);
+    assert!(!s.lighting.environment.enabled);
+}

@@ -32,6 +32,60 @@ pub struct LightInputs<'a> {
     /// `GLOBAL`, and the in-scattering map it reads (data, dims).
     pub global: u32,
     pub global_map: Option<(&'a [[f32; 4]], [u32; 3])>,
+    /// `ENVIRONMENT`, and the maps as uploaded.
+    pub environment: u32,
+    pub environment_maps: Option<&'a lumivox_scene::environment::PreparedEnvironment>,
+}
+
+// ---- common/environment.wgsl ----
+
+/// `env_xi`: Hammersley point k of n, shifted modulo 1.
+pub fn env_xi(k: u32, n: u32, shift: Vec2) -> Vec2 {
+    let h = Vec2::new(
+        (k as f32 + 0.5) / n as f32,
+        k.reverse_bits() as f32 / 4_294_967_296.0,
+    );
+    (h + shift).fract()
+}
+
+pub fn env_shift(rotation: f32) -> Vec2 {
+    let a = crate::raycast::pcg_hash(rotation.to_bits());
+    let b = crate::raycast::pcg_hash(a);
+    Vec2::new((a >> 8) as f32, (b >> 8) as f32) * (1.0 / 16_777_216.0)
+}
+
+pub fn env_lobe_direction(l: &LightingUniforms, r: Vec3, shininess: f32, xi: Vec2) -> Vec3 {
+    let (t, b) = lumivox_scene::environment::basis_around(r);
+    let phi = std::f32::consts::TAU * xi.y;
+    if l.env_sampling == 1 {
+        let z = 1.0 - 2.0 * xi.x;
+        let s = (1.0 - z * z).max(0.0).sqrt();
+        let p = Vec3::new(s * phi.cos(), s * phi.sin(), z);
+        return lumivox_scene::environment::cone_blend_direction(r, p, l.env_cone_alpha);
+    }
+    let cos_theta = xi.x.powf(1.0 / (shininess + 1.0));
+    let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
+    sin_theta * phi.cos() * t + sin_theta * phi.sin() * b + cos_theta * r
+}
+
+pub fn env_specular(
+    l: &LightingUniforms,
+    env: &lumivox_scene::environment::PreparedEnvironment,
+    n: Vec3,
+    view_dir: Vec3,
+    shininess: f32,
+    rotation: f32,
+) -> Vec3 {
+    let r = (view_dir - 2.0 * n.dot(view_dir) * n).normalize();
+    let shift = env_shift(rotation);
+    let mut sum = Vec3::ZERO;
+    for k in 0..l.env_samples {
+        let d = env_lobe_direction(l, r, shininess, env_xi(k, l.env_samples, shift));
+        if n.dot(d) > 0.0 {
+            sum += env.radiance.lookup(d);
+        }
+    }
+    sum / l.env_samples.max(1) as f32
 }
 
 /// The ambient light at p (on an isosurface or not): 1, or ambient occlusion's.
@@ -507,6 +561,19 @@ pub fn illuminate(
         1.0
     };
     let mut c = l.ambient * ambient_of(inp, li, p, on_surface) * base;
+    if li.environment == 1 {
+        let env = li
+            .environment_maps
+            .expect("ENVIRONMENT 1 reads the environment");
+        let diffuse = Vec3::from(l.env_mean).lerp(l.env_intensity * env.irradiance.lookup(n), w);
+        let shininess = if l.env_gradient_shininess == 1 {
+            1.0 + (l.shininess - 1.0) * w
+        } else {
+            l.shininess
+        };
+        let specular = l.env_intensity * env_specular(l, env, n, view_dir, shininess, rotation);
+        c += l.diffuse * diffuse * base + l.specular * w * specular;
+    }
     for j in 0..l.light_count as usize {
         let to = to_light(l, j, p, 0, 1, 0.0).truncate();
         let n_dot_l = n.dot(to).max(0.0);

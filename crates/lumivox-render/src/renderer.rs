@@ -217,6 +217,17 @@ impl Renderer {
         })
     }
 
+    /// Gives the renderer the environment that lights shaded samples in frames with
+    /// `lighting.environment.enabled` (`PreparedEnvironment::new` rounds it to
+    /// what the GPU holds and filters its irradiance map).
+    pub fn set_environment(
+        &mut self,
+        ctx: &GpuContext,
+        env: &lumivox_scene::environment::PreparedEnvironment,
+    ) -> Result<(), RenderError> {
+        self.lighting.set_environment(ctx, env)
+    }
+
     /// How many of the in-scattering map's J directions are in (`None`: no frame
     /// has used global light). Progressive, one more per frame.
     pub fn global_light_progress(&self) -> Option<LaoProgress> {
@@ -583,12 +594,22 @@ impl Renderer {
             .map_or(settings.step_len_voxels, |tf| {
                 crate::transfer_table::table_step_voxels(tf, settings)
             });
-        let lighting_uniforms = LightingUniforms::new(
+        let mut lighting_uniforms = LightingUniforms::new(
             settings,
             &volume.geometry,
             &camera.basis(size[0], size[1])?,
             table_step,
         )?;
+        if settings.lighting.environment.enabled {
+            let mean = self.lighting.environment_mean().ok_or_else(|| {
+                RenderError::Scene(lumivox_scene::SceneError::Settings(
+                    "environment light needs a map: give one to Renderer::set_environment \
+                     (lumivox::environment::load_exr, or Sky::render)"
+                        .into(),
+                ))
+            })?;
+            lighting_uniforms.env_mean = mean.map(|m| m * settings.lighting.environment.intensity);
+        }
         ctx.queue
             .write_buffer(&target.uniforms, 0, bytemuck::bytes_of(&uniforms));
         ctx.queue.write_buffer(

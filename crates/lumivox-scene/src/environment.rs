@@ -23,8 +23,96 @@
 //!   whose directions have the lobe's mean cosine (n + 1)/(n + 2)).
 
 use glam::Vec3;
+use serde::{Deserialize, Serialize};
 
 use crate::SceneError;
+
+/// Most specular directions per sample and frame.
+pub const MAX_ENVIRONMENT_SAMPLES: u32 = 64;
+
+/// How the specular lobe around the reflected view direction is sampled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SpecularSampling {
+    /// By importance: θ = acos(ξ1^(1/(n+1))), φ = 2π ξ2 ([`sample_phong_lobe`]).
+    #[default]
+    Lobe,
+    /// The tutorial's simple approach: uniform directions blended towards the
+    /// reflection vector ([`cone_blend_direction`], α from [`cone_blend_alpha`]).
+    Cone,
+}
+
+impl SpecularSampling {
+    pub const ALL: [SpecularSampling; 2] = [Self::Lobe, Self::Cone];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Lobe => "lobe",
+            Self::Cone => "cone",
+        }
+    }
+}
+
+impl std::str::FromStr for SpecularSampling {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| format!("unknown specular sampling {s:?} (lobe, cone)"))
+    }
+}
+
+/// Environment light on shaded samples (`Lighting::environment`): with Phong, each
+/// sample adds k_d c D(n) (the irradiance map) and k_s w S, S the mean environment
+/// radiance over `samples` directions of the specular lobe (normalised, so a
+/// uniform environment L gives k_s w L like a light along the reflection), new
+/// directions each frame. The map itself is given to the renderer
+/// (`Renderer::set_environment`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EnvironmentLight {
+    pub enabled: bool,
+    /// Scales the map's radiance.
+    pub intensity: f32,
+    /// Specular directions per sample and frame (0: diffuse only).
+    pub samples: u32,
+    pub sampling: SpecularSampling,
+    /// The lobe's exponent is 1 + (shininess − 1) w, w the gradient's confidence
+    /// (`Lighting::gradient_threshold`): blurry reflections where the gradient is
+    /// weak. Lobe sampling only (the cone's α is fixed per frame).
+    pub shininess_from_gradient: bool,
+}
+
+impl Default for EnvironmentLight {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            intensity: 1.0,
+            samples: 4,
+            sampling: SpecularSampling::Lobe,
+            shininess_from_gradient: false,
+        }
+    }
+}
+
+impl EnvironmentLight {
+    pub fn validate(&self) -> Result<(), SceneError> {
+        if !(self.intensity.is_finite() && self.intensity >= 0.0) {
+            return Err(SceneError::Settings(format!(
+                "environment intensity {} must be finite and ≥ 0",
+                self.intensity
+            )));
+        }
+        if self.samples > MAX_ENVIRONMENT_SAMPLES {
+            return Err(SceneError::Settings(format!(
+                "environment samples {} must be at most {MAX_ENVIRONMENT_SAMPLES}",
+                self.samples
+            )));
+        }
+        Ok(())
+    }
+}
 
 /// Most texels on a side of an environment map.
 pub const MAX_ENVIRONMENT_SIZE: u32 = 16384;
@@ -159,21 +247,36 @@ impl EnvironmentMap {
                 Vec3::new(r * phi.cos(), r * phi.sin(), (1.0 - a).max(0.0).sqrt())
             })
             .collect();
-        let mut radiance = Vec::with_capacity((width * height) as usize);
-        for y in 0..height {
-            for x in 0..width {
-                let n = Self::direction(
-                    (x as f32 + 0.5) / width as f32,
-                    (y as f32 + 0.5) / height as f32,
-                );
-                let (t, b) = basis_around(n);
-                let sum: Vec3 = local
-                    .iter()
-                    .map(|l| self.lookup((l.x * t + l.y * b + l.z * n).normalize()))
-                    .sum();
-                radiance.push((sum / samples as f32).to_array());
+        let texel = |i: usize| {
+            let (x, y) = (i as u32 % width, i as u32 / width);
+            let n = Self::direction(
+                (x as f32 + 0.5) / width as f32,
+                (y as f32 + 0.5) / height as f32,
+            );
+            let (t, b) = basis_around(n);
+            let sum: Vec3 = local
+                .iter()
+                .map(|l| self.lookup((l.x * t + l.y * b + l.z * n).normalize()))
+                .sum();
+            (sum / samples as f32).to_array()
+        };
+        // Rows in parallel, each thread a contiguous run of texels.
+        let count = (width * height) as usize;
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .min(16);
+        let chunk = count.div_ceil(threads).max(1);
+        let mut radiance = vec![[0.0; 3]; count];
+        std::thread::scope(|s| {
+            for (c, out) in radiance.chunks_mut(chunk).enumerate() {
+                let texel = &texel;
+                s.spawn(move || {
+                    for (k, v) in out.iter_mut().enumerate() {
+                        *v = texel(c * chunk + k);
+                    }
+                });
             }
-        }
+        });
         Self {
             width,
             height,
@@ -197,6 +300,56 @@ impl EnvironmentMap {
     }
 }
 
+/// Texels of the irradiance map the renderer filters from an environment.
+pub const IRRADIANCE_SIZE: [u32; 2] = [64, 32];
+/// Cosine-weighted directions per irradiance texel.
+pub const IRRADIANCE_SAMPLES: u32 = 4096;
+
+/// An environment as the GPU holds it: the radiance rounded to rgba16float, the
+/// irradiance map filtered from that and rounded likewise, and the mean radiance.
+/// The renderer and the CPU twin read the same numbers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PreparedEnvironment {
+    pub radiance: EnvironmentMap,
+    pub irradiance: EnvironmentMap,
+    pub mean: [f32; 3],
+}
+
+fn f16_rounded(map: &EnvironmentMap) -> EnvironmentMap {
+    EnvironmentMap {
+        radiance: map
+            .radiance
+            .iter()
+            .map(|c| c.map(|v| half::f16::from_f32(v).to_f32()))
+            .collect(),
+        ..*map
+    }
+}
+
+impl PreparedEnvironment {
+    /// Rounds, filters ([`IRRADIANCE_SIZE`], [`IRRADIANCE_SAMPLES`]) and averages.
+    /// Radiance above rgba16float's range (65504) is clamped to it.
+    pub fn new(map: &EnvironmentMap) -> Self {
+        let clamped = EnvironmentMap {
+            radiance: map
+                .radiance
+                .iter()
+                .map(|c| c.map(|v| v.min(65504.0)))
+                .collect(),
+            ..*map
+        };
+        let radiance = f16_rounded(&clamped);
+        let [w, h] = IRRADIANCE_SIZE;
+        let irradiance = f16_rounded(&radiance.irradiance_map(w, h, IRRADIANCE_SAMPLES));
+        let mean = radiance.mean_radiance().to_array();
+        Self {
+            radiance,
+            irradiance,
+            mean,
+        }
+    }
+}
+
 /// A generated sky (linear RGB radiance): above the horizon the colour goes from
 /// `horizon` to `zenith` as √elevation, below it is `ground`; a disc of
 /// `sun_angular_radius_deg` around `sun_direction` (towards the sun, world space)
@@ -215,8 +368,8 @@ impl Default for Sky {
     fn default() -> Self {
         Self {
             sun_direction: [0.5, 0.6, 0.62],
-            // The sun is bright: its disc holds about as much light as the sky.
-            sun_radiance: [2000.0, 1850.0, 1600.0],
+            // The sun's disc gives about as much irradiance as the rest of the sky.
+            sun_radiance: [600.0, 560.0, 480.0],
             sun_angular_radius_deg: 2.0,
             zenith: [0.18, 0.32, 0.75],
             horizon: [0.85, 0.9, 1.0],

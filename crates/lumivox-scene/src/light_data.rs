@@ -65,6 +65,18 @@ pub struct LightingUniforms {
     /// dao_grid_offset at texture position p.
     pub dao_grid_scale: [f32; 3],
     pub dao_grid_offset: f32,
+    /// Environment light: the map's mean radiance (the diffuse light where the
+    /// gradient is too weak for a normal), times the intensity.
+    pub env_mean: [f32; 3],
+    pub env_intensity: f32,
+    /// Specular directions per sample and frame.
+    pub env_samples: u32,
+    /// 0 lobe importance sampling, 1 cone blend.
+    pub env_sampling: u32,
+    /// 1: the lobe's exponent follows the gradient's confidence.
+    pub env_gradient_shininess: u32,
+    /// The cone blend's α for `shininess`.
+    pub env_cone_alpha: f32,
 }
 
 /// Half the diagonal of the texture cube, a little enlarged: the sphere the shadow
@@ -181,6 +193,21 @@ impl LightingUniforms {
             dao_grid_offset: ((l.dao.grid_step.max(1) - 1) / 2) as f32
                 / l.dao.grid_step.max(1) as f32
                 + 0.5 / l.dao.grid_step.max(1) as f32,
+            // The mean is the renderer's to fill in from the map it holds.
+            env_mean: [0.0; 3],
+            env_intensity: l.environment.intensity,
+            env_samples: l.environment.samples,
+            env_sampling: u32::from(
+                l.environment.sampling == crate::environment::SpecularSampling::Cone,
+            ),
+            env_gradient_shininess: u32::from(l.environment.shininess_from_gradient),
+            env_cone_alpha: if l.environment.enabled
+                && l.environment.sampling == crate::environment::SpecularSampling::Cone
+            {
+                crate::environment::cone_blend_alpha(l.shininess)
+            } else {
+                0.0
+            },
         };
         if u.light_count > 0 {
             let key = u.lights[0];

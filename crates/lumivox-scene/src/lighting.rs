@@ -22,6 +22,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::SceneError;
+use crate::environment::EnvironmentLight;
 use crate::global_light::GlobalLight;
 use crate::occlusion::{AmbientOcclusion, DynamicOcclusion, LocalOcclusion};
 
@@ -393,6 +394,8 @@ pub struct Lighting {
     /// Global light propagation of the key light (Hernell et al. 2008): its
     /// samples' light from the in-scattering map instead of shadows.
     pub global_light: GlobalLight,
+    /// Environment light on shaded samples (the map: `Renderer::set_environment`).
+    pub environment: EnvironmentLight,
 }
 
 impl Default for Lighting {
@@ -424,6 +427,7 @@ impl Default for Lighting {
             lao: LocalOcclusion::default(),
             dao: DynamicOcclusion::default(),
             global_light: GlobalLight::default(),
+            environment: EnvironmentLight::default(),
         }
     }
 }
@@ -523,6 +527,12 @@ impl Lighting {
                 "dsm_epsilon {} must be in (0, 1)",
                 self.dsm_epsilon
             ));
+        }
+        if self.environment.enabled {
+            self.environment.validate()?;
+            if self.shading == Shading::None {
+                return err("environment light needs shading (--shading phong)".into());
+            }
         }
         if self.global_light.enabled {
             self.global_light.validate()?;

@@ -184,6 +184,12 @@ fn lighting_uniforms_match_wgsl() {
             table_step_voxels,
             dao_grid_scale,
             dao_grid_offset,
+            env_mean,
+            env_intensity,
+            env_samples,
+            env_sampling,
+            env_gradient_shininess,
+            env_cone_alpha,
         });
         assert_eq!(host, wgsl_layout(&module, "LightingUniforms"), "{file}");
     }

@@ -14,7 +14,7 @@ pub struct DeferredShadePass {
     pub(crate) bind_group_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
     /// By (SHADING, GRADIENT, SHADOWS, AMBIENT).
-    pipelines: HashMap<(u32, u32, u32, u32, u32), wgpu::ComputePipeline>,
+    pipelines: HashMap<(u32, u32, u32, u32, u32, u32), wgpu::ComputePipeline>,
 }
 
 impl DeferredShadePass {
@@ -117,7 +117,14 @@ impl DeferredShadePass {
         ctx: &GpuContext,
         v: RaycastVariant,
     ) -> Result<&wgpu::ComputePipeline, RenderError> {
-        let key = (v.shading, v.gradient, v.shadows, v.ambient, v.global);
+        let key = (
+            v.shading,
+            v.gradient,
+            v.shadows,
+            v.ambient,
+            v.global,
+            v.environment,
+        );
         if !self.pipelines.contains_key(&key) {
             let p = compute_pipeline(
                 ctx,
@@ -129,6 +136,7 @@ impl DeferredShadePass {
                     ("SHADOWS", f64::from(v.shadows)),
                     ("AMBIENT", f64::from(v.ambient)),
                     ("GLOBAL", f64::from(v.global)),
+                    ("ENVIRONMENT", f64::from(v.environment)),
                 ],
             )?;
             self.pipelines.insert(key, p);

@@ -167,6 +167,9 @@ pub struct LightingPass {
     deep_shadow_map: Option<Cached<ShadowKey, wgpu::Buffer>>,
     occlusion: OcclusionPass,
     global: GlobalLightPass,
+    /// The environment's radiance and irradiance maps, and its mean radiance.
+    environment: Option<(Texture, Texture, [f32; 3])>,
+    dummy_2d: Texture,
     /// Group 1 over the current caches; made again only when one is rebuilt.
     group: Option<wgpu::BindGroup>,
     pub(crate) builds: CacheBuilds,
@@ -251,6 +254,11 @@ pub(crate) fn bind_group_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
         view_dimension: D::D3,
         multisampled: false,
     };
+    let float2d = wgpu::BindingType::Texture {
+        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+        view_dimension: D::D2,
+        multisampled: false,
+    };
     ctx.device
         .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("lumivox lighting"),
@@ -278,6 +286,8 @@ pub(crate) fn bind_group_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
                 ),
                 entry(7, buffer(B::Storage { read_only: true }, false)),
                 entry(8, float3d),
+                entry(9, float2d),
+                entry(10, float2d),
             ],
         })
 }
@@ -408,6 +418,15 @@ impl LightingPass {
             deep_shadow_map: None,
             occlusion: OcclusionPass::new(ctx, raycast_layout, &uniform_layout),
             global: GlobalLightPass::new(ctx, raycast_layout, &uniform_layout),
+            environment: None,
+            dummy_2d: texture(
+                ctx,
+                "lumivox unused environment",
+                [1, 1, 1],
+                wgpu::TextureDimension::D2,
+                wgpu::TextureFormat::Rgba16Float,
+            )
+            .expect("a 1-texel texture"),
             group: None,
             builds: CacheBuilds::default(),
         }
@@ -586,6 +605,12 @@ impl LightingPass {
         let map_view = view_of(&self.shadow_map, &self.dummy_map.view);
         let ao_view = self.occlusion.view().unwrap_or(&self.dummy_3d.view).clone();
         let global_view = self.global.view().unwrap_or(&self.dummy_3d.view).clone();
+        let (env_view, irradiance_view) = self
+            .environment
+            .as_ref()
+            .map_or((&self.dummy_2d.view, &self.dummy_2d.view), |(e, i, _)| {
+                (&e.view, &i.view)
+            });
         let (ids_view, environment) = self
             .occlusion
             .dao_resources()
@@ -634,6 +659,14 @@ impl LightingPass {
                 wgpu::BindGroupEntry {
                     binding: 8,
                     resource: wgpu::BindingResource::TextureView(&global_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 9,
+                    resource: wgpu::BindingResource::TextureView(env_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 10,
+                    resource: wgpu::BindingResource::TextureView(irradiance_view),
                 },
             ],
         })
@@ -1012,6 +1045,71 @@ impl LightingPass {
 
     pub(crate) fn lao_progress(&self) -> Option<LaoProgress> {
         self.occlusion.progress()
+    }
+
+    /// Uploads an environment (radiance and irradiance maps as rgba16float).
+    pub(crate) fn set_environment(
+        &mut self,
+        ctx: &GpuContext,
+        env: &lumivox_scene::environment::PreparedEnvironment,
+    ) -> Result<(), RenderError> {
+        let max = ctx.device.limits().max_texture_dimension_2d;
+        let r = &env.radiance;
+        if r.width.max(r.height) > max {
+            return Err(RenderError::OverLimit {
+                what: "the environment map's side (resample it smaller)",
+                bytes: u64::from(r.width.max(r.height)),
+                limit: u64::from(max),
+            });
+        }
+        let upload = |map: &lumivox_scene::EnvironmentMap, label| -> Result<Texture, RenderError> {
+            let t = ctx.scoped(label, |d| {
+                d.create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: wgpu::Extent3d {
+                        width: map.width,
+                        height: map.height,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: wgpu::TextureFormat::Rgba16Float,
+                    usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                    view_formats: &[],
+                })
+            })?;
+            let texels: Vec<half::f16> = map
+                .radiance
+                .iter()
+                .flat_map(|c| [c[0], c[1], c[2], 1.0].map(half::f16::from_f32))
+                .collect();
+            ctx.queue.write_texture(
+                t.as_image_copy(),
+                bytemuck::cast_slice(&texels),
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(8 * map.width),
+                    rows_per_image: Some(map.height),
+                },
+                t.size(),
+            );
+            let view = t.create_view(&Default::default());
+            Ok(Texture { _texture: t, view })
+        };
+        let radiance = upload(
+            &env.radiance,
+            "creating the environment map (8 bytes per texel)",
+        )?;
+        let irradiance = upload(&env.irradiance, "creating the irradiance map")?;
+        self.environment = Some((radiance, irradiance, env.mean));
+        self.group = None;
+        Ok(())
+    }
+
+    /// The environment's mean radiance, once one is set.
+    pub(crate) fn environment_mean(&self) -> Option<[f32; 3]> {
+        self.environment.as_ref().map(|(_, _, m)| *m)
     }
 
     pub(crate) fn global_light_progress(&self) -> Option<LaoProgress> {

@@ -138,6 +138,7 @@ impl RaycastPass {
                     ("SHADOWS", f64::from(variant.shadows)),
                     ("AMBIENT", f64::from(variant.ambient)),
                     ("GLOBAL", f64::from(variant.global)),
+                    ("ENVIRONMENT", f64::from(variant.environment)),
                 ],
             )?;
             self.pipelines.insert(variant, p);
@@ -217,6 +218,8 @@ pub struct RaycastVariant {
     pub ambient: u32,
     /// `GLOBAL`: 1 when global light propagation lights the key light.
     pub global: u32,
+    /// `ENVIRONMENT`: 1 when the environment lights shaded samples.
+    pub environment: u32,
 }
 
 impl RaycastVariant {
@@ -228,6 +231,7 @@ impl RaycastVariant {
             shadows: 0,
             ambient: 0,
             global: 0,
+            environment: 0,
         }
     }
 
@@ -277,6 +281,7 @@ impl RaycastVariant {
             shadows: l.shadows.shader_id(),
             ambient,
             global,
+            environment: u32::from(l.environment.enabled),
         }
     }
 }
