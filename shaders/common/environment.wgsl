@@ -1,7 +1,8 @@
 // Environment light (tutorial, Rezk-Salama's part, "Environment Light",
 // "Sampling a Specular Lobe"). Maps are equirectangular over world directions
 // (scene space differs from world space by a scale and a shift only): texel
-// (x, y) of W × H looks along φ = 2π (x + ½) / W, θ = π (y + ½) / H from +Z.
+// (x, y) of W × H looks along φ = −2π (x + ½) / W from +X (towards −Y),
+// θ = π (y + ½) / H from +Z.
 // Twin: lumivox_scene::environment (lookup, sample_phong_lobe, cone blend).
 
 #import "common/raycast_bindings.wgsl"
@@ -22,7 +23,7 @@ fn env_texel(map: texture_2d<f32>, x: i32, y: i32) -> vec3<f32> {
 // the poles.
 fn env_lookup(map: texture_2d<f32>, d: vec3<f32>) -> vec3<f32> {
     let size = vec2<f32>(textureDimensions(map));
-    var u = atan2(d.y, d.x) / TAU;
+    var u = -atan2(d.y, d.x) / TAU;
     u = u - floor(u);
     let v = acos(clamp(d.z, -1.0, 1.0)) / PI;
     let x = u * size.x - 0.5;

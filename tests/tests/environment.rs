@@ -83,7 +83,7 @@ fn gpu_environment_lighting_equals_the_twin() {
             "{name}: the environment barely lights ({brightest})"
         );
         // llvmpipe (Mesa 22.3.6): max 7.3e-5 (atan2/acos/pow rounding at texel edges).
-        assert!(max < 1e-2, "{name}: {max}");
+        assert!(max < 1e-3, "{name}: {max}");
     }
 }
 
@@ -127,9 +127,10 @@ fn refined_frames_converge_like_monte_carlo() {
     case.settings.lighting.specular = 1.0;
     let gv = GpuVolume::upload(ctx, &case.volume).unwrap();
     let mut target = RenderTarget::new(ctx, 32, 32).unwrap();
-    let mut mean_of = |samples: u32, frames: u32, r: &mut lumivox::Renderer| {
+    let mut mean_of = |samples: u32, frames: u32, first_frame: u32, r: &mut lumivox::Renderer| {
         let mut s = case.settings.clone();
         s.lighting.environment.samples = samples;
+        s.frame_index = first_frame;
         r.render(ctx, &gv, &case.tf, &case.camera, &s, &mut target)
             .unwrap();
         for _ in 1..frames {
@@ -138,7 +139,8 @@ fn refined_frames_converge_like_monte_carlo() {
         }
         target.read_frame(ctx).unwrap().linear
     };
-    let reference = mean_of(64, 16, &mut r);
+    // Other frame indices: the reference's directions are not the ones tested.
+    let reference = mean_of(64, 16, 1000, &mut r);
     let rms = |a: &[[f32; 4]]| {
         (a.iter()
             .zip(&reference)
@@ -147,8 +149,8 @@ fn refined_frames_converge_like_monte_carlo() {
             / a.len() as f32)
             .sqrt()
     };
-    let one = rms(&mean_of(2, 1, &mut r));
-    let sixteen = rms(&mean_of(2, 16, &mut r));
+    let one = rms(&mean_of(2, 1, 0, &mut r));
+    let sixteen = rms(&mean_of(2, 16, 0, &mut r));
     eprintln!("rms error: 1 frame {one:.4}, 16 frames {sixteen:.4}");
     assert!(one > 1e-3, "no noise to converge from ({one})");
     // 16× the samples: the error falls by about 4 (1/√N); at least by 2.5.

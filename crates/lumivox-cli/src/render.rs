@@ -81,7 +81,8 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 3)]
     pub frames: u32,
     /// Samples per pixel of the written image: frames with new jitter, soft-shadow
-    /// and environment directions, averaged (progressive refinement).
+    /// and environment directions, averaged (progressive refinement; single
+    /// images, not --path).
     #[arg(long, default_value_t = 1)]
     pub spp: u32,
     /// Environment light for shaded samples: an equirectangular OpenEXR file, or
@@ -289,6 +290,15 @@ pub fn run(args: RenderArgs) -> Result<()> {
         } else {
             lumivox::environment::load_exr(env)?
         };
+        let max = ctx.device.limits().max_texture_dimension_2d;
+        if map.width.max(map.height) > max {
+            anyhow::bail!(
+                "{env}: {}x{} texels, more than this GPU's 2D texture limit of {max}; \
+                 resample the map smaller",
+                map.width,
+                map.height
+            );
+        }
         let prepared = lumivox::environment::PreparedEnvironment::new(&map);
         renderer.set_environment(&ctx, &prepared)?;
         println!(

@@ -3,8 +3,9 @@
 //!
 //! * [`EnvironmentMap`]: linear RGB radiance over the sphere of directions,
 //!   equirectangular: texel (x, y) of a W × H map is the direction at longitude
-//!   φ = 2π (x + ½) / W (from +X towards +Y) and polar angle θ = π (y + ½) / H from
-//!   +Z, world space (RAS+: +Z is superior, "up").
+//!   φ = −2π (x + ½) / W (from +X towards −Y, so that, seen from inside with +Z up,
+//!   the image runs left to right as a panorama photograph does) and polar angle
+//!   θ = π (y + ½) / H from +Z, world space (RAS+: +Z is superior, "up").
 //! * [`Sky`]: an environment the project generates: a sky that brightens from
 //!   zenith to horizon, a ground below it and a sun disc, all in HDR.
 //! * [`EnvironmentMap::irradiance_map`]: the tutorial's filtering, "for each pixel
@@ -187,7 +188,7 @@ impl EnvironmentMap {
 
     /// The direction at continuous texel coordinates (u, v) ∈ [0, 1]² of the map.
     pub fn direction(u: f32, v: f32) -> Vec3 {
-        let phi = std::f32::consts::TAU * u;
+        let phi = -std::f32::consts::TAU * u;
         let theta = std::f32::consts::PI * v;
         Vec3::new(
             theta.sin() * phi.cos(),
@@ -206,7 +207,7 @@ impl EnvironmentMap {
 
     /// (u, v) ∈ [0, 1]² of a unit direction.
     pub fn coordinates(d: Vec3) -> (f32, f32) {
-        let u = d.y.atan2(d.x) / std::f32::consts::TAU;
+        let u = -d.y.atan2(d.x) / std::f32::consts::TAU;
         let v = d.z.clamp(-1.0, 1.0).acos() / std::f32::consts::PI;
         (u.rem_euclid(1.0), v)
     }
@@ -238,6 +239,7 @@ impl EnvironmentMap {
     /// texel (module docs).
     pub fn irradiance_map(&self, width: u32, height: u32, samples: u32) -> Self {
         let samples = samples.max(1);
+        let (width, height) = (width.max(1), height.max(1));
         // Cosine-weighted directions around +Z: r = √ξ1, φ = 2π ξ2.
         let local: Vec<Vec3> = (0..samples)
             .map(|k| {
@@ -351,7 +353,7 @@ impl PreparedEnvironment {
 }
 
 /// A generated sky (linear RGB radiance): above the horizon the colour goes from
-/// `horizon` to `zenith` as √elevation, below it is `ground`; a disc of
+/// `horizon` to `zenith` as √(sin elevation), below it is `ground`; a disc of
 /// `sun_angular_radius_deg` around `sun_direction` (towards the sun, world space)
 /// adds `sun_radiance`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -398,6 +400,7 @@ impl Sky {
     /// over its area, so the sun's disc is not lost between texel centres.
     pub fn render(&self, width: u32, height: u32) -> EnvironmentMap {
         const SUB: u32 = 4;
+        let (width, height) = (width.max(1), height.max(1));
         let mut radiance = Vec::with_capacity((width * height) as usize);
         for y in 0..height {
             for x in 0..width {

@@ -34,17 +34,19 @@ pub fn load_exr(path: impl AsRef<Path>) -> Result<EnvironmentMap, EnvironmentErr
         message,
     };
     let meta = exr::meta::MetaData::read_from_file(path, false).map_err(exr_err)?;
-    let header = meta
-        .headers
-        .first()
-        .ok_or_else(|| invalid("no layer".into()))?;
-    let size = header.layer_size;
+    if meta.headers.is_empty() {
+        return Err(invalid("no layer".into()));
+    }
+    // Every layer, since the first one with RGB channels is the one read.
     let max = MAX_ENVIRONMENT_SIZE as usize;
-    if size.0 == 0 || size.1 == 0 || size.0 > max || size.1 > max {
-        return Err(invalid(format!(
-            "{} × {} texels; an environment map has 1..={max} on a side",
-            size.0, size.1
-        )));
+    for header in &meta.headers {
+        let size = header.layer_size;
+        if size.0 == 0 || size.1 == 0 || size.0 > max || size.1 > max {
+            return Err(invalid(format!(
+                "a layer of {} × {} texels; an environment map has 1..={max} on a side",
+                size.0, size.1
+            )));
+        }
     }
     let image = exr::prelude::read_first_rgba_layer_from_file(
         path,

@@ -1056,10 +1056,10 @@ impl LightingPass {
         let max = ctx.device.limits().max_texture_dimension_2d;
         let r = &env.radiance;
         if r.width.max(r.height) > max {
-            return Err(RenderError::OverLimit {
-                what: "the environment map's side (resample it smaller)",
-                bytes: u64::from(r.width.max(r.height)),
-                limit: u64::from(max),
+            return Err(RenderError::ImageTooLarge {
+                width: r.width,
+                height: r.height,
+                max,
             });
         }
         let upload = |map: &lumivox_scene::EnvironmentMap, label| -> Result<Texture, RenderError> {
