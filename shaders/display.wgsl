@@ -11,6 +11,10 @@
 //     aces      x (2.51 x + 0.03) / (x (2.43 x + 0.59) + 0.14)  (Narkowicz 2015)
 // then clamps and applies the sRGB transfer function (IEC 61966-2-1); alpha stays
 // linear. With n = 1 this is the plain conversion of the frame just rendered.
+//
+// For the convergence estimate it also sums each frame's squared luminance,
+//     Q_n = Q_(n−1) + Y_n²,   Var[mean] ≈ (Q_n / n − (S_n,Y / n)²) / (n − 1)
+// (RenderTarget::read_convergence).
 
 struct DisplayUniforms {
     // Frames in the mean, this one included (≥ 1).
@@ -26,6 +30,7 @@ struct DisplayUniforms {
 @group(0) @binding(1) var display_image: texture_storage_2d<rgba8unorm, write>;
 @group(0) @binding(2) var<storage, read_write> running_sum: array<vec4<f32>>;
 @group(0) @binding(3) var<uniform> d: DisplayUniforms;
+@group(0) @binding(4) var<storage, read_write> running_square: array<f32>;
 
 fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
     let x = clamp(c, vec3<f32>(0.0), vec3<f32>(1.0));
@@ -56,6 +61,8 @@ fn display_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let c = textureLoad(linear_image, gid.xy, 0);
     let sum = select(c, running_sum[i] + c, d.samples > 1u);
     running_sum[i] = sum;
+    let y = dot(c.rgb, vec3<f32>(0.2126, 0.7152, 0.0722));
+    running_square[i] = select(y * y, running_square[i] + y * y, d.samples > 1u);
     let mean = sum / f32(max(d.samples, 1u));
     textureStore(display_image, gid.xy, vec4<f32>(srgb_encode(tone_map(mean.rgb)), clamp(mean.a, 0.0, 1.0)));
 }

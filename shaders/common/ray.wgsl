@@ -21,10 +21,15 @@ struct CameraRay {
 
 // The ray through the centre of `pixel` (y down) in scene space.
 fn camera_ray(pixel: vec2<u32>) -> CameraRay {
+    return camera_ray_at(pixel, vec2<f32>(0.5));
+}
+
+// The ray through the point `offset` ∈ [0, 1)² of `pixel`.
+fn camera_ray_at(pixel: vec2<u32>, offset: vec2<f32>) -> CameraRay {
     let size = vec2<f32>(u.image_size);
     let ndc = vec2<f32>(
-        2.0 * (f32(pixel.x) + 0.5) / size.x - 1.0,
-        1.0 - 2.0 * (f32(pixel.y) + 0.5) / size.y,
+        2.0 * (f32(pixel.x) + offset.x) / size.x - 1.0,
+        1.0 - 2.0 * (f32(pixel.y) + offset.y) / size.y,
     );
     let plane = ndc.x * u.half_width * u.right + ndc.y * u.half_height * u.up;
     var ray: CameraRay;

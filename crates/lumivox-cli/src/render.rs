@@ -73,6 +73,17 @@ pub struct RenderArgs {
     /// Tone mapping of the display image: clamp (default), reinhard or aces.
     #[arg(long)]
     pub tonemap: Option<lumivox::ToneMap>,
+    /// Who lights the frame: raycast (the mode's ray casting, the default) or
+    /// pathtrace (Monte-Carlo path tracing of the TF's medium; DVR mode; refine
+    /// with --spp).
+    #[arg(long)]
+    pub illumination: Option<lumivox::path_tracing::Illumination>,
+    /// Path tracing: g of the Henyey–Greenstein phase function, in [−0.95, 0.95].
+    #[arg(long, allow_hyphen_values = true)]
+    pub phase_g: Option<f32>,
+    /// Path tracing: most scattering events per path (1: single scattering).
+    #[arg(long)]
+    pub max_bounces: Option<u32>,
     /// Output image: .png (8-bit sRGB, exposed and tone-mapped) or .exr (linear
     /// float).
     #[arg(long, short, default_value = "lumivox.png")]
@@ -246,6 +257,15 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if let Some(t) = args.tonemap {
         s.tone_map = t;
     }
+    if let Some(i) = args.illumination {
+        s.illumination = i;
+    }
+    if let Some(g) = args.phase_g {
+        s.path_tracing.anisotropy = g;
+    }
+    if let Some(n) = args.max_bounces {
+        s.path_tracing.max_bounces = n;
+    }
     args.light.apply(&mut s.lighting);
     s.validate()?;
     let tf = scene.transfer_function()?;
@@ -371,7 +391,13 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     if args.spp > 1 {
         ctx.wait_idle()?;
-        println!("samples per pixel: {}", target.samples());
+        let c = target.read_convergence(&ctx)?;
+        println!(
+            "samples per pixel: {} (noise estimate: RMS standard error {:.2e}, {:.2} % of the mean)",
+            target.samples(),
+            c.rms_error,
+            100.0 * c.relative_error
+        );
     }
     let frame = target.read_frame(&ctx)?;
     lumivox::output::save(&frame, &args.out)?;

@@ -52,10 +52,14 @@ pub struct CameraRay {
 }
 
 pub fn camera_ray(u: &RaycastUniforms, pixel: [u32; 2]) -> CameraRay {
+    camera_ray_at(u, pixel, Vec2::splat(0.5))
+}
+
+pub fn camera_ray_at(u: &RaycastUniforms, pixel: [u32; 2], offset: Vec2) -> CameraRay {
     let size = Vec2::new(u.image_size[0] as f32, u.image_size[1] as f32);
     let ndc = Vec2::new(
-        2.0 * (pixel[0] as f32 + 0.5) / size.x - 1.0,
-        1.0 - 2.0 * (pixel[1] as f32 + 0.5) / size.y,
+        2.0 * (pixel[0] as f32 + offset.x) / size.x - 1.0,
+        1.0 - 2.0 * (pixel[1] as f32 + offset.y) / size.y,
     );
     let plane =
         ndc.x * u.half_width * Vec3::from(u.right) + ndc.y * u.half_height * Vec3::from(u.up);

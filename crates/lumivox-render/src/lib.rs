@@ -28,7 +28,7 @@ pub use error::RenderError;
 pub use geometry::GeometryLayer;
 pub use passes::occlusion::LaoProgress;
 pub use renderer::{GlobalLightMaps, Renderer};
-pub use target::{Frame, RenderTarget};
+pub use target::{Convergence, Frame, RenderTarget};
 pub use timing::PassTime;
 pub use volume_texture::GpuVolume;
 /// The wgpu this crate is built on, for hosts that render alongside it.

@@ -7,6 +7,7 @@
 //! uniform contents; bind groups are cached on the target by what they reference.
 
 use lumivox_scene::gpu_data::{BrickUniforms, LightingUniforms, RaycastUniforms};
+use lumivox_scene::path_tracing::Illumination;
 use lumivox_scene::{Camera, RenderSettings, TransferFunction};
 
 use crate::bricks::{BrickClassifier, ClassifyKey};
@@ -15,6 +16,7 @@ use crate::passes::deferred::DeferredShadePass;
 use crate::passes::display::DisplayPass;
 use crate::passes::lighting::{CacheBuilds, CacheInputs, LightingPass};
 use crate::passes::occlusion::LaoProgress;
+use crate::passes::path_tracing::PathTracePass;
 use crate::passes::raycast::{DEFERRED_ISO_KERNEL, RaycastKernel, RaycastPass, RaycastVariant};
 use crate::readback::{read_buffer, read_texture};
 use crate::timing::{FrameTimer, PassTime};
@@ -39,6 +41,7 @@ pub struct Renderer {
     display: DisplayPass,
     deferred: DeferredShadePass,
     lighting: LightingPass,
+    path_tracer: PathTracePass,
     sampler: wgpu::Sampler,
     tf_table: TransferTable,
     classifier: BrickClassifier,
@@ -66,12 +69,15 @@ impl Renderer {
             raycast.lighting_layout.clone(),
         );
         let deferred = DeferredShadePass::new(ctx, &raycast.lighting_layout);
+        let path_tracer =
+            PathTracePass::new(ctx, &raycast.bind_group_layout, &raycast.lighting_layout)?;
         Ok(Self {
             id: next_id(),
             raycast,
             lighting,
             display: DisplayPass::new(ctx)?,
             deferred,
+            path_tracer,
             sampler,
             tf_table: TransferTable::new(ctx),
             classifier: BrickClassifier::new(ctx)?,
@@ -225,7 +231,35 @@ impl Renderer {
         ctx: &GpuContext,
         env: &lumivox_scene::environment::PreparedEnvironment,
     ) -> Result<(), RenderError> {
-        self.lighting.set_environment(ctx, env)
+        self.lighting.set_environment(ctx, env)?;
+        self.path_tracer.set_environment(ctx, &env.importance);
+        Ok(())
+    }
+
+    /// How many times the path tracer's majorant grid has been built.
+    pub fn majorant_builds(&self) -> u64 {
+        self.path_tracer.majorant_builds
+    }
+
+    /// The path tracer's majorant grid: per brick the largest table opacity a
+    /// sample in it can have (after a path-traced frame).
+    pub fn read_majorants(&self, ctx: &GpuContext) -> Result<Vec<f32>, RenderError> {
+        let buffer = self.path_tracer.majorant_buffer().ok_or_else(no_cache)?;
+        Ok(bytemuck::pod_collect_to_vec(&read_buffer(ctx, buffer)?))
+    }
+
+    /// The path tracer's uniform block for a frame of `settings` (the CPU twin
+    /// takes the same).
+    pub fn path_uniforms(
+        &self,
+        tf: &TransferFunction,
+        settings: &RenderSettings,
+    ) -> lumivox_scene::gpu_data::PathUniforms {
+        lumivox_scene::gpu_data::PathUniforms::new(
+            settings,
+            crate::transfer_table::table_step_voxels(tf, settings),
+            self.path_tracer.importance(),
+        )
     }
 
     /// How many of the in-scattering map's J directions are in (`None`: no frame
@@ -724,6 +758,10 @@ impl Renderer {
                         binding: 3,
                         resource: target.display_uniforms.as_entire_binding(),
                     },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: target.running_square.as_entire_binding(),
+                    },
                 ],
             });
             target.display_bind_group = Some((self.id, bind_group));
@@ -732,6 +770,9 @@ impl Renderer {
             Some(g) => g,
             None => &target.raycast_bind_group.as_ref().expect("set above").1,
         };
+        // The path tracer takes the ray pass's place and reads no light cache.
+        let path_traced = settings.illumination == Illumination::Pathtrace
+            && matches!(kernel, RaycastKernel::Render(_));
         let inputs = CacheInputs {
             settings,
             volume_id: volume.id,
@@ -741,7 +782,7 @@ impl Renderer {
             raycast_uniforms: &uniforms,
             lighting_uniforms: &lighting_uniforms,
             raycast_group: raycast_bg,
-            build_caches: passes != FramePasses::SurfaceHitsOnly,
+            build_caches: passes != FramePasses::SurfaceHitsOnly && !path_traced,
             tf: self.tf_table.baked_tf(),
             geometry: &volume.geometry,
         };
@@ -749,8 +790,26 @@ impl Renderer {
             .lighting
             .prepare(ctx, &mut encoder, &inputs)
             .and_then(|group| {
-                // Reshading keeps the last frame's G-buffer: no ray pass.
-                if passes != FramePasses::ShadeOnly {
+                if path_traced {
+                    let path_uniforms = lumivox_scene::gpu_data::PathUniforms::new(
+                        settings,
+                        table_step,
+                        self.path_tracer.importance(),
+                    );
+                    self.path_tracer.encode(
+                        ctx,
+                        &mut encoder,
+                        volume,
+                        &self.tf_table,
+                        &path_uniforms,
+                        [uniforms.value_scale, uniforms.value_offset],
+                        raycast_bg,
+                        &group,
+                        (target.width, target.height),
+                        timer.as_deref_mut().and_then(|t| t.pass("path tracing")),
+                    )?;
+                } else if passes != FramePasses::ShadeOnly {
+                    // Reshading keeps the last frame's G-buffer: no ray pass.
                     self.raycast.encode(
                         ctx,
                         &mut encoder,

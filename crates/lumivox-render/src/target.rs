@@ -23,6 +23,9 @@ pub struct RenderTarget {
     pub(crate) uniforms: wgpu::Buffer,
     /// Σ of the linear frames in the running mean (RGBA f32 per pixel).
     pub(crate) running_sum: wgpu::Buffer,
+    /// Σ of the frames' squared luminance (f32 per pixel), for the convergence
+    /// estimate.
+    pub(crate) running_square: wgpu::Buffer,
     /// The display pass's sample count.
     pub(crate) display_uniforms: wgpu::Buffer,
     /// Frames in the running mean the display image shows (0: none).
@@ -97,6 +100,14 @@ impl RenderTarget {
                 mapped_at_creation: false,
             })
         })?;
+        let running_square = ctx.scoped("creating the render target", |device| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("lumivox running square sum"),
+                size: sum_bytes / 4,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            })
+        })?;
         let display_uniforms = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("lumivox display uniforms"),
             size: 16,
@@ -120,6 +131,7 @@ impl RenderTarget {
             surface,
             uniforms,
             running_sum,
+            running_square,
             display_uniforms,
             samples: 0,
             raycast_bind_group: None,
@@ -165,6 +177,23 @@ impl RenderTarget {
         Ok(sum.into_iter().map(|s| s.map(|v| v / n)).collect())
     }
 
+    /// How far the running mean may still be from its limit: per pixel the
+    /// standard error of the mean luminance, from the frames' luminance and its
+    /// square (`shaders/display.wgsl`). Needs at least two frames.
+    pub fn read_convergence(&self, ctx: &GpuContext) -> Result<Convergence, RenderError> {
+        if self.samples < 2 {
+            return Err(RenderError::Readback(
+                "a convergence estimate needs at least two frames in the mean (refine first)"
+                    .into(),
+            ));
+        }
+        let sum: Vec<[f32; 4]> =
+            bytemuck::pod_collect_to_vec(&read_buffer(ctx, &self.running_sum)?);
+        let square: Vec<f32> =
+            bytemuck::pod_collect_to_vec(&read_buffer(ctx, &self.running_square)?);
+        Ok(Convergence::from_sums(self.samples, &sum, &square))
+    }
+
     /// The displayed image: the mean linear image and its 8-bit encoding.
     pub fn read_frame(&self, ctx: &GpuContext) -> Result<Frame, RenderError> {
         Ok(Frame {
@@ -173,5 +202,57 @@ impl RenderTarget {
             linear: self.read_mean(ctx)?,
             display: self.read_display(ctx)?,
         })
+    }
+}
+
+/// The noise left in a progressive mean of `samples` frames.
+#[derive(Debug, Clone)]
+pub struct Convergence {
+    pub samples: u32,
+    /// Per pixel, row-major from the top: the standard error of the mean
+    /// luminance, √((Q/n − Ȳ²) / (n − 1)).
+    pub standard_error: Vec<f32>,
+    /// The root mean square of `standard_error` over all pixels.
+    pub rms_error: f32,
+    /// `rms_error` over the mean luminance of the pixels that have any: the
+    /// relative noise a viewer sees.
+    pub relative_error: f32,
+}
+
+impl Convergence {
+    /// From the running sums of RGBA and of the squared luminance.
+    pub fn from_sums(samples: u32, sum: &[[f32; 4]], square: &[f32]) -> Self {
+        let n = f64::from(samples.max(2));
+        let mut squares = 0.0f64;
+        let (mut lit, mut lit_count) = (0.0f64, 0usize);
+        let standard_error: Vec<f32> = sum
+            .iter()
+            .zip(square)
+            .map(|(s, q)| {
+                let mean = (0.2126 * f64::from(s[0])
+                    + 0.7152 * f64::from(s[1])
+                    + 0.0722 * f64::from(s[2]))
+                    / n;
+                if mean > 0.0 {
+                    lit += mean;
+                    lit_count += 1;
+                }
+                let variance = ((f64::from(*q) / n - mean * mean) / (n - 1.0)).max(0.0);
+                squares += variance;
+                variance.sqrt() as f32
+            })
+            .collect();
+        let rms = (squares / standard_error.len().max(1) as f64).sqrt();
+        let mean_lit = lit / lit_count.max(1) as f64;
+        Self {
+            samples,
+            standard_error,
+            rms_error: rms as f32,
+            relative_error: if mean_lit > 0.0 {
+                (rms / mean_lit) as f32
+            } else {
+                0.0
+            },
+        }
     }
 }

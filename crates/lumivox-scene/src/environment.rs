@@ -315,6 +315,8 @@ pub struct PreparedEnvironment {
     pub radiance: EnvironmentMap,
     pub irradiance: EnvironmentMap,
     pub mean: [f32; 3],
+    /// The path tracer's sampling density over the rounded map.
+    pub importance: crate::environment_sampling::EnvironmentImportance,
 }
 
 fn f16_rounded(map: &EnvironmentMap) -> EnvironmentMap {
@@ -344,10 +346,12 @@ impl PreparedEnvironment {
         let [w, h] = IRRADIANCE_SIZE;
         let irradiance = f16_rounded(&radiance.irradiance_map(w, h, IRRADIANCE_SAMPLES));
         let mean = radiance.mean_radiance().to_array();
+        let importance = crate::environment_sampling::EnvironmentImportance::new(&radiance);
         Self {
             radiance,
             irradiance,
             mean,
+            importance,
         }
     }
 }

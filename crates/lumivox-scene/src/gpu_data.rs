@@ -9,6 +9,7 @@ use glam::{Mat4, Vec3, Vec4};
 pub use crate::global_light_data::GlobalUniforms;
 pub use crate::light_data::{GpuLight, LightingUniforms, perpendicular_basis};
 pub use crate::occlusion_data::{LaoUniforms, finest_spacing};
+pub use crate::path_data::PathUniforms;
 
 use crate::bricks::BrickLayout;
 use crate::{CameraBasis, MAX_CLIP_PLANES, MAX_ISOSURFACES, RenderSettings, VolumeGeometry};

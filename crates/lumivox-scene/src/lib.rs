@@ -17,6 +17,7 @@
 pub mod bricks;
 mod camera;
 pub mod environment;
+pub mod environment_sampling;
 mod error;
 mod frame;
 pub mod global_light;
@@ -28,6 +29,8 @@ mod local_histograms;
 pub mod occlusion;
 mod occlusion_data;
 mod path;
+mod path_data;
+pub mod path_tracing;
 mod scene;
 mod settings;
 pub mod texels;

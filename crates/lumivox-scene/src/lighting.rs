@@ -530,9 +530,6 @@ impl Lighting {
         }
         if self.environment.enabled {
             self.environment.validate()?;
-            if self.shading == Shading::None {
-                return err("environment light needs shading (--shading phong)".into());
-            }
         }
         if self.global_light.enabled {
             self.global_light.validate()?;

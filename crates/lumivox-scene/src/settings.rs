@@ -136,6 +136,10 @@ pub struct RenderSettings {
     /// (`tone_map`) and sRGB-encoded. The linear image (EXR output) is untouched.
     pub exposure_stops: f32,
     pub tone_map: ToneMap,
+    /// Who lights the frame: the mode's ray casting with `lighting`, or the path
+    /// tracer (DVR mode only) with `path_tracing`.
+    pub illumination: crate::path_tracing::Illumination,
+    pub path_tracing: crate::path_tracing::PathTracing,
 }
 
 /// Most stops of exposure either way.
@@ -286,6 +290,8 @@ impl Default for RenderSettings {
             lighting: Lighting::default(),
             exposure_stops: 0.0,
             tone_map: ToneMap::Clamp,
+            illumination: crate::path_tracing::Illumination::Raycast,
+            path_tracing: crate::path_tracing::PathTracing::default(),
         }
     }
 }
@@ -371,6 +377,25 @@ impl RenderSettings {
             ));
         }
         self.lighting.validate()?;
+        self.path_tracing.validate()?;
+        if self.lighting.environment.enabled
+            && self.lighting.shading == crate::Shading::None
+            && self.illumination == crate::path_tracing::Illumination::Raycast
+        {
+            return Err(SceneError::Settings(
+                "environment light needs shading (--shading phong) or the path tracer \
+                 (--illumination pathtrace)"
+                    .into(),
+            ));
+        }
+        if self.illumination == crate::path_tracing::Illumination::Pathtrace
+            && self.mode != RenderMode::Dvr
+        {
+            return Err(SceneError::Settings(format!(
+                "the path tracer renders the TF's medium: use mode dvr, not {}",
+                self.mode.name()
+            )));
+        }
         for iso in &self.isosurfaces {
             if !(iso.value.is_finite()
                 && (0.0..=1.0).contains(&iso.opacity)

@@ -135,6 +135,20 @@ pub const GLOBAL_LIGHT_SCATTER: Kernel = Kernel {
     workgroup_size: [4, 4, 4],
 };
 
+/// One path per pixel and frame (the volumetric path tracer).
+pub const PATHTRACE: Kernel = Kernel {
+    file: "pathtrace.wgsl",
+    entry_point: "pathtrace_main",
+    workgroup_size: IMAGE_GROUP,
+};
+
+/// One thread per brick (linear index), 64 per group.
+pub const BRICK_MAJORANT: Kernel = Kernel {
+    file: "brick_majorant.wgsl",
+    entry_point: "brick_majorant_main",
+    workgroup_size: [64, 1, 1],
+};
+
 /// Every kernel the renderer builds pipelines for.
 pub const KERNELS: &[Kernel] = &[
     RAYCAST,
@@ -154,6 +168,8 @@ pub const KERNELS: &[Kernel] = &[
     GLOBAL_LIGHT_SEGMENTS,
     GLOBAL_LIGHT_SVR,
     GLOBAL_LIGHT_SCATTER,
+    PATHTRACE,
+    BRICK_MAJORANT,
 ];
 
 #[derive(Debug, thiserror::Error)]

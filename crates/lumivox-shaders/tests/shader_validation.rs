@@ -258,6 +258,23 @@ fn global_uniforms_match_wgsl() {
 }
 
 #[test]
+fn path_uniforms_match_wgsl() {
+    use lumivox_scene::gpu_data::PathUniforms;
+    let (module, _) = validate("pathtrace.wgsl").unwrap();
+    let host = host_layout!(PathUniforms {
+        anisotropy,
+        max_bounces,
+        roulette_bounces,
+        environment,
+        env_intensity,
+        env_grid_w,
+        env_grid_h,
+        sigma_per_depth,
+    });
+    assert_eq!(host, wgsl_layout(&module, "PathUniforms"));
+}
+
+#[test]
 fn brick_uniforms_match_wgsl() {
     use lumivox_scene::gpu_data::BrickUniforms;
     for file in [

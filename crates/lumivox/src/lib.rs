@@ -31,8 +31,8 @@ pub mod output;
 pub mod shadow_scene;
 
 pub use lumivox_render::{
-    AdapterChoice, Frame, GeometryLayer, GlobalLightMaps, GpuContext, GpuVolume, LaoProgress,
-    PassTime, RenderError, RenderTarget, Renderer, passes, wgpu,
+    AdapterChoice, Convergence, Frame, GeometryLayer, GlobalLightMaps, GpuContext, GpuVolume,
+    LaoProgress, PassTime, RenderError, RenderTarget, Renderer, passes, wgpu,
 };
 /// The brick grid: layout and apron ([`lumivox_scene::bricks`]) and its GPU side.
 pub mod bricks {
@@ -45,7 +45,8 @@ pub use lumivox_scene::{
     Lighting, LocalHistograms, LocalOcclusion, MAX_CLIP_PLANES, MAX_EXPOSURE_STOPS,
     MAX_ISOSURFACES, PathSpace, Polyhedron, Preset, Projection, RenderMode, RenderSettings, Scene,
     SceneError, Shading, ShadowMode, ShadowVolumeBuild, Sky, ToneMap, TransferFunction,
-    TransferFunctionSource, VolumeGeometry, global_light, gpu_data, lighting, occlusion, texels,
+    TransferFunctionSource, VolumeGeometry, global_light, gpu_data, lighting, occlusion,
+    path_tracing, texels,
 };
 pub use lumivox_shaders as shaders;
 pub use lumivox_volume as volume;

@@ -1,5 +1,6 @@
 //! Linear float image → sRGB-encoded 8-bit image through the running mean of
-//! progressive refinement (`shaders/display.wgsl`).
+//! progressive refinement (`shaders/display.wgsl`), which also sums each pixel's
+//! squared luminance for the convergence estimate.
 
 use super::{compute_pipeline, workgroups};
 use crate::{GpuContext, RenderError};
@@ -39,6 +40,16 @@ impl DisplayPass {
                         },
                         wgpu::BindGroupLayoutEntry {
                             binding: 2,
+                            visibility: wgpu::ShaderStages::COMPUTE,
+                            ty: wgpu::BindingType::Buffer {
+                                ty: wgpu::BufferBindingType::Storage { read_only: false },
+                                has_dynamic_offset: false,
+                                min_binding_size: None,
+                            },
+                            count: None,
+                        },
+                        wgpu::BindGroupLayoutEntry {
+                            binding: 4,
                             visibility: wgpu::ShaderStages::COMPUTE,
                             ty: wgpu::BindingType::Buffer {
                                 ty: wgpu::BufferBindingType::Storage { read_only: false },

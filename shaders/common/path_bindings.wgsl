@@ -1,0 +1,25 @@
+// Bind group 2 of the path tracer (see lumivox-render's path-tracing pass).
+// Keep `PathUniforms` in sync with crates/lumivox-scene/src/path_data.rs (a test
+// compares every member offset).
+
+struct PathUniforms {
+    // g of the Henyey–Greenstein phase function.
+    anisotropy: f32,
+    max_bounces: u32,
+    roulette_bounces: u32,
+    // 1: the environment lights the medium.
+    environment: u32,
+    env_intensity: f32,
+    // The environment's importance grid.
+    env_grid_w: u32,
+    env_grid_h: u32,
+    // 1 / Δ: σ_t = −ln(1 − α) / Δ per voxel.
+    sigma_per_depth: f32,
+}
+
+@group(2) @binding(0) var<uniform> pt: PathUniforms;
+// Per brick: the largest table opacity any sample in it can have (brick_majorant.wgsl).
+@group(2) @binding(1) var<storage, read> brick_alpha_max: array<f32>;
+// The environment's sampling CDFs: env_grid_h + 1 row values, then env_grid_w + 1
+// values per row (EnvironmentImportance::gpu_words).
+@group(2) @binding(2) var<storage, read> env_cdf: array<f32>;
