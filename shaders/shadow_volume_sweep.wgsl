@@ -9,6 +9,12 @@
 // segment cut into steps of at most shadow_step_voxels. A light with a size sweeps
 // its n disc directions side by side and stores their mean. Directional lights only
 // (every voxel must look back along the same direction), up to 30° wide.
+//
+// With LIGHT_MAP = 1 the sweep builds the light map (lumivox_scene::light_map)
+// instead: each slice texel also carries the forward-scattered light
+//     I(p) = B_r[I](q) · exp(−Σ τ (1 − s c)),   r = tan θ_blur · |p − q|
+// (B_r: the previous slice's indirect light over a disc of radius r, 7 taps) and
+// the output is mix(T, I, s).
 
 #import "common/raycast_bindings.wgsl"
 #import "common/lighting_bindings.wgsl"
@@ -22,8 +28,11 @@ struct SweepStep {
     _pad2: u32,
 }
 
+override LIGHT_MAP: u32 = 0u;
+
 @group(2) @binding(0) var shadow_out: texture_storage_3d<rgba16float, write>;
-// Two slices (this one, the one before) × n directions of RGB transmittance.
+// Two slices (this one, the one before) × n directions × (T, and I for the light
+// map) of RGB light.
 @group(2) @binding(1) var<storage, read_write> slices: array<vec4<f32>>;
 @group(2) @binding(2) var<uniform> sweep: SweepStep;
 
@@ -42,14 +51,19 @@ fn sweep_directions() -> u32 {
     return select(1u, light.soft_samples, light.lights[0].radiance.a > 0.0);
 }
 
-fn slice_index(ping: u32, direction: u32, texel: vec2<u32>) -> u32 {
-    let d = slice_dims();
-    return ((ping * sweep_directions() + direction) * d.y + texel.y) * d.x + texel.x;
+fn slice_channels() -> u32 {
+    return select(1u, 2u, LIGHT_MAP == 1u);
 }
 
-// Transmittance of the previous slice at continuous texel position c (centres at
-// integers); 1 outside it.
-fn previous_slice(ping: u32, direction: u32, c: vec2<f32>) -> vec3<f32> {
+fn slice_index(ping: u32, direction: u32, channel: u32, texel: vec2<u32>) -> u32 {
+    let d = slice_dims();
+    let plane = (ping * sweep_directions() + direction) * slice_channels() + channel;
+    return (plane * d.y + texel.y) * d.x + texel.x;
+}
+
+// Channel `channel` (0 T, 1 I) of the previous slice at continuous texel position c
+// (centres at integers); 1 outside it.
+fn previous_slice(ping: u32, direction: u32, channel: u32, c: vec2<f32>) -> vec3<f32> {
     let d = vec2<i32>(slice_dims());
     let base = floor(c);
     let f = c - base;
@@ -59,10 +73,20 @@ fn previous_slice(ping: u32, direction: u32, c: vec2<f32>) -> vec3<f32> {
         let texel = vec2<i32>(base) + o;
         let w = select(1.0 - f.x, f.x, o.x == 1) * select(1.0 - f.y, f.y, o.y == 1);
         let inside = all(texel >= vec2<i32>(0)) && all(texel < d);
-        let value = select(vec3<f32>(1.0), slices[slice_index(ping, direction, vec2<u32>(max(texel, vec2<i32>(0))))].xyz, inside);
+        let value = select(vec3<f32>(1.0), slices[slice_index(ping, direction, channel, vec2<u32>(max(texel, vec2<i32>(0))))].xyz, inside);
         t += w * value;
     }
     return t;
+}
+
+// B_r[I] at c: a quarter at c, an eighth at each of six points at radius r.
+fn blurred_indirect(ping: u32, direction: u32, c: vec2<f32>, r: f32) -> vec3<f32> {
+    var sum = 0.25 * previous_slice(ping, direction, 1u, c);
+    for (var k = 0u; k < 6u; k++) {
+        let a = f32(k) * 1.04719755;
+        sum += 0.125 * previous_slice(ping, direction, 1u, c + r * vec2<f32>(cos(a), sin(a)));
+    }
+    return sum;
 }
 
 @compute @workgroup_size(8, 8, 1)
@@ -93,24 +117,41 @@ fn shadow_volume_sweep_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let back = l / max(abs(l[a.z]), 1e-6);
         let q_sv = p_sv + back;
         var t = vec3<f32>(1.0);
+        var indirect = vec3<f32>(1.0);
+        let q_slice = vec2<f32>(q_sv[a.x], q_sv[a.y]) - 0.5;
         if sweep.order > 0u {
-            t = previous_slice(1u - ping, s, vec2<f32>(q_sv[a.x], q_sv[a.y]) - 0.5);
+            t = previous_slice(1u - ping, s, 0u, q_slice);
+            if LIGHT_MAP == 1u {
+                indirect = blurred_indirect(1u - ping, s, q_slice, light.light_map_spread * length(back));
+            }
         }
         // Volume voxels from p to q, in sub-steps.
         let length_voxels = length(back * light.shadow_volume_downsample);
         // (Bounded: the validated light width keeps every direction ≥ 5° off the slices.)
         let parts = clamp(u32(ceil(length_voxels / light.shadow_step_voxels)), 1u, 256u);
         var optical = vec3<f32>(0.0);
+        var optical_indirect = vec3<f32>(0.0);
         for (var i = 0u; i < parts; i++) {
             let x_sv = mix(p_sv, q_sv, (f32(i) + 0.5) / f32(parts));
             let x = x_sv / sv_per_tex;
             if kept(x) {
-                optical += step_optical_depth(x, length_voxels / f32(parts), false);
+                // step_optical_depth, with the indirect light's share.
+                let src = classify(normalised_scalar(x));
+                let tau = -log(max(1.0 - src.a, 1e-6)) * (length_voxels / f32(parts)) / light.table_step_voxels;
+                optical += tau * chroma_factors(src.rgb);
+                let albedo = clamp(src.rgb, vec3<f32>(0.0), vec3<f32>(1.0));
+                optical_indirect += tau * (1.0 - light.light_map_scattering * albedo);
             }
         }
         t *= exp(-optical);
-        slices[slice_index(ping, s, gid.xy)] = vec4<f32>(t, 1.0);
-        mean += t;
+        slices[slice_index(ping, s, 0u, gid.xy)] = vec4<f32>(t, 1.0);
+        if LIGHT_MAP == 1u {
+            indirect *= exp(-optical_indirect);
+            slices[slice_index(ping, s, 1u, gid.xy)] = vec4<f32>(indirect, 1.0);
+            mean += mix(t, indirect, light.light_map_scattering);
+        } else {
+            mean += t;
+        }
     }
     textureStore(shadow_out, v, vec4<f32>(mean / f32(n_dirs), 1.0));
 }

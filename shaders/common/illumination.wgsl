@@ -30,11 +30,18 @@ override GLOBAL: u32 = 0u;
 //     c += I_env (k_d c_s mix(D̄, D(n), w) + k_s w S)
 override ENVIRONMENT: u32 = 0u;
 
+// 1: the key light's visibility is the 3D light map's translucent light
+// mix(T, I, s) (Kniss et al. 2002; lumivox_scene::light_map).
+override LIGHT_MAP: u32 = 0u;
+
 // ShadowMode::shader_id: 0 none, 1 rays, 2 opaque rays, 3 shadow volume, 4 shadow
 // map, 5 deep shadow map.
 override SHADOWS: u32 = 0u;
 
 fn light_visibility(j: u32, p: vec3<f32>, rotation: f32) -> vec3<f32> {
+    if LIGHT_MAP == 1u && j == 0u {
+        return textureSampleLevel(light_map, linear_clamp, p * light.shadow_volume_scale, 0.0).rgb;
+    }
     if GLOBAL == 1u && j == 0u {
         let scattered = textureSampleLevel(global_map, linear_clamp, p, 0.0).rgb;
         return vec3<f32>(light.global_bias) + (1.0 - light.global_bias) * scattered;
@@ -131,12 +138,13 @@ fn illuminate(p: vec3<f32>, fetched: vec3<f32>, base: vec3<f32>, view_dir: vec3<
 
 // A classified sample's colour: lit when shading is on and it has any opacity;
 // without shading, ambient occlusion alone lights it (g = light · c · α), or with
-// global light the gradient-free g = (k_a A + k_d L_0 V_0) · c · α of the key light.
+// global light or the light map the gradient-free g = (k_a A + k_d L_0 V_0) · c · α
+// of the key light.
 fn sample_color(p: vec3<f32>, smp: Sample, src: vec4<f32>, m: RayMarch) -> vec3<f32> {
     if src.a <= 0.0 {
         return src.rgb;
     }
-    if SHADING == 0u && GLOBAL == 1u {
+    if SHADING == 0u && (GLOBAL == 1u || LIGHT_MAP == 1u) {
         let key = light.diffuse * light.lights[0].radiance.rgb * light_visibility(0u, p, 0.0);
         return (light.ambient * ambient_light(p, false) + key) * src.rgb;
     }

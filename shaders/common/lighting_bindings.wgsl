@@ -25,3 +25,6 @@
 // irradiance map, world directions (lumivox_scene::environment).
 @group(1) @binding(9) var env_map: texture_2d<f32>;
 @group(1) @binding(10) var env_irradiance: texture_2d<f32>;
+// The light map: the key light's direct and forward-scattered light mixed,
+// mix(T, I, s), per shadow-volume voxel (shadow_volume_sweep.wgsl, LIGHT_MAP = 1).
+@group(1) @binding(11) var light_map: texture_3d<f32>;

@@ -77,4 +77,9 @@ struct LightingUniforms {
     env_sampling: u32,
     env_gradient_shininess: u32,
     env_cone_alpha: f32,
+    // Light map: s, the scattering share, and tan θ_blur (lumivox_scene::light_map).
+    light_map_scattering: f32,
+    light_map_spread: f32,
+    _lm_pad0: u32,
+    _lm_pad1: u32,
 }

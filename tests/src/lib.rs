@@ -135,7 +135,11 @@ impl Case {
             light: None,
         };
         let variant = lumivox::passes::raycast::RaycastVariant::lighting(&self.settings);
-        if variant.shading == 0 && variant.ambient == 0 && variant.global == 0 {
+        if variant.shading == 0
+            && variant.ambient == 0
+            && variant.global == 0
+            && variant.light_map == 0
+        {
             return f(&base);
         }
         // The lit pipeline: the twin builds the caches the frame reads itself.
@@ -192,6 +196,8 @@ impl Case {
                 global_map: global_map.as_deref().map(|m| (m, global_dims)),
                 environment: variant.environment,
                 environment_maps: env_light,
+                light_map: variant.light_map,
+                light_map_data: caches.light_map.as_deref(),
             }),
             ..base
         })
@@ -292,6 +298,7 @@ pub struct TwinCaches {
     pub shadow_volume: Option<Vec<[f32; 4]>>,
     pub shadow_map: Option<Vec<f32>>,
     pub deep_shadow_map: Option<Vec<[f32; 4]>>,
+    pub light_map: Option<Vec<[f32; 4]>>,
 }
 
 impl TwinCaches {
@@ -315,6 +322,7 @@ impl TwinCaches {
             }),
             shadow_map: (variant.shadows == 4).then(|| shadows::shadow_map(inp, l)),
             deep_shadow_map: (variant.shadows == 5).then(|| shadows::deep_shadow_map(inp, l)),
+            light_map: (variant.light_map == 1).then(|| shadows::light_map_sweep(inp, l)),
         }
     }
 }

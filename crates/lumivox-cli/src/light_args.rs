@@ -147,6 +147,13 @@ pub struct LightArgs {
     /// Global light: segment and in-scattering maps at half resolution (on/off).
     #[arg(long, value_parser = crate::render::parse_on_off)]
     pub global_half: Option<bool>,
+    /// Light map (--illumination lightmap): s, the share of light scattered
+    /// forwards (0..=1; 0 is the plain shadow volume).
+    #[arg(long)]
+    pub light_map_scattering: Option<f32>,
+    /// Light map: half-angle of the cone the scattered light spreads into, degrees.
+    #[arg(long)]
+    pub light_map_blur: Option<f32>,
 }
 
 fn parse_shading(s: &str) -> Result<Shading, String> {
@@ -246,6 +253,10 @@ impl LightArgs {
             env_samples => samples,
             env_sampling => sampling,
             env_gradient_shininess => shininess_from_gradient,
+        );
+        set!(l.light_map;
+            light_map_scattering => scattering,
+            light_map_blur => blur_deg,
         );
         // Global light shadows the key light itself: --global-light on replaces a
         // cached shadow mode the scene asked for, unless --shadows names one (then

@@ -35,6 +35,9 @@ pub struct LightInputs<'a> {
     /// `ENVIRONMENT`, and the maps as uploaded.
     pub environment: u32,
     pub environment_maps: Option<&'a lumivox_scene::environment::PreparedEnvironment>,
+    /// `LIGHT_MAP`, and the light map (`l.shadow_volume_dims`).
+    pub light_map: u32,
+    pub light_map_data: Option<&'a [[f32; 4]]>,
 }
 
 // ---- common/environment.wgsl ----
@@ -493,6 +496,15 @@ pub fn light_visibility(
     rotation: f32,
 ) -> Vec3 {
     let l = li.l;
+    if li.light_map == 1 && j == 0 {
+        let data = li.light_map_data.expect("LIGHT_MAP 1 reads the light map");
+        return sample4(
+            data,
+            l.shadow_volume_dims,
+            p * Vec3::from(l.shadow_volume_scale),
+        )
+        .truncate();
+    }
     if li.global == 1 && j == 0 {
         let (data, dims) = li.global_map.expect("GLOBAL 1 reads the in-scattering map");
         let scattered = sample4(data, dims, p).truncate();
@@ -597,7 +609,7 @@ pub fn illuminate(
 /// shading, ambient occlusion alone lights it.
 pub fn sample_color(inp: &Inputs<'_>, p: Vec3, smp: Sample, src: Vec4, m: &RayMarch) -> Vec3 {
     match inp.light {
-        Some(li) if li.shading == 0 && li.global == 1 && src.w > 0.0 => {
+        Some(li) if li.shading == 0 && (li.global == 1 || li.light_map == 1) && src.w > 0.0 => {
             let l = li.l;
             let radiance = Vec3::from_slice(&l.lights[0].radiance[..3]);
             let key = l.diffuse * radiance * light_visibility(inp, &li, 0, p, 0.0);

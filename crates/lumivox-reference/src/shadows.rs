@@ -89,6 +89,38 @@ pub fn shadow_volume_rays(inp: &Inputs<'_>, l: &LightingUniforms) -> Vec<[f32; 4
 
 /// The shadow volume by the slice sweep (directional key light), x fastest.
 pub fn shadow_volume_sweep(inp: &Inputs<'_>, l: &LightingUniforms) -> Vec<[f32; 4]> {
+    sweep(inp, l, false)
+}
+
+/// The light map (`LIGHT_MAP = 1`): mix(T, I, s) per shadow-volume voxel.
+pub fn light_map_sweep(inp: &Inputs<'_>, l: &LightingUniforms) -> Vec<[f32; 4]> {
+    sweep(inp, l, true)
+}
+
+/// Bilinear value of `slice` (`sx` × `sy` per direction, direction `s`) at c; 1
+/// outside it.
+fn previous_slice(slice: &[Vec3], s: usize, sx: usize, sy: usize, c: [f32; 2]) -> Vec3 {
+    let base = [c[0].floor(), c[1].floor()];
+    let f = [c[0] - base[0], c[1] - base[1]];
+    let mut t = Vec3::ZERO;
+    for corner in 0..4 {
+        let o = [(corner & 1) as i64, (corner >> 1) as i64];
+        let texel = [base[0] as i64 + o[0], base[1] as i64 + o[1]];
+        let w =
+            if o[0] == 1 { f[0] } else { 1.0 - f[0] } * if o[1] == 1 { f[1] } else { 1.0 - f[1] };
+        let inside =
+            texel[0] >= 0 && texel[1] >= 0 && (texel[0] as usize) < sx && (texel[1] as usize) < sy;
+        let value = if inside {
+            slice[(s * sy + texel[1] as usize) * sx + texel[0] as usize]
+        } else {
+            Vec3::ONE
+        };
+        t += w * value;
+    }
+    t
+}
+
+fn sweep(inp: &Inputs<'_>, l: &LightingUniforms, light_map: bool) -> Vec<[f32; 4]> {
     let dims = l.shadow_volume_dims;
     let ax = [
         (l.sweep_axis as usize + 1) % 3,
@@ -109,9 +141,11 @@ pub fn shadow_volume_sweep(inp: &Inputs<'_>, l: &LightingUniforms) -> Vec<[f32; 
     let mut out = vec![[0.0f32; 4]; (dims[0] * dims[1] * dims[2]) as usize];
     // [direction][y][x] of the previous slice.
     let mut previous = vec![Vec3::ONE; n_dirs as usize * sx * sy];
+    let mut previous_indirect = previous.clone();
     for order in 0..depth {
         let k = if from_plus { depth - 1 - order } else { order };
         let mut current = vec![Vec3::ONE; previous.len()];
+        let mut current_indirect = current.clone();
         for gy in 0..sy {
             for gx in 0..sx {
                 let mut v = UVec3::ZERO;
@@ -126,50 +160,57 @@ pub fn shadow_volume_sweep(inp: &Inputs<'_>, l: &LightingUniforms) -> Vec<[f32; 
                     let back = dir / dir[ax[2]].abs().max(1e-6);
                     let q_sv = p_sv + back;
                     let mut t = Vec3::ONE;
+                    let mut indirect = Vec3::ONE;
+                    let c = [q_sv[ax[0]] - 0.5, q_sv[ax[1]] - 0.5];
                     if order > 0 {
-                        let c = [q_sv[ax[0]] - 0.5, q_sv[ax[1]] - 0.5];
-                        let base = [c[0].floor(), c[1].floor()];
-                        let f = [c[0] - base[0], c[1] - base[1]];
-                        t = Vec3::ZERO;
-                        for corner in 0..4 {
-                            let o = [(corner & 1) as i64, (corner >> 1) as i64];
-                            let texel = [base[0] as i64 + o[0], base[1] as i64 + o[1]];
-                            let w = if o[0] == 1 { f[0] } else { 1.0 - f[0] }
-                                * if o[1] == 1 { f[1] } else { 1.0 - f[1] };
-                            let inside = texel[0] >= 0
-                                && texel[1] >= 0
-                                && (texel[0] as usize) < sx
-                                && (texel[1] as usize) < sy;
-                            let value = if inside {
-                                previous
-                                    [(s as usize * sy + texel[1] as usize) * sx + texel[0] as usize]
-                            } else {
-                                Vec3::ONE
-                            };
-                            t += w * value;
+                        t = previous_slice(&previous, s as usize, sx, sy, c);
+                        if light_map {
+                            // blurred_indirect
+                            let r = l.light_map_spread * back.length();
+                            indirect =
+                                0.25 * previous_slice(&previous_indirect, s as usize, sx, sy, c);
+                            for k in 0..6 {
+                                let a = k as f32 * std::f32::consts::FRAC_PI_3;
+                                let at = [c[0] + r * a.cos(), c[1] + r * a.sin()];
+                                indirect += 0.125
+                                    * previous_slice(&previous_indirect, s as usize, sx, sy, at);
+                            }
                         }
                     }
                     let length_voxels = (back * l.shadow_volume_downsample).length();
                     let parts =
                         ((length_voxels / l.shadow_step_voxels).ceil() as u32).clamp(1, 256);
                     let mut optical = Vec3::ZERO;
+                    let mut optical_indirect = Vec3::ZERO;
                     for i in 0..parts {
                         let x_sv = p_sv.lerp(q_sv, (i as f32 + 0.5) / parts as f32);
                         let x = x_sv / sv_per_tex;
                         if kept(inp, x) {
-                            optical +=
-                                step_optical_depth(inp, l, x, length_voxels / parts as f32, false);
+                            let voxels = length_voxels / parts as f32;
+                            optical += step_optical_depth(inp, l, x, voxels, false);
+                            let src = classify(inp, normalised_scalar(inp, x));
+                            let tau = -(1.0 - src.w).max(1e-6).ln() * voxels / l.table_step_voxels;
+                            let albedo = src.truncate().clamp(Vec3::ZERO, Vec3::ONE);
+                            optical_indirect += tau * (1.0 - l.light_map_scattering * albedo);
                         }
                     }
                     t *= (-optical).exp();
-                    current[(s as usize * sy + gy) * sx + gx] = t;
-                    mean += t;
+                    let at = (s as usize * sy + gy) * sx + gx;
+                    current[at] = t;
+                    if light_map {
+                        indirect *= (-optical_indirect).exp();
+                        current_indirect[at] = indirect;
+                        mean += t.lerp(indirect, l.light_map_scattering);
+                    } else {
+                        mean += t;
+                    }
                 }
                 let at = (v.x + dims[0] * (v.y + dims[1] * v.z)) as usize;
                 out[at] = (mean / n_dirs as f32).extend(1.0).to_array();
             }
         }
         previous = current;
+        previous_indirect = current_indirect;
     }
     out
 }

@@ -167,6 +167,12 @@ impl Renderer {
         read_half4(ctx, self.lighting.shadow_volume_texture())
     }
 
+    /// The light map the last frame with `illumination: lightmap` read: the key
+    /// light's mix(T, I, s) per shadow-volume voxel, x fastest.
+    pub fn read_light_map(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>, RenderError> {
+        read_half4(ctx, self.lighting.light_map_texture())
+    }
+
     /// The LAO map the last frame with `ambient_occlusion: lao` read: per map voxel
     /// the emitted light (rgb) and the occlusion light (a), x fastest.
     pub fn read_lao_map(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>, RenderError> {

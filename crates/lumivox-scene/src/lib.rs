@@ -24,6 +24,7 @@ pub mod global_light;
 mod global_light_data;
 pub mod gpu_data;
 mod light_data;
+pub mod light_map;
 pub mod lighting;
 mod local_histograms;
 pub mod occlusion;

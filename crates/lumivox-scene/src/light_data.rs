@@ -77,6 +77,12 @@ pub struct LightingUniforms {
     pub env_gradient_shininess: u32,
     /// The cone blend's α for `shininess`.
     pub env_cone_alpha: f32,
+    /// Light map: s, the scattering share, and tan θ_blur, the indirect light's
+    /// spread per unit of distance (lumivox_scene::light_map).
+    pub light_map_scattering: f32,
+    pub light_map_spread: f32,
+    pub _lm_pad0: u32,
+    pub _lm_pad1: u32,
 }
 
 /// Half the diagonal of the texture cube, a little enlarged: the sphere the shadow
@@ -208,6 +214,10 @@ impl LightingUniforms {
             } else {
                 0.0
             },
+            light_map_scattering: l.light_map.scattering,
+            light_map_spread: l.light_map.blur_deg.to_radians().tan(),
+            _lm_pad0: 0,
+            _lm_pad1: 0,
         };
         if u.light_count > 0 {
             let key = u.lights[0];

@@ -396,6 +396,8 @@ pub struct Lighting {
     pub global_light: GlobalLight,
     /// Environment light on shaded samples (the map: `Renderer::set_environment`).
     pub environment: EnvironmentLight,
+    /// The 3D light map of `Illumination::Lightmap` (translucency).
+    pub light_map: crate::light_map::LightMap,
 }
 
 impl Default for Lighting {
@@ -428,6 +430,7 @@ impl Default for Lighting {
             dao: DynamicOcclusion::default(),
             global_light: GlobalLight::default(),
             environment: EnvironmentLight::default(),
+            light_map: crate::light_map::LightMap::default(),
         }
     }
 }
@@ -531,6 +534,7 @@ impl Lighting {
         if self.environment.enabled {
             self.environment.validate()?;
         }
+        self.light_map.validate()?;
         if self.global_light.enabled {
             self.global_light.validate()?;
             if self.lights.is_empty() {

@@ -35,15 +35,19 @@ pub enum Illumination {
     Raycast,
     /// Monte-Carlo path tracing of the TF's medium ([`PathTracing`]).
     Pathtrace,
+    /// The key light from a 3D light map with forward-scattered, blurred light
+    /// (`Lighting::light_map`; translucency).
+    Lightmap,
 }
 
 impl Illumination {
-    pub const ALL: [Illumination; 2] = [Self::Raycast, Self::Pathtrace];
+    pub const ALL: [Illumination; 3] = [Self::Raycast, Self::Pathtrace, Self::Lightmap];
 
     pub fn name(self) -> &'static str {
         match self {
             Self::Raycast => "raycast",
             Self::Pathtrace => "pathtrace",
+            Self::Lightmap => "lightmap",
         }
     }
 
@@ -59,7 +63,7 @@ impl Illumination {
 
     /// Whether every frame is a Monte-Carlo estimate to be refined.
     pub fn is_stochastic(self) -> bool {
-        self != Self::Raycast
+        self == Self::Pathtrace
     }
 }
 

@@ -380,7 +380,7 @@ impl RenderSettings {
         self.path_tracing.validate()?;
         if self.lighting.environment.enabled
             && self.lighting.shading == crate::Shading::None
-            && self.illumination == crate::path_tracing::Illumination::Raycast
+            && self.illumination != crate::path_tracing::Illumination::Pathtrace
         {
             return Err(SceneError::Settings(
                 "environment light needs shading (--shading phong) or the path tracer \
@@ -395,6 +395,30 @@ impl RenderSettings {
                 "the path tracer renders the TF's medium: use mode dvr, not {}",
                 self.mode.name()
             )));
+        }
+        if self.illumination == crate::path_tracing::Illumination::Lightmap {
+            if !self.mode.composites() {
+                return Err(SceneError::Settings(format!(
+                    "the light map lights composited samples: use mode dvr or hybrid, not {}",
+                    self.mode.name()
+                )));
+            }
+            let sweepable = matches!(
+                self.lighting.lights.first(),
+                Some(crate::Light::Directional { angular_radius_deg, .. })
+                    if *angular_radius_deg <= crate::MAX_SWEEP_ANGLE_DEG
+            );
+            if !sweepable {
+                return Err(SceneError::Settings(format!(
+                    "the light map is swept towards the first light: make it directional                      (e.g. --light dir:1,-1,0), at most {}° wide",
+                    crate::MAX_SWEEP_ANGLE_DEG
+                )));
+            }
+            if self.lighting.global_light.enabled {
+                return Err(SceneError::Settings(
+                    "the light map and global light both light the key light: choose one".into(),
+                ));
+            }
         }
         for iso in &self.isosurfaces {
             if !(iso.value.is_finite()

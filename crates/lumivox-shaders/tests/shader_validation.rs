@@ -190,6 +190,10 @@ fn lighting_uniforms_match_wgsl() {
             env_sampling,
             env_gradient_shininess,
             env_cone_alpha,
+            light_map_scattering,
+            light_map_spread,
+            _lm_pad0,
+            _lm_pad1,
         });
         assert_eq!(host, wgsl_layout(&module, "LightingUniforms"), "{file}");
     }

@@ -28,6 +28,8 @@ use crate::{GpuContext, RenderError};
 pub struct CacheBuilds {
     pub gradients: u64,
     pub shadow_volume: u64,
+    /// Light maps swept (`Illumination::Lightmap`).
+    pub light_map: u64,
     pub shadow_map: u64,
     pub deep_shadow_map: u64,
     /// LAO directions computed (K per full map, one per progressive frame).
@@ -52,10 +54,12 @@ struct ShadowKey {
 }
 
 impl ShadowKey {
+    /// `light_map`: the key of the light map, which also depends on its settings.
     fn new(
         volume: u64,
         table: u64,
         sweep: bool,
+        light_map: bool,
         u: &RaycastUniforms,
         l: &LightingUniforms,
     ) -> Self {
@@ -78,6 +82,10 @@ impl ShadowKey {
         key_light.ao_bleeding = 0.0;
         key_light.dao_grid_scale = [0.0; 3];
         key_light.dao_grid_offset = 0.0;
+        if !light_map {
+            key_light.light_map_scattering = 0.0;
+            key_light.light_map_spread = 0.0;
+        }
         let mut bytes = bytemuck::bytes_of(&key_light).to_vec();
         bytes.extend(medium_bytes(u));
         Self {
@@ -163,6 +171,8 @@ pub struct LightingPass {
     dummy_ids: Texture,
     gradients: Option<Cached<(u64, GradientFilter), Texture>>,
     shadow_volume: Option<Cached<ShadowKey, Texture>>,
+    /// The light map: the shadow volume's sweep with forward-scattered light.
+    light_map: Option<Cached<ShadowKey, Texture>>,
     shadow_map: Option<Cached<ShadowKey, Texture>>,
     deep_shadow_map: Option<Cached<ShadowKey, wgpu::Buffer>>,
     occlusion: OcclusionPass,
@@ -288,6 +298,7 @@ pub(crate) fn bind_group_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
                 entry(8, float3d),
                 entry(9, float2d),
                 entry(10, float2d),
+                entry(11, float3d),
             ],
         })
 }
@@ -414,6 +425,7 @@ impl LightingPass {
             dummy_ids,
             gradients: None,
             shadow_volume: None,
+            light_map: None,
             shadow_map: None,
             deep_shadow_map: None,
             occlusion: OcclusionPass::new(ctx, raycast_layout, &uniform_layout),
@@ -503,6 +515,9 @@ impl LightingPass {
                 ShadowMode::Deep => self.update_deep_shadow_map(ctx, encoder, inp),
                 _ => Ok(()),
             };
+        }
+        if inp.build_caches && variant.light_map == 1 && updated.is_ok() {
+            updated = self.update_light_map(ctx, encoder, inp);
         }
         let mut occlusion_changed = false;
         if inp.build_caches && variant.ambient == 1 && updated.is_ok() {
@@ -602,6 +617,7 @@ impl LightingPass {
         }
         let gradient_view = view_of(&self.gradients, &self.dummy_3d.view);
         let volume_view = view_of(&self.shadow_volume, &self.dummy_3d.view);
+        let light_map_view = view_of(&self.light_map, &self.dummy_3d.view);
         let map_view = view_of(&self.shadow_map, &self.dummy_map.view);
         let ao_view = self.occlusion.view().unwrap_or(&self.dummy_3d.view).clone();
         let global_view = self.global.view().unwrap_or(&self.dummy_3d.view).clone();
@@ -667,6 +683,10 @@ impl LightingPass {
                 wgpu::BindGroupEntry {
                     binding: 10,
                     resource: wgpu::BindingResource::TextureView(irradiance_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 11,
+                    resource: wgpu::BindingResource::TextureView(&light_map_view),
                 },
             ],
         })
@@ -782,9 +802,44 @@ impl LightingPass {
             inp.volume_id,
             inp.table_bake,
             sweep,
+            false,
             inp.raycast_uniforms,
             inp.lighting_uniforms,
         )
+    }
+
+    /// Sweeps the light map if its inputs changed (`shadow_volume_sweep.wgsl` with
+    /// `LIGHT_MAP = 1`).
+    fn update_light_map(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        inp: &CacheInputs<'_>,
+    ) -> Result<(), RenderError> {
+        let key = ShadowKey::new(
+            inp.volume_id,
+            inp.table_bake,
+            true,
+            true,
+            inp.raycast_uniforms,
+            inp.lighting_uniforms,
+        );
+        if self.light_map.as_ref().is_some_and(|c| c.key == key) {
+            return Ok(());
+        }
+        self.light_map = None;
+        let out = texture(
+            ctx,
+            "creating the light map (8 bytes per shadow voxel; raise \
+             shadow_volume_downsample if the GPU has too little memory)",
+            inp.lighting_uniforms.shadow_volume_dims,
+            wgpu::TextureDimension::D3,
+            wgpu::TextureFormat::Rgba16Float,
+        )?;
+        self.sweep(ctx, encoder, inp, &out, true)?;
+        self.light_map = Some(Cached { key, resource: out });
+        self.builds.light_map += 1;
+        Ok(())
     }
 
     fn update_shadow_volume(
@@ -810,7 +865,7 @@ impl LightingPass {
             wgpu::TextureFormat::Rgba16Float,
         )?;
         if sweep {
-            self.sweep(ctx, encoder, inp, &out)?;
+            self.sweep(ctx, encoder, inp, &out, false)?;
         } else {
             let group = Self::output_group(
                 ctx,
@@ -832,12 +887,15 @@ impl LightingPass {
         Ok(())
     }
 
+    /// The slice-by-slice sweep into `out`: the shadow volume, or with
+    /// `light_map` the light map (two lights per slice texel).
     fn sweep(
         &mut self,
         ctx: &GpuContext,
         encoder: &mut wgpu::CommandEncoder,
         inp: &CacheInputs<'_>,
         out: &Texture,
+        light_map: bool,
     ) -> Result<(), RenderError> {
         let l = inp.lighting_uniforms;
         let axis = l.sweep_axis as usize;
@@ -849,7 +907,9 @@ impl LightingPass {
         } else {
             1
         };
-        let slice_bytes = 2 * u64::from(directions) * u64::from(dims[a]) * u64::from(dims[b]) * 16;
+        let channels = if light_map { 2 } else { 1 };
+        let slice_bytes =
+            2 * channels * u64::from(directions) * u64::from(dims[a]) * u64::from(dims[b]) * 16;
         let limits = ctx.device.limits();
         check_limit(
             "the shadow-volume sweep's slices (fewer soft_samples or a larger \
@@ -892,7 +952,11 @@ impl LightingPass {
         );
         let uniform_group = self.uniform_group.clone();
         let kernel = lumivox_shaders::SHADOW_VOLUME_SWEEP;
-        let pipeline = self.pipeline(ctx, "shadow volume sweep", kernel, &[])?;
+        let pipeline = if light_map {
+            self.pipeline(ctx, "light map sweep", kernel, &[("LIGHT_MAP", 1.0)])?
+        } else {
+            self.pipeline(ctx, "shadow volume sweep", kernel, &[])?
+        };
         // One pass; each dispatch sees the slice the one before wrote.
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("lumivox shadow volume sweep"),
@@ -1006,6 +1070,10 @@ impl LightingPass {
     /// The caches as built, for tests and tools: (texture or buffer, what it is).
     pub(crate) fn shadow_volume_texture(&self) -> Option<&wgpu::Texture> {
         self.shadow_volume.as_ref().map(|c| &c.resource._texture)
+    }
+
+    pub(crate) fn light_map_texture(&self) -> Option<&wgpu::Texture> {
+        self.light_map.as_ref().map(|c| &c.resource._texture)
     }
 
     pub(crate) fn shadow_map_texture(&self) -> Option<&wgpu::Texture> {

@@ -139,6 +139,7 @@ impl RaycastPass {
                     ("AMBIENT", f64::from(variant.ambient)),
                     ("GLOBAL", f64::from(variant.global)),
                     ("ENVIRONMENT", f64::from(variant.environment)),
+                    ("LIGHT_MAP", f64::from(variant.light_map)),
                 ],
             )?;
             self.pipelines.insert(variant, p);
@@ -220,6 +221,8 @@ pub struct RaycastVariant {
     pub global: u32,
     /// `ENVIRONMENT`: 1 when the environment lights shaded samples.
     pub environment: u32,
+    /// `LIGHT_MAP`: 1 when the light map lights the key light.
+    pub light_map: u32,
 }
 
 impl RaycastVariant {
@@ -232,6 +235,7 @@ impl RaycastVariant {
             ambient: 0,
             global: 0,
             environment: 0,
+            light_map: 0,
         }
     }
 
@@ -258,6 +262,8 @@ impl RaycastVariant {
         }
         let ambient = l.ambient_occlusion.shader_id();
         let global = u32::from(l.global_light.enabled);
+        let light_map =
+            u32::from(settings.illumination == lumivox_scene::path_tracing::Illumination::Lightmap);
         if l.shading == Shading::None {
             // Unshaded isosurfaces keep their fixed headlight: only DVR samples
             // (DVR, hybrid) take ambient occlusion and global light without shading.
@@ -267,6 +273,7 @@ impl RaycastVariant {
             return Self {
                 ambient,
                 global,
+                light_map,
                 ..Self::unshaded(kernel)
             };
         }
@@ -282,6 +289,7 @@ impl RaycastVariant {
             ambient,
             global,
             environment: u32::from(l.environment.enabled),
+            light_map,
         }
     }
 }
