@@ -18,16 +18,6 @@ const MAX_TRACKING_STEPS: u32 = 65536u;
 // Below this transmittance ratio tracking plays Russian roulette.
 const ROULETTE_TRANSMITTANCE: f32 = 0.05;
 
-// Each pixel and frame draws its own sequence: state ← pcg(state).
-fn rng_seed(pixel: vec2<u32>, frame: u32) -> u32 {
-    return pcg_hash(pixel.x + pcg_hash(pixel.y + pcg_hash(frame ^ 0x9e3779b9u)));
-}
-
-fn next_random(state: ptr<function, u32>) -> f32 {
-    *state = pcg_hash(*state);
-    return f32(*state >> 8u) * (1.0 / 16777216.0);
-}
-
 // σ_t per voxel of a table opacity α.
 fn extinction_of(alpha: f32) -> f32 {
     return -log(max(1.0 - alpha, 1e-6)) * pt.sigma_per_depth;

@@ -24,6 +24,15 @@ fn camera_ray(pixel: vec2<u32>) -> CameraRay {
     return camera_ray_at(pixel, vec2<f32>(0.5));
 }
 
+// Where in its pixel the frame's camera ray passes: the centre, or with
+// pixel_jitter a random point per pixel and frame.
+fn primary_offset(pixel: vec2<u32>) -> vec2<f32> {
+    if u.pixel_jitter == 0u {
+        return vec2<f32>(0.5);
+    }
+    return vec2<f32>(pixel_random(pixel, u.frame_index ^ 0x68bc21ebu), pixel_random(pixel, u.frame_index ^ 0x02e5be93u));
+}
+
 // The ray through the point `offset` ∈ [0, 1)² of `pixel`.
 fn camera_ray_at(pixel: vec2<u32>, offset: vec2<f32>) -> CameraRay {
     let size = vec2<f32>(u.image_size);
@@ -137,7 +146,7 @@ fn clip_segment(origin: vec3<f32>, dir: vec3<f32>, segment: vec2<f32>) -> vec2<f
 }
 
 fn setup_march(pixel: vec2<u32>) -> RayMarch {
-    let ray = camera_ray(pixel);
+    let ray = camera_ray_at(pixel, primary_offset(pixel));
     var m: RayMarch;
     m.origin = (u.tex_from_scene * vec4<f32>(ray.origin, 1.0)).xyz;
     m.dir = (u.tex_from_scene * vec4<f32>(ray.dir, 0.0)).xyz;

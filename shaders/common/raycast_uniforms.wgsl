@@ -51,6 +51,7 @@ struct RaycastUniforms {
     // The near and far planes of the geometry's depth buffer.
     geometry_near: f32,
     geometry_far: f32,
-    _pad1: u32,
+    // 1: camera rays pass through a random point of their pixel each frame.
+    pixel_jitter: u32,
     _pad2: u32,
 }

@@ -73,9 +73,11 @@ pub struct RenderArgs {
     /// Tone mapping of the display image: clamp (default), reinhard or aces.
     #[arg(long)]
     pub tonemap: Option<lumivox::ToneMap>,
-    /// Who lights the frame: raycast (the mode's ray casting, the default) or
-    /// pathtrace (Monte-Carlo path tracing of the TF's medium; DVR mode; refine
-    /// with --spp).
+    /// Who lights the frame: raycast (the mode's ray casting, the default),
+    /// pathtrace (Monte-Carlo path tracing of the TF's medium; DVR mode), lightmap
+    /// (the key light from a translucent 3D light map; DVR or hybrid) or mc-iso
+    /// (Monte-Carlo isosurface ray casting lit by --env; iso mode). Refine the
+    /// stochastic ones with --spp.
     #[arg(long)]
     pub illumination: Option<lumivox::path_tracing::Illumination>,
     /// Path tracing: g of the Henyey–Greenstein phase function, in [−0.95, 0.95].
@@ -84,6 +86,26 @@ pub struct RenderArgs {
     /// Path tracing: most scattering events per path (1: single scattering).
     #[arg(long)]
     pub max_bounces: Option<u32>,
+    /// Monte-Carlo iso (--illumination mc-iso): secondary rays per primary ray
+    /// (per pixel and frame; --spp sets the primary rays).
+    #[arg(long)]
+    pub mc_secondary: Option<u32>,
+    /// Monte-Carlo iso: k_t, the share of diffuse light that scatters inside (0..=1).
+    #[arg(long)]
+    pub mc_translucency: Option<f32>,
+    /// Monte-Carlo iso: absorption a; light inside keeps c^(a·d) after d voxels.
+    #[arg(long)]
+    pub mc_absorption: Option<f32>,
+    /// Monte-Carlo iso: Phong exponent of the transmissive scattering lobe.
+    #[arg(long)]
+    pub mc_lobe: Option<f32>,
+    /// Monte-Carlo iso: scattering events on isosurfaces per path.
+    #[arg(long)]
+    pub mc_events: Option<u32>,
+    /// Monte-Carlo iso: "absorption in = absorption out" (stop at the next surface
+    /// and square the absorption) instead of tracing paths out (on/off).
+    #[arg(long, value_parser = parse_on_off)]
+    pub mc_squared: Option<bool>,
     /// Output image: .png (8-bit sRGB, exposed and tone-mapped) or .exr (linear
     /// float).
     #[arg(long, short, default_value = "lumivox.png")]
@@ -266,7 +288,29 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if let Some(n) = args.max_bounces {
         s.path_tracing.max_bounces = n;
     }
+    let mc = &mut s.mc_iso;
+    if let Some(n) = args.mc_secondary {
+        mc.secondary = n;
+    }
+    if let Some(v) = args.mc_translucency {
+        mc.translucency = v;
+    }
+    if let Some(v) = args.mc_absorption {
+        mc.absorption = v;
+    }
+    if let Some(v) = args.mc_lobe {
+        mc.lobe_exponent = v;
+    }
+    if let Some(n) = args.mc_events {
+        mc.max_events = n;
+    }
+    if let Some(b) = args.mc_squared {
+        mc.squared_absorption = b;
+    }
     args.light.apply(&mut s.lighting);
+    if args.env.is_some() {
+        s.lighting.environment.enabled = true;
+    }
     s.validate()?;
     let tf = scene.transfer_function()?;
     let camera = scene.camera();

@@ -15,6 +15,7 @@
 //! | [`occlusion`] | `lao_map.wgsl`, the ambient light of `common/illumination.wgsl` |
 //! | [`global_light`] | `global_light_segments.wgsl`, `global_light_svr.wgsl`, `global_light_scatter.wgsl`, `common/global_light.wgsl` |
 //! | [`path_tracing`] | `shaders/pathtrace.wgsl`, `common/path_tracing.wgsl`, `shaders/brick_majorant.wgsl` |
+//! | [`mc_iso`] | `shaders/mc_iso.wgsl` |
 //! | [`deferred`] | `shaders/shade_deferred.wgsl`, `common/curvature.wgsl` |
 //! | [`bricks`] | `shaders/brick_minmax.wgsl`, `shaders/brick_classify.wgsl` |
 //! | [`display`] | `shaders/display.wgsl` |
@@ -24,6 +25,7 @@ pub mod deferred;
 pub mod display;
 pub mod global_light;
 pub mod lighting;
+pub mod mc_iso;
 pub mod occlusion;
 pub mod path_tracing;
 pub mod raycast;

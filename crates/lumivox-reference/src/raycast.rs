@@ -55,6 +55,16 @@ pub fn camera_ray(u: &RaycastUniforms, pixel: [u32; 2]) -> CameraRay {
     camera_ray_at(u, pixel, Vec2::splat(0.5))
 }
 
+pub fn primary_offset(u: &RaycastUniforms, pixel: [u32; 2]) -> Vec2 {
+    if u.pixel_jitter == 0 {
+        return Vec2::splat(0.5);
+    }
+    Vec2::new(
+        pixel_random(pixel, u.frame_index ^ 0x68bc_21eb),
+        pixel_random(pixel, u.frame_index ^ 0x02e5_be93),
+    )
+}
+
 pub fn camera_ray_at(u: &RaycastUniforms, pixel: [u32; 2], offset: Vec2) -> CameraRay {
     let size = Vec2::new(u.image_size[0] as f32, u.image_size[1] as f32);
     let ndc = Vec2::new(
@@ -167,7 +177,7 @@ pub fn setup_march_with(
     geometry: Option<&GeometryImages<'_>>,
     pixel: [u32; 2],
 ) -> RayMarch {
-    let ray = camera_ray(u, pixel);
+    let ray = camera_ray_at(u, pixel, primary_offset(u, pixel));
     let tex_from_scene = Mat4::from_cols_array_2d(&u.tex_from_scene);
     let origin = (tex_from_scene * ray.origin.extend(1.0)).truncate();
     let dir = (tex_from_scene * ray.dir.extend(0.0)).truncate();

@@ -15,6 +15,7 @@ use crate::geometry::{GeometryLayer, NoGeometry};
 use crate::passes::deferred::DeferredShadePass;
 use crate::passes::display::DisplayPass;
 use crate::passes::lighting::{CacheBuilds, CacheInputs, LightingPass};
+use crate::passes::mc_iso::McIsoPass;
 use crate::passes::occlusion::LaoProgress;
 use crate::passes::path_tracing::PathTracePass;
 use crate::passes::raycast::{DEFERRED_ISO_KERNEL, RaycastKernel, RaycastPass, RaycastVariant};
@@ -42,6 +43,7 @@ pub struct Renderer {
     deferred: DeferredShadePass,
     lighting: LightingPass,
     path_tracer: PathTracePass,
+    mc_iso: McIsoPass,
     sampler: wgpu::Sampler,
     tf_table: TransferTable,
     classifier: BrickClassifier,
@@ -71,6 +73,7 @@ impl Renderer {
         let deferred = DeferredShadePass::new(ctx, &raycast.lighting_layout);
         let path_tracer =
             PathTracePass::new(ctx, &raycast.bind_group_layout, &raycast.lighting_layout)?;
+        let mc_iso = McIsoPass::new(ctx, &deferred.bind_group_layout, &raycast.lighting_layout);
         Ok(Self {
             id: next_id(),
             raycast,
@@ -78,6 +81,7 @@ impl Renderer {
             display: DisplayPass::new(ctx)?,
             deferred,
             path_tracer,
+            mc_iso,
             sampler,
             tf_table: TransferTable::new(ctx),
             classifier: BrickClassifier::new(ctx)?,
@@ -898,17 +902,29 @@ impl Renderer {
                 Some(g) => g,
                 None => &target.deferred_bind_group.as_ref().expect("set above").1,
             };
-            self.deferred.encode(
-                ctx,
-                &mut encoder,
-                bg,
-                &lighting_group,
-                RaycastVariant::lighting(settings),
-                (target.width, target.height),
-                timer
-                    .as_deref_mut()
-                    .and_then(|t| t.pass("deferred shading")),
-            )?;
+            if settings.illumination == Illumination::McIso {
+                self.mc_iso.encode(
+                    ctx,
+                    &mut encoder,
+                    &lumivox_scene::gpu_data::McIsoUniforms::new(&settings.mc_iso),
+                    bg,
+                    &lighting_group,
+                    (target.width, target.height),
+                    timer.as_deref_mut().and_then(|t| t.pass("mc iso shading")),
+                )?;
+            } else {
+                self.deferred.encode(
+                    ctx,
+                    &mut encoder,
+                    bg,
+                    &lighting_group,
+                    RaycastVariant::lighting(settings),
+                    (target.width, target.height),
+                    timer
+                        .as_deref_mut()
+                        .and_then(|t| t.pass("deferred shading")),
+                )?;
+            }
         }
         if kernel != RaycastKernel::FetchCeiling && passes != FramePasses::SurfaceHitsOnly {
             let display_bg = &target.display_bind_group.as_ref().expect("set above").1;

@@ -9,7 +9,7 @@ use glam::{Mat4, Vec3, Vec4};
 pub use crate::global_light_data::GlobalUniforms;
 pub use crate::light_data::{GpuLight, LightingUniforms, perpendicular_basis};
 pub use crate::occlusion_data::{LaoUniforms, finest_spacing};
-pub use crate::path_data::PathUniforms;
+pub use crate::path_data::{McIsoUniforms, PathUniforms};
 
 use crate::bricks::BrickLayout;
 use crate::{CameraBasis, MAX_CLIP_PLANES, MAX_ISOSURFACES, RenderSettings, VolumeGeometry};
@@ -65,7 +65,9 @@ pub struct RaycastUniforms {
     /// The near and far planes the geometry's depth buffer was made with.
     pub geometry_near: f32,
     pub geometry_far: f32,
-    pub _pad1: u32,
+    /// 1: camera rays pass through a random point of their pixel each frame
+    /// (Monte-Carlo iso ray casting's primary rays).
+    pub pixel_jitter: u32,
     pub _pad2: u32,
 }
 
@@ -155,7 +157,9 @@ impl RaycastUniforms {
             },
             geometry_near: 0.0,
             geometry_far: 0.0,
-            _pad1: 0,
+            pixel_jitter: u32::from(
+                settings.illumination == crate::path_tracing::Illumination::McIso,
+            ),
             _pad2: 0,
         }
     }

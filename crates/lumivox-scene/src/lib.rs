@@ -27,6 +27,7 @@ mod light_data;
 pub mod light_map;
 pub mod lighting;
 mod local_histograms;
+pub mod mc_iso;
 pub mod occlusion;
 mod occlusion_data;
 mod path;

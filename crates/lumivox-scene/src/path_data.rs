@@ -48,3 +48,32 @@ impl PathUniforms {
         }
     }
 }
+
+/// `McIsoUniforms` in WGSL (`shaders/mc_iso.wgsl`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct McIsoUniforms {
+    pub secondary: u32,
+    pub max_events: u32,
+    pub squared_absorption: u32,
+    pub _pad0: u32,
+    pub translucency: f32,
+    pub absorption: f32,
+    pub lobe_exponent: f32,
+    pub _pad1: f32,
+}
+
+impl McIsoUniforms {
+    pub fn new(mc: &crate::mc_iso::McIso) -> Self {
+        Self {
+            secondary: mc.secondary,
+            max_events: mc.max_events,
+            squared_absorption: u32::from(mc.squared_absorption),
+            _pad0: 0,
+            translucency: mc.translucency,
+            absorption: mc.absorption,
+            lobe_exponent: mc.lobe_exponent,
+            _pad1: 0.0,
+        }
+    }
+}

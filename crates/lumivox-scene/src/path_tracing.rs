@@ -38,16 +38,20 @@ pub enum Illumination {
     /// The key light from a 3D light map with forward-scattered, blurred light
     /// (`Lighting::light_map`; translucency).
     Lightmap,
+    /// Monte-Carlo isosurface ray casting (iso mode; `RenderSettings::mc_iso`).
+    McIso,
 }
 
 impl Illumination {
-    pub const ALL: [Illumination; 3] = [Self::Raycast, Self::Pathtrace, Self::Lightmap];
+    pub const ALL: [Illumination; 4] =
+        [Self::Raycast, Self::Pathtrace, Self::Lightmap, Self::McIso];
 
     pub fn name(self) -> &'static str {
         match self {
             Self::Raycast => "raycast",
             Self::Pathtrace => "pathtrace",
             Self::Lightmap => "lightmap",
+            Self::McIso => "mc-iso",
         }
     }
 
@@ -63,7 +67,7 @@ impl Illumination {
 
     /// Whether every frame is a Monte-Carlo estimate to be refined.
     pub fn is_stochastic(self) -> bool {
-        self == Self::Pathtrace
+        matches!(self, Self::Pathtrace | Self::McIso)
     }
 }
 

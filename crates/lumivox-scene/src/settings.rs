@@ -140,6 +140,8 @@ pub struct RenderSettings {
     /// tracer (DVR mode only) with `path_tracing`.
     pub illumination: crate::path_tracing::Illumination,
     pub path_tracing: crate::path_tracing::PathTracing,
+    /// Monte-Carlo isosurface ray casting (`illumination: mc-iso`).
+    pub mc_iso: crate::mc_iso::McIso,
 }
 
 /// Most stops of exposure either way.
@@ -292,6 +294,7 @@ impl Default for RenderSettings {
             tone_map: ToneMap::Clamp,
             illumination: crate::path_tracing::Illumination::Raycast,
             path_tracing: crate::path_tracing::PathTracing::default(),
+            mc_iso: crate::mc_iso::McIso::default(),
         }
     }
 }
@@ -380,11 +383,15 @@ impl RenderSettings {
         self.path_tracing.validate()?;
         if self.lighting.environment.enabled
             && self.lighting.shading == crate::Shading::None
-            && self.illumination != crate::path_tracing::Illumination::Pathtrace
+            && !matches!(
+                self.illumination,
+                crate::path_tracing::Illumination::Pathtrace
+                    | crate::path_tracing::Illumination::McIso
+            )
         {
             return Err(SceneError::Settings(
-                "environment light needs shading (--shading phong) or the path tracer \
-                 (--illumination pathtrace)"
+                "environment light needs shading (--shading phong), the path tracer \
+                 (--illumination pathtrace) or Monte-Carlo iso (--illumination mc-iso)"
                     .into(),
             ));
         }
@@ -395,6 +402,27 @@ impl RenderSettings {
                 "the path tracer renders the TF's medium: use mode dvr, not {}",
                 self.mode.name()
             )));
+        }
+        self.mc_iso.validate()?;
+        if self.illumination == crate::path_tracing::Illumination::McIso {
+            if self.mode != RenderMode::Iso {
+                return Err(SceneError::Settings(format!(
+                    "Monte-Carlo isosurface ray casting needs mode iso, not {}",
+                    self.mode.name()
+                )));
+            }
+            if !self.lighting.environment.enabled {
+                return Err(SceneError::Settings(
+                    "Monte-Carlo isosurface ray casting is lit by the environment: give one \
+                     (--env FILE.exr or --env sky)"
+                        .into(),
+                ));
+            }
+            if self.curvature_color {
+                return Err(SceneError::Settings(
+                    "curvature colouring is for deferred shading, not mc-iso".into(),
+                ));
+            }
         }
         if self.illumination == crate::path_tracing::Illumination::Lightmap {
             if !self.mode.composites() {
@@ -438,9 +466,11 @@ impl RenderSettings {
     }
 
     /// The `RENDER_MODE` of the ray-casting pipeline: the mode's own id, or 6 for the
-    /// G-buffer pass of deferred iso shading.
+    /// G-buffer pass of deferred iso shading (and of Monte-Carlo iso ray casting).
     pub fn raycast_kernel_id(&self) -> u32 {
-        if self.deferred_shading && self.mode == RenderMode::Iso {
+        let deferred =
+            self.deferred_shading || self.illumination == crate::path_tracing::Illumination::McIso;
+        if deferred && self.mode == RenderMode::Iso {
             6
         } else {
             self.mode.shader_id()

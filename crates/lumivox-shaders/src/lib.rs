@@ -142,6 +142,13 @@ pub const PATHTRACE: Kernel = Kernel {
     workgroup_size: IMAGE_GROUP,
 };
 
+/// Monte-Carlo iso ray casting's shading pass, one thread per pixel.
+pub const MC_ISO: Kernel = Kernel {
+    file: "mc_iso.wgsl",
+    entry_point: "mc_iso_main",
+    workgroup_size: IMAGE_GROUP,
+};
+
 /// One thread per brick (linear index), 64 per group.
 pub const BRICK_MAJORANT: Kernel = Kernel {
     file: "brick_majorant.wgsl",
@@ -170,6 +177,7 @@ pub const KERNELS: &[Kernel] = &[
     GLOBAL_LIGHT_SCATTER,
     PATHTRACE,
     BRICK_MAJORANT,
+    MC_ISO,
 ];
 
 #[derive(Debug, thiserror::Error)]

@@ -128,7 +128,7 @@ fn raycast_uniforms_match_wgsl() {
         iso_substeps,
         geometry_near,
         geometry_far,
-        _pad1,
+        pixel_jitter,
         _pad2,
     });
     assert_eq!(host, wgsl);
@@ -276,6 +276,23 @@ fn path_uniforms_match_wgsl() {
         sigma_per_depth,
     });
     assert_eq!(host, wgsl_layout(&module, "PathUniforms"));
+}
+
+#[test]
+fn mc_iso_uniforms_match_wgsl() {
+    use lumivox_scene::gpu_data::McIsoUniforms;
+    let (module, _) = validate("mc_iso.wgsl").unwrap();
+    let host = host_layout!(McIsoUniforms {
+        secondary,
+        max_events,
+        squared_absorption,
+        _pad0,
+        translucency,
+        absorption,
+        lobe_exponent,
+        _pad1,
+    });
+    assert_eq!(host, wgsl_layout(&module, "McIsoUniforms"));
 }
 
 #[test]

@@ -45,8 +45,8 @@ pub use lumivox_scene::{
     Lighting, LocalHistograms, LocalOcclusion, MAX_CLIP_PLANES, MAX_EXPOSURE_STOPS,
     MAX_ISOSURFACES, PathSpace, Polyhedron, Preset, Projection, RenderMode, RenderSettings, Scene,
     SceneError, Shading, ShadowMode, ShadowVolumeBuild, Sky, ToneMap, TransferFunction,
-    TransferFunctionSource, VolumeGeometry, global_light, gpu_data, light_map, lighting, occlusion,
-    path_tracing, texels,
+    TransferFunctionSource, VolumeGeometry, global_light, gpu_data, light_map, lighting, mc_iso,
+    occlusion, path_tracing, texels,
 };
 pub use lumivox_shaders as shaders;
 pub use lumivox_volume as volume;

@@ -7,6 +7,7 @@
 //! - [`lighting`]: the lighting uniforms and the caches the lit modes read
 //!   (gradient volume, shadow volume, shadow map, deep shadow map, and the LAO map
 //!   of [`occlusion`], the global light of [`global_light`]);
+//! - [`mc_iso`]: Monte-Carlo isosurface shading of the deferred G-buffer;
 //! - [`path_tracing`]: the volumetric path tracer, in place of the ray pass;
 //! - [`display`]: linear image → sRGB 8-bit image.
 
@@ -14,6 +15,7 @@ pub mod deferred;
 pub mod display;
 pub mod global_light;
 pub mod lighting;
+pub mod mc_iso;
 pub mod occlusion;
 pub mod path_tracing;
 pub mod raycast;
