@@ -7,7 +7,8 @@
 // directions around the reflected view ray, and M the mean of S scattering paths
 // that enter through the transmissive lobe around −n, cross the inside with
 // absorption c^(a·d) to the next isosurface, scatter there into the lobe around
-// their direction, and sample the environment when they leave the volume (or, with
+// their direction, and sample the environment when they leave the volume (the
+// irradiance around their direction when out of events; or, with
 // squared_absorption, stop at the next surface and take T² D(n)).
 
 #import "common/raycast_bindings.wgsl"
@@ -142,7 +143,8 @@ fn scattered_light(p: vec3<f32>, n: vec3<f32>, c: vec3<f32>, state: ptr<function
         d = lobe_direction(forward, mc.lobe_exponent, next_random(state), next_random(state));
         x = h.p;
     }
-    return vec3<f32>(0.0);
+    // Out of events: the light from around the last direction, unoccluded.
+    return w * light.env_intensity * env_lookup(env_irradiance, d);
 }
 
 @compute @workgroup_size(8, 8, 1)

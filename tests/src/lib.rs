@@ -355,44 +355,7 @@ pub fn workspace_root() -> PathBuf {
 
 // ---- perceptual image comparison ----
 
-fn srgb_to_linear(c: f32) -> f32 {
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
-
-/// CIE L*a*b* (D65) of an sRGB8 pixel.
-pub fn srgb8_to_lab(p: [u8; 3]) -> [f32; 3] {
-    let [r, g, b] = p.map(|c| srgb_to_linear(f32::from(c) / 255.0));
-    let x = (0.4124 * r + 0.3576 * g + 0.1805 * b) / 0.95047;
-    let y = 0.2126 * r + 0.7152 * g + 0.0722 * b;
-    let z = (0.0193 * r + 0.1192 * g + 0.9505 * b) / 1.08883;
-    let f = |t: f32| {
-        if t > 0.008856 {
-            t.cbrt()
-        } else {
-            7.787 * t + 16.0 / 116.0
-        }
-    };
-    let (fx, fy, fz) = (f(x), f(y), f(z));
-    [116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)]
-}
-
-/// Per-pixel CIE76 ΔE*ab between two RGBA8 images of equal size.
-pub fn delta_e(a: &image::RgbaImage, b: &image::RgbaImage) -> Vec<f32> {
-    a.pixels()
-        .zip(b.pixels())
-        .map(|(p, q)| {
-            let (l1, l2) = (
-                srgb8_to_lab([p[0], p[1], p[2]]),
-                srgb8_to_lab([q[0], q[1], q[2]]),
-            );
-            ((l1[0] - l2[0]).powi(2) + (l1[1] - l2[1]).powi(2) + (l1[2] - l2[2]).powi(2)).sqrt()
-        })
-        .collect()
-}
+pub use lumivox::compare::{delta_e, srgb8_to_lab};
 
 /// Thresholds on the ΔE*ab statistics of an image comparison.
 #[derive(Debug, Clone, Copy)]

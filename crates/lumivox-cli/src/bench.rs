@@ -27,6 +27,9 @@
 //! Suite `shadows`: see `bench_light` (per lighting and shadow mode, static and
 //! moving light).
 //!
+//! Suite `scattering`: see `bench_scattering` (path tracer, light map, Monte-Carlo
+//! iso, and the approximations' ΔE against the path tracer).
+//!
 //! Suites `occlusion` and `global`: see `bench_occlusion` (LAO, DAO) and
 //! `bench_global` (global light propagation).
 //!
@@ -98,9 +101,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
         "shadows" => crate::bench_light::shadows(&args),
         "occlusion" => crate::bench_occlusion::occlusion(&args),
         "global" => crate::bench_global::global(&args),
+        "scattering" => crate::bench_scattering::scattering(&args),
         other => bail!(
             "unknown suite {other:?} (available: basic, skipping, shading, shadows, occlusion, \
-             global)"
+             global, scattering)"
         ),
     }
 }

@@ -4,6 +4,7 @@ mod bench;
 mod bench_global;
 mod bench_light;
 mod bench_occlusion;
+mod bench_scattering;
 mod convert;
 mod info;
 mod light_args;

@@ -52,6 +52,8 @@ pub struct ExplorerApp {
     /// Whether the renderer holds the generated sky (given once, when the
     /// environment light is first turned on).
     environment_set: bool,
+    /// The last noise estimate of the refined view: (samples, relative error).
+    noise: Option<(u32, f32)>,
     /// How long computing them took.
     pub dao_ms: f64,
     pub tf: TransferFunction,
@@ -217,6 +219,7 @@ impl ExplorerApp {
             generation: 0,
             local_histograms: None,
             environment_set: false,
+            noise: None,
             dao_ms: 0.0,
             tf: Preset::CtSkinBone.transfer_function(),
             settings: first_look_settings(ValueRange::Default),
@@ -538,6 +541,8 @@ impl ExplorerApp {
                 panels::global_light(ui, &mut self.settings);
                 ui.separator();
                 panels::environment_light(ui, &mut self.settings);
+                ui.separator();
+                panels::illumination(ui, &mut self.settings);
             });
         egui::CollapsingHeader::new("Clipping")
             .default_open(false)
@@ -660,11 +665,20 @@ impl ExplorerApp {
                     ui.label(format!("{what} {done}/{total} directions"));
                 }
                 Showing::Full if stochastic => {
-                    ui.label(format!(
-                        "samples {}/{}",
-                        self.view.samples(),
-                        self.view.target_samples
-                    ));
+                    let n = self.view.samples();
+                    // The noise estimate reads the sums back: at powers of two only.
+                    if n >= 2
+                        && n.is_power_of_two()
+                        && self.noise.map(|(k, _)| k) != Some(n)
+                        && let Ok(gpu) = &self.gpu
+                    {
+                        self.noise = self.view.relative_noise(&gpu.ctx).map(|e| (n, e));
+                    }
+                    let noise = match self.noise {
+                        Some((k, e)) if k <= n && n >= 2 => format!(" · noise ±{:.1} %", 100.0 * e),
+                        _ => String::new(),
+                    };
+                    ui.label(format!("samples {n}/{}{noise}", self.view.target_samples));
                 }
                 Showing::Full => {
                     ui.label("full resolution");

@@ -53,7 +53,33 @@ pub fn keep_valid(s: &mut RenderSettings) {
     if l.lights.is_empty() || l.shadows.is_cached() {
         l.global_light.enabled = false;
     }
-    l.environment.enabled &= l.shading != Shading::None;
+    use lumivox::path_tracing::Illumination;
+    let valid = match s.illumination {
+        Illumination::Raycast => true,
+        Illumination::Pathtrace => s.mode == RenderMode::Dvr,
+        Illumination::Lightmap => {
+            s.mode.composites()
+                && matches!(l.lights.first(), Some(Light::Directional { angular_radius_deg, .. })
+                    if *angular_radius_deg <= lumivox::lighting::MAX_SWEEP_ANGLE_DEG)
+        }
+        Illumination::McIso => s.mode == RenderMode::Iso,
+    };
+    if !valid {
+        s.illumination = Illumination::Raycast;
+    }
+    if s.illumination == Illumination::Lightmap {
+        l.global_light.enabled = false;
+    }
+    if s.illumination == Illumination::McIso {
+        // Monte-Carlo iso is lit by the environment (the sky).
+        l.environment.enabled = true;
+        s.curvature_color = false;
+    }
+    let unshaded_environment = matches!(
+        s.illumination,
+        Illumination::Pathtrace | Illumination::McIso
+    );
+    l.environment.enabled &= l.shading != Shading::None || unshaded_environment;
     let lao = &mut l.lao;
     lao.directions = lao
         .directions
@@ -700,6 +726,93 @@ pub fn environment_light(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
     changed |= ui
         .checkbox(&mut e.shininess_from_gradient, "shininess from gradient")
         .changed();
+    changed
+}
+
+/// Who lights the frame: the mode's ray casting, the path tracer (DVR), the light
+/// map (DVR, hybrid; a directional key light) or Monte-Carlo iso (iso), with each
+/// one's settings. The stochastic ones refine while the view is idle.
+pub fn illumination(ui: &mut egui::Ui, s: &mut RenderSettings) -> bool {
+    use lumivox::path_tracing::{Illumination, MAX_PHASE_ANISOTROPY};
+    let mut changed = false;
+    let directional_key = matches!(s.lighting.lights.first(), Some(Light::Directional { .. }));
+    ui.horizontal_wrapped(|ui| {
+        ui.label("illumination");
+        for m in Illumination::ALL {
+            let (ok, why) = match m {
+                Illumination::Raycast => (true, ""),
+                Illumination::Pathtrace => (s.mode == RenderMode::Dvr, "needs the dvr mode"),
+                Illumination::Lightmap => (
+                    s.mode.composites() && directional_key,
+                    "needs dvr or hybrid and a directional key light",
+                ),
+                Illumination::McIso => (s.mode == RenderMode::Iso, "needs the iso mode"),
+            };
+            ui.add_enabled_ui(ok, |ui| {
+                changed |= ui
+                    .selectable_value(&mut s.illumination, m, m.name())
+                    .on_disabled_hover_text(why)
+                    .changed();
+            });
+        }
+    });
+    match s.illumination {
+        Illumination::Raycast => {}
+        Illumination::Pathtrace => {
+            let p = &mut s.path_tracing;
+            changed |= ui
+                .add(
+                    slider(
+                        &mut p.anisotropy,
+                        -MAX_PHASE_ANISOTROPY..=MAX_PHASE_ANISOTROPY,
+                    )
+                    .text("phase g"),
+                )
+                .changed();
+            changed |= ui
+                .add(slider(&mut p.max_bounces, 1..=256).text("max bounces (1: single)"))
+                .changed();
+            changed |= ui
+                .checkbox(&mut s.lighting.environment.enabled, "sky environment")
+                .changed();
+            ui.small("lights: Shading's lights; noise falls as 1/√samples");
+        }
+        Illumination::Lightmap => {
+            let m = &mut s.lighting.light_map;
+            changed |= ui
+                .add(slider(&mut m.scattering, 0.0..=1.0).text("scattering (0: shadows)"))
+                .changed();
+            changed |= ui
+                .add(
+                    slider(&mut m.blur_deg, 0.0..=lumivox::light_map::MAX_BLUR_DEG)
+                        .text("blur cone (°)"),
+                )
+                .changed();
+        }
+        Illumination::McIso => {
+            use lumivox::mc_iso::{MAX_EVENTS, MAX_SECONDARY};
+            let m = &mut s.mc_iso;
+            changed |= ui
+                .add(slider(&mut m.secondary, 1..=MAX_SECONDARY).text("secondary rays"))
+                .changed();
+            changed |= ui
+                .add(slider(&mut m.translucency, 0.0..=1.0).text("translucency"))
+                .changed();
+            changed |= ui
+                .add(slider(&mut m.absorption, 0.0..=1.0).text("absorption / voxel"))
+                .changed();
+            changed |= ui
+                .add(slider(&mut m.lobe_exponent, 0.0..=64.0).text("scattering lobe exponent"))
+                .changed();
+            changed |= ui
+                .add(slider(&mut m.max_events, 1..=MAX_EVENTS).text("scattering events"))
+                .changed();
+            changed |= ui
+                .checkbox(&mut m.squared_absorption, "absorption in = out (squared)")
+                .changed();
+            ui.small("lit by the sky; each refined frame is a new primary ray per pixel");
+        }
+    }
     changed
 }
 

@@ -108,7 +108,7 @@ pub fn is_stochastic(settings: &RenderSettings) -> bool {
     let soft_shadows = soft_light && settings.lighting.shadows != ShadowMode::None;
     let env = &settings.lighting.environment;
     let environment = env.enabled && env.samples > 0;
-    settings.jitter || soft_shadows || environment
+    settings.jitter || soft_shadows || environment || settings.illumination.is_stochastic()
 }
 
 /// The device, renderer and volume a frame is made with.
@@ -136,6 +136,19 @@ impl ViewState {
             (Showing::Full, Some(t)) => t.target.samples(),
             (Showing::Reduced, _) => 1,
             _ => 0,
+        }
+    }
+
+    /// The estimated relative noise of the refined mean shown now (two frames or
+    /// more): RenderTarget::read_convergence.
+    pub fn relative_noise(&self, gpu: &lumivox::GpuContext) -> Option<f32> {
+        match (self.showing, &self.full) {
+            (Showing::Full, Some(t)) if t.target.samples() >= 2 => t
+                .target
+                .read_convergence(gpu)
+                .ok()
+                .map(|c| c.relative_error),
+            _ => None,
         }
     }
 

@@ -324,3 +324,52 @@ fn the_environment_panel_needs_shading_and_shows_its_settings_when_on() {
     lumivox_explorer::panels::keep_valid(&mut s);
     assert!(!s.lighting.environment.enabled);
 }
+
+#[test]
+fn the_illumination_panel_offers_each_renderer_where_it_applies() {
+    use lumivox::path_tracing::Illumination;
+    let mut settings = lumivox::RenderSettings::default();
+    settings.lighting.lights = vec![lumivox::Light::directional([1.0, -1.0, 0.0])];
+    let mut h = Harness::new_ui_state(
+        |ui, s: &mut lumivox::RenderSettings| {
+            lumivox_explorer::panels::illumination(ui, s);
+        },
+        settings,
+    );
+    h.run();
+    h.get_by_label("pathtrace").click();
+    h.run();
+    assert_eq!(h.state().illumination, Illumination::Pathtrace);
+    assert!(
+        !h.query_all_by_label("phase g")
+            .collect::<Vec<_>>()
+            .is_empty()
+    );
+    h.get_by_label("sky environment").click();
+    h.run();
+    // Without shading, the path tracer keeps its environment; validation agrees.
+    let mut s = h.state().clone();
+    lumivox_explorer::panels::keep_valid(&mut s);
+    assert!(s.lighting.environment.enabled);
+    assert!(s.validate().is_ok(), "{:?}", s.validate());
+    h.get_by_label("lightmap").click();
+    h.run();
+    assert_eq!(h.state().illumination, Illumination::Lightmap);
+    assert!(
+        !h.query_all_by_label("blur cone (°)")
+            .collect::<Vec<_>>()
+            .is_empty()
+    );
+    // A mode the light map cannot light falls back to ray casting; mc-iso in the
+    // iso mode turns the sky on.
+    let mut s = h.state().clone();
+    s.mode = lumivox::RenderMode::Mip;
+    lumivox_explorer::panels::keep_valid(&mut s);
+    assert_eq!(s.illumination, Illumination::Raycast);
+    s.mode = lumivox::RenderMode::Iso;
+    s.isosurfaces = lumivox::IsoSurface::nested(&[0.5]);
+    s.illumination = Illumination::McIso;
+    lumivox_explorer::panels::keep_valid(&mut s);
+    assert!(s.lighting.environment.enabled);
+    assert!(s.validate().is_ok(), "{:?}", s.validate());
+}

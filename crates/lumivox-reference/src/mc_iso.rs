@@ -144,7 +144,8 @@ pub fn scattered_light(
         );
         x = h.p;
     }
-    Vec3::ZERO
+    // Out of events: the light from around the last direction, unoccluded.
+    w * mi.l.env_intensity * mi.env.irradiance.lookup(d)
 }
 
 /// The shading of `pixel` from its G-buffer texel `hit`.

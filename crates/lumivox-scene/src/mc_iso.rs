@@ -12,7 +12,8 @@
 //! * scattering restricted to the isosurfaces: S paths enter through the surface
 //!   into the transmissive lobe around −n (exponent m), travel with absorption to
 //!   the next isosurface, scatter there into the lobe around their direction, and
-//!   on leaving the volume sample the environment. Inside the outermost surface
+//!   on leaving the volume sample the environment (a path out of events takes the
+//!   irradiance around its last direction). Inside the outermost surface
 //!   light keeps c^(a·d) of each channel after d voxels (c the surface colour, a
 //!   the absorption), so white surfaces are clear and coloured ones tint the light.
 //!   With `squared_absorption` the path instead stops at the next surface and

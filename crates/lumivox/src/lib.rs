@@ -26,6 +26,7 @@
 //! `lumivox-shaders` (the WGSL kernels) and `lumivox-render` (the wgpu renderer).
 
 pub mod assets;
+pub mod compare;
 pub mod environment;
 pub mod output;
 pub mod shadow_scene;
