@@ -34,14 +34,6 @@ struct McIsoUniforms {
 @group(0) @binding(7) var gbuffer: texture_2d<f32>;
 @group(2) @binding(0) var<uniform> mc: McIsoUniforms;
 
-fn nearest_surface(s: f32) -> u32 {
-    var best = 0u;
-    for (var k = 1u; k < u.iso_count; k++) {
-        best = select(best, k, abs(s - isovalue(k)) < abs(s - isovalue(best)));
-    }
-    return best;
-}
-
 fn lowest_isovalue() -> f32 {
     var v = isovalue(0u);
     for (var k = 1u; k < u.iso_count; k++) {

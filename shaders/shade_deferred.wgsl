@@ -24,14 +24,6 @@
 // A mean curvature of 1 / (8 voxels) is full red or blue.
 const CURVATURE_SCALE: f32 = 8.0;
 
-fn nearest_surface(s: f32) -> u32 {
-    var best = 0u;
-    for (var k = 1u; k < u.iso_count; k++) {
-        best = select(best, k, abs(s - isovalue(k)) < abs(s - isovalue(best)));
-    }
-    return best;
-}
-
 fn curvature_color(mean_per_voxel: f32) -> vec3<f32> {
     let x = clamp(mean_per_voxel * CURVATURE_SCALE, -1.0, 1.0);
     let white = vec3<f32>(0.92);

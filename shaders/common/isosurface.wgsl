@@ -23,6 +23,16 @@ fn isovalue(k: u32) -> f32 {
     return u.iso_values[k / 4u][k % 4u];
 }
 
+// The surface whose isovalue is nearest to the field value s (the one a G-buffer
+// hit lies on).
+fn nearest_surface(s: f32) -> u32 {
+    var best = 0u;
+    for (var k = 1u; k < u.iso_count; k++) {
+        best = select(best, k, abs(s - isovalue(k)) < abs(s - isovalue(best)));
+    }
+    return best;
+}
+
 // Where f = s − v changes sign in [t_a, t_b]; f_a and f_b have opposite signs.
 fn refine_crossing(m: RayMarch, v: f32, t0: f32, f0: f32, t1: f32, f1: f32) -> f32 {
     var t_a = t0;

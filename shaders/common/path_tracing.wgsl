@@ -55,26 +55,37 @@ fn majorant_cell(o: vec3<f32>, d: vec3<f32>, t: f32, t_end: f32) -> MajorantCell
     return MajorantCell(extinction_of(brick_alpha_max[index]), max(t_exit, t + nudge));
 }
 
-// Delta tracking (Woodcock): the first real collision on (t0, t1) of o + t d, or
-// −1 when the ray leaves. In each brick tentative collisions are exponential with
-// rate σ̄ (per voxel; `voxels_per_t` converts), each real with probability σ_t / σ̄;
-// a tentative distance past the brick restarts at its exit (memorylessness).
+struct TrackingStep {
+    t: f32,
+    // σ̄ of the brick the step was in.
+    majorant: f32,
+    // true: t is a tentative collision; false: the exit of a brick (or the end).
+    tentative: bool,
+}
+
+// One step of tracking from t on (t0, t1) of o + t d: the next tentative collision,
+// exponential with the brick's rate σ̄ (per voxel; `voxels_per_t` converts), or the
+// brick's exit when it lies beyond (memorylessness: the next step restarts there).
+fn tracking_step(o: vec3<f32>, d: vec3<f32>, t: f32, t1: f32, voxels_per_t: f32, state: ptr<function, u32>) -> TrackingStep {
+    let cell = majorant_cell(o, d, t, t1);
+    if cell.majorant <= 0.0 {
+        return TrackingStep(cell.t_exit, 0.0, false);
+    }
+    let t_c = t - log(1.0 - next_random(state)) / (cell.majorant * voxels_per_t);
+    if t_c >= cell.t_exit {
+        return TrackingStep(cell.t_exit, cell.majorant, false);
+    }
+    return TrackingStep(t_c, cell.majorant, true);
+}
+
+// Delta tracking (Woodcock): the first real collision on (t0, t1), or −1 when the
+// ray leaves; a tentative collision is real with probability σ_t / σ̄.
 fn sample_collision(o: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, voxels_per_t: f32, state: ptr<function, u32>) -> f32 {
     var t = t0;
     for (var k = 0u; k < MAX_TRACKING_STEPS && t < t1; k++) {
-        let cell = majorant_cell(o, d, t, t1);
-        if cell.majorant <= 0.0 {
-            t = cell.t_exit;
-            continue;
-        }
-        let t_c = t - log(1.0 - next_random(state)) / (cell.majorant * voxels_per_t);
-        if t_c >= cell.t_exit {
-            t = cell.t_exit;
-            continue;
-        }
-        t = t_c;
-        let sigma = medium_at(o + d * t).a;
-        if next_random(state) * cell.majorant < sigma {
+        let step = tracking_step(o, d, t, t1, voxels_per_t, state);
+        t = step.t;
+        if step.tentative && next_random(state) * step.majorant < medium_at(o + d * t).a {
             return t;
         }
     }
@@ -88,20 +99,13 @@ fn transmittance(o: vec3<f32>, d: vec3<f32>, t0: f32, t1: f32, voxels_per_t: f32
     var t = t0;
     var tr = 1.0;
     for (var k = 0u; k < MAX_TRACKING_STEPS && t < t1 && tr > 0.0; k++) {
-        let cell = majorant_cell(o, d, t, t1);
-        if cell.majorant <= 0.0 {
-            t = cell.t_exit;
-            continue;
-        }
-        let t_c = t - log(1.0 - next_random(state)) / (cell.majorant * voxels_per_t);
-        if t_c >= cell.t_exit {
-            t = cell.t_exit;
-            continue;
-        }
-        t = t_c;
-        tr *= max(1.0 - medium_at(o + d * t).a / cell.majorant, 0.0);
-        if tr < ROULETTE_TRANSMITTANCE {
-            tr = select(0.0, 2.0 * tr, next_random(state) < 0.5);
+        let step = tracking_step(o, d, t, t1, voxels_per_t, state);
+        t = step.t;
+        if step.tentative {
+            tr *= max(1.0 - medium_at(o + d * t).a / step.majorant, 0.0);
+            if tr < ROULETTE_TRANSMITTANCE {
+                tr = select(0.0, 2.0 * tr, next_random(state) < 0.5);
+            }
         }
     }
     return tr;

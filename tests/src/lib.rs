@@ -46,6 +46,19 @@ pub fn renderer() -> std::sync::MutexGuard<'static, Renderer> {
         .unwrap_or_else(|p| p.into_inner())
 }
 
+/// The generated sky with a dim, wide sun (40 over 6°), 64 × 32: radiance in a
+/// range where absolute differences mean something.
+pub fn dim_sky() -> lumivox::environment::PreparedEnvironment {
+    lumivox::environment::PreparedEnvironment::new(
+        &lumivox::Sky {
+            sun_radiance: [40.0, 38.0, 34.0],
+            sun_angular_radius_deg: 6.0,
+            ..lumivox::Sky::default()
+        }
+        .render(64, 32),
+    )
+}
+
 /// Everything that defines a frame.
 #[derive(Debug, Clone)]
 pub struct Case {

@@ -5,22 +5,13 @@
 //! missing map or missing shading.
 
 use lumivox::environment::{
-    EnvironmentLight, EnvironmentMap, PreparedEnvironment, Sky, SpecularSampling,
+    EnvironmentLight, EnvironmentMap, PreparedEnvironment, SpecularSampling,
 };
 use lumivox::{GpuVolume, IsoSurface, Lighting, RenderMode, RenderSettings, RenderTarget, Shading};
 use lumivox_tests::{Case, gpu, max_abs_diff, renderer};
 
 fn sky() -> PreparedEnvironment {
-    // A dim sun keeps the radiance in a range where absolute differences mean
-    // something.
-    PreparedEnvironment::new(
-        &Sky {
-            sun_radiance: [40.0, 38.0, 34.0],
-            sun_angular_radius_deg: 6.0,
-            ..Sky::default()
-        }
-        .render(64, 32),
-    )
+    lumivox_tests::dim_sky()
 }
 
 fn env_case(environment: EnvironmentLight, size: u32) -> Case {

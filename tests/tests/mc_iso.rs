@@ -4,7 +4,7 @@
 //! converging to the same image, and the errors for settings it cannot take.
 
 use glam::Vec3;
-use lumivox::environment::{EnvironmentLight, EnvironmentMap, PreparedEnvironment, Sky};
+use lumivox::environment::{EnvironmentLight, EnvironmentMap, PreparedEnvironment};
 use lumivox::mc_iso::McIso;
 use lumivox::path_tracing::Illumination;
 use lumivox::{
@@ -54,14 +54,7 @@ fn ball_case(mc: McIso, color: [f32; 3], size: u32) -> Case {
 }
 
 fn sky() -> PreparedEnvironment {
-    PreparedEnvironment::new(
-        &Sky {
-            sun_radiance: [40.0, 38.0, 34.0],
-            sun_angular_radius_deg: 6.0,
-            ..Sky::default()
-        }
-        .render(64, 32),
-    )
+    lumivox_tests::dim_sky()
 }
 
 /// The mean of `frames` frames of `case` on the GPU.

@@ -4,7 +4,7 @@
 //! estimate that matches the measured noise, and the errors for bad settings.
 
 use glam::{Mat4, Vec2, Vec3};
-use lumivox::environment::{EnvironmentLight, EnvironmentMap, PreparedEnvironment, Sky};
+use lumivox::environment::{EnvironmentLight, EnvironmentMap, PreparedEnvironment};
 use lumivox::gpu_data::BrickUniforms;
 use lumivox::path_tracing::{Illumination, PathTracing};
 use lumivox::{
@@ -75,14 +75,7 @@ fn ball_case(settings: RenderSettings, alpha: f32, color: [f32; 3], size: u32) -
 }
 
 fn sky() -> PreparedEnvironment {
-    PreparedEnvironment::new(
-        &Sky {
-            sun_radiance: [40.0, 38.0, 34.0],
-            sun_angular_radius_deg: 6.0,
-            ..Sky::default()
-        }
-        .render(64, 32),
-    )
+    lumivox_tests::dim_sky()
 }
 
 /// `frames` path-traced frames of `case` on the GPU: their mean and, from two

@@ -108,6 +108,47 @@ pub fn majorant_cell(
     }
 }
 
+#[derive(Debug, Clone, Copy)]
+pub struct TrackingStep {
+    pub t: f32,
+    pub majorant: f32,
+    pub tentative: bool,
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn tracking_step(
+    inp: &Inputs<'_>,
+    pi: &PathInputs<'_>,
+    o: Vec3,
+    d: Vec3,
+    t: f32,
+    t1: f32,
+    voxels_per_t: f32,
+    state: &mut u32,
+) -> TrackingStep {
+    let cell = majorant_cell(inp, pi, o, d, t, t1);
+    if cell.majorant <= 0.0 {
+        return TrackingStep {
+            t: cell.t_exit,
+            majorant: 0.0,
+            tentative: false,
+        };
+    }
+    let t_c = t - (1.0 - next_random(state)).ln() / (cell.majorant * voxels_per_t);
+    if t_c >= cell.t_exit {
+        return TrackingStep {
+            t: cell.t_exit,
+            majorant: cell.majorant,
+            tentative: false,
+        };
+    }
+    TrackingStep {
+        t: t_c,
+        majorant: cell.majorant,
+        tentative: true,
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 pub fn sample_collision(
     inp: &Inputs<'_>,
@@ -123,19 +164,10 @@ pub fn sample_collision(
     let mut k = 0;
     while k < MAX_TRACKING_STEPS && t < t1 {
         k += 1;
-        let cell = majorant_cell(inp, pi, o, d, t, t1);
-        if cell.majorant <= 0.0 {
-            t = cell.t_exit;
-            continue;
-        }
-        let t_c = t - (1.0 - next_random(state)).ln() / (cell.majorant * voxels_per_t);
-        if t_c >= cell.t_exit {
-            t = cell.t_exit;
-            continue;
-        }
-        t = t_c;
-        let sigma = medium_at(inp, pi.pt, o + d * t).w;
-        if next_random(state) * cell.majorant < sigma {
+        let step = tracking_step(inp, pi, o, d, t, t1, voxels_per_t, state);
+        t = step.t;
+        if step.tentative && next_random(state) * step.majorant < medium_at(inp, pi.pt, o + d * t).w
+        {
             return t;
         }
     }
@@ -158,24 +190,17 @@ pub fn transmittance(
     let mut k = 0;
     while k < MAX_TRACKING_STEPS && t < t1 && tr > 0.0 {
         k += 1;
-        let cell = majorant_cell(inp, pi, o, d, t, t1);
-        if cell.majorant <= 0.0 {
-            t = cell.t_exit;
-            continue;
-        }
-        let t_c = t - (1.0 - next_random(state)).ln() / (cell.majorant * voxels_per_t);
-        if t_c >= cell.t_exit {
-            t = cell.t_exit;
-            continue;
-        }
-        t = t_c;
-        tr *= (1.0 - medium_at(inp, pi.pt, o + d * t).w / cell.majorant).max(0.0);
-        if tr < ROULETTE_TRANSMITTANCE {
-            tr = if next_random(state) < 0.5 {
-                2.0 * tr
-            } else {
-                0.0
-            };
+        let step = tracking_step(inp, pi, o, d, t, t1, voxels_per_t, state);
+        t = step.t;
+        if step.tentative {
+            tr *= (1.0 - medium_at(inp, pi.pt, o + d * t).w / step.majorant).max(0.0);
+            if tr < ROULETTE_TRANSMITTANCE {
+                tr = if next_random(state) < 0.5 {
+                    2.0 * tr
+                } else {
+                    0.0
+                };
+            }
         }
     }
     tr
