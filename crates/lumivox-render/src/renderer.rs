@@ -838,6 +838,7 @@ impl Renderer {
                 // The classification and cache updates encoded above are never
                 // submitted.
                 self.lighting.forget_unsubmitted();
+                self.path_tracer.forget_unsubmitted();
                 *volume
                     .bricks
                     .classified

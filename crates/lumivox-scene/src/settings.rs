@@ -438,7 +438,8 @@ impl RenderSettings {
             );
             if !sweepable {
                 return Err(SceneError::Settings(format!(
-                    "the light map is swept towards the first light: make it directional                      (e.g. --light dir:1,-1,0), at most {}° wide",
+                    "the light map is swept towards the first light: make it directional \
+                     (e.g. --light dir:1,-1,0), at most {}° wide",
                     crate::MAX_SWEEP_ANGLE_DEG
                 )));
             }

@@ -1104,10 +1104,15 @@ impl LightingPass {
         self.occlusion.dao_update
     }
 
-    /// Forgets caches whose update was encoded into a frame that is not submitted.
+    /// Forgets caches whose update may have been encoded into a frame that is not
+    /// submitted (the next frame rebuilds what it reads).
     pub(crate) fn forget_unsubmitted(&mut self) {
         self.occlusion.forget();
         self.global.forget();
+        self.shadow_volume = None;
+        self.light_map = None;
+        self.shadow_map = None;
+        self.deep_shadow_map = None;
         self.group = None;
     }
 

@@ -243,6 +243,15 @@ impl PathTracePass {
         size: (u32, u32),
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) -> Result<(), RenderError> {
+        // The pipeline first: nothing after the majorants' encoding can fail.
+        if self.pipeline.is_none() {
+            self.pipeline = Some(compute_pipeline(
+                ctx,
+                &self.pipeline_layout,
+                lumivox_shaders::PATHTRACE,
+                &[],
+            )?);
+        }
         self.update_majorants(
             ctx,
             encoder,
@@ -253,14 +262,6 @@ impl PathTracePass {
         )?;
         ctx.queue
             .write_buffer(&self.uniforms, 0, bytemuck::bytes_of(uniforms));
-        if self.pipeline.is_none() {
-            self.pipeline = Some(compute_pipeline(
-                ctx,
-                &self.pipeline_layout,
-                lumivox_shaders::PATHTRACE,
-                &[],
-            )?);
-        }
         if self.group.is_none() {
             let majorants = &self.majorants.as_ref().expect("built above").1;
             self.group = Some(ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -293,6 +294,13 @@ impl PathTracePass {
         let (x, y) = workgroups(size.0, size.1);
         pass.dispatch_workgroups(x, y, 1);
         Ok(())
+    }
+
+    /// Forgets the majorant grid, whose build may be in a frame that is not
+    /// submitted.
+    pub(crate) fn forget_unsubmitted(&mut self) {
+        self.majorants = None;
+        self.group = None;
     }
 
     /// The majorant grid's per-brick largest opacity (for tests).
