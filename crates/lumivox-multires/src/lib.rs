@@ -1,0 +1,35 @@
+//! Multiresolution volumes for lumivox: flat blocking and level-of-detail selection
+//! driven by the transfer function (tutorial, "Memory Management"; Ljung, Lundström
+//! & Ynnerman, "Transfer Function Based Adaptive Decompression for Volume Rendering
+//! of Large Medical Data Sets", 2004).
+//!
+//! - [`blocks`]: the volume cut into 16³ blocks, each kept at 16³, 8³, 4³, 2³ and 1³
+//!   by average downsampling, with its value range and a histogram summary that
+//!   says, per value bin, which value each level shows its voxels with;
+//! - [`lod`]: per block and transfer function, its class (empty, homogeneous,
+//!   varying) and each level's visible error as a CIE L\*u\*v\* ΔE estimated from
+//!   the summary; then the levels that minimise the total error under a memory
+//!   budget;
+//! - [`color`]: CIE L\*u\*v\* and ΔE\*uv of the transfer function's colours.
+//!
+//! Preprocessing runs over the blocks in parallel (rayon) and reports its progress;
+//! a TF change reruns only [`lod`], which reads the summaries and not the voxels.
+
+pub mod blocks;
+pub mod color;
+pub mod lod;
+
+pub use blocks::{BLOCK_EDGE, Block, LEVELS, MultiresVolume};
+pub use lod::{BlockClass, LevelErrors, Selection};
+
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum MultiresError {
+    #[error(
+        "a memory budget of {budget} bytes cannot hold even the coarsest level of every \
+         visible block ({needed} bytes); raise the budget"
+    )]
+    BudgetTooSmall { needed: u64, budget: u64 },
+    #[error("the volume has {0} components; multiresolution blocking takes scalar volumes")]
+    NotScalar(u8),
+}
