@@ -10,11 +10,14 @@
 //!   varying) and each level's visible error as a CIE L\*u\*v\* ΔE estimated from
 //!   the summary; then the levels that minimise the total error under a memory
 //!   budget;
+//! - [`atlas`]: the selected blocks packed into one 3D texture of 16³ pages with an
+//!   index of levels and offsets, and intrablock sampling with the inset δ(l);
 //! - [`color`]: CIE L\*u\*v\* and ΔE\*uv of the transfer function's colours.
 //!
 //! Preprocessing runs over the blocks in parallel (rayon) and reports its progress;
 //! a TF change reruns only [`lod`], which reads the summaries and not the voxels.
 
+pub mod atlas;
 pub mod blocks;
 pub mod color;
 pub mod lod;

@@ -1,0 +1,305 @@
+//! The packed atlas and its index (Ljung et al. 2004, "packed volume texture"): the
+//! selected blocks, each at its level, packed into one 3D texture of 16³ pages,
+//! and per block an index entry with its level and where its samples start.
+//!
+//! A page holds one block at level 0 (16³), or 8 at level 1 (8³), 64 at level 2,
+//! 512 at level 3 or 4096 at level 4 (1³); pages are filled level by level, so
+//! the atlas has n₀ + ⌈n₁/8⌉ + ⌈n₂/64⌉ + ⌈n₃/512⌉ + ⌈n₄/4096⌉ pages, laid out on a
+//! near-cubic grid that stays inside the texture limit.
+//!
+//! **Intrablock sampling.** Level l of a block holds e = 16/2^l samples per axis, at
+//! block-local positions (i + ½)/e of the block's [0, 1]³. A sample is taken
+//! trilinearly from the block's own samples only, its local position clamped to
+//! [δ, 1 − δ] with δ(e) = 1/(2e) (the tutorial's δ(l) = 1/2^(1+l) for e = 2^l): no
+//! sample is replicated, and at block faces the value is that of the block's border
+//! samples, so neighbours at different levels meet with a seam that interblock
+//! interpolation (Ljung et al. 2006) removes.
+
+use crate::blocks::{BLOCK_EDGE, LEVELS, MultiresVolume, level_edge};
+use crate::lod::Selection;
+
+/// Where a block's samples are: texel offset in the atlas and level (`None`: empty).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct IndexEntry {
+    pub offset: [u32; 3],
+    pub level: Option<u8>,
+}
+
+/// The atlas layout and its texels (16-bit normalised values, x fastest).
+#[derive(Debug, Clone)]
+pub struct Atlas {
+    /// Texels per axis (a multiple of 16 on each).
+    pub dims: [u32; 3],
+    pub texels: Vec<u16>,
+    /// One entry per block of the volume.
+    pub index: Vec<IndexEntry>,
+    /// The volume's block grid and voxel dims.
+    pub grid: [u32; 3],
+    pub volume_dims: [u32; 3],
+}
+
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum AtlasError {
+    #[error(
+        "the atlas needs {pages} pages of 16³ texels, more than a {max}³ texture holds; \
+         lower the memory budget"
+    )]
+    TooLarge { pages: u64, max: u32 },
+}
+
+/// The page grid (pages per axis) for `pages` pages within `max_dim` texels per axis:
+/// x and y as even as possible, z what is left.
+fn page_grid(pages: u64, max_dim: u32) -> Result<[u32; 3], AtlasError> {
+    let per_axis = u64::from((max_dim / BLOCK_EDGE).max(1));
+    let too_large = AtlasError::TooLarge {
+        pages,
+        max: max_dim,
+    };
+    if pages > per_axis * per_axis * per_axis {
+        return Err(too_large);
+    }
+    let side = ((pages as f64).cbrt().ceil() as u64).clamp(1, per_axis);
+    let layer = side * side;
+    let z = pages.div_ceil(layer).max(1);
+    if z > per_axis {
+        return Err(too_large);
+    }
+    Ok([side as u32, side as u32, z as u32])
+}
+
+impl Atlas {
+    /// Packs `volume`'s blocks at the `selection`'s levels; `max_dim` is the 3D
+    /// texture limit per axis.
+    pub fn pack(
+        volume: &MultiresVolume,
+        selection: &Selection,
+        max_dim: u32,
+    ) -> Result<Self, AtlasError> {
+        let mut by_level: [Vec<usize>; LEVELS] = Default::default();
+        for (i, l) in selection.levels.iter().enumerate() {
+            if let Some(l) = l {
+                by_level[*l as usize].push(i);
+            }
+        }
+        let per_page = |l: usize| (BLOCK_EDGE / level_edge(l)).pow(3) as u64;
+        let pages: u64 = (0..LEVELS)
+            .map(|l| (by_level[l].len() as u64).div_ceil(per_page(l)))
+            .sum::<u64>()
+            .max(1);
+        let page_grid = page_grid(pages, max_dim)?;
+        let dims = page_grid.map(|p| p * BLOCK_EDGE);
+        let mut texels = vec![0u16; (dims[0] * dims[1] * dims[2]) as usize];
+        let mut index = vec![
+            IndexEntry {
+                offset: [0; 3],
+                level: None,
+            };
+            volume.blocks.len()
+        ];
+        let mut page = 0u64;
+        for (l, blocks) in by_level.iter().enumerate() {
+            let e = level_edge(l);
+            let slots = BLOCK_EDGE / e;
+            for chunk in blocks.chunks(per_page(l) as usize) {
+                let p = [
+                    (page % u64::from(page_grid[0])) as u32,
+                    ((page / u64::from(page_grid[0])) % u64::from(page_grid[1])) as u32,
+                    (page / u64::from(page_grid[0] * page_grid[1])) as u32,
+                ];
+                for (slot, &b) in chunk.iter().enumerate() {
+                    let s = slot as u32;
+                    let cell = [s % slots, (s / slots) % slots, s / (slots * slots)];
+                    let offset = [0, 1, 2].map(|a| p[a] * BLOCK_EDGE + cell[a] * e);
+                    index[b] = IndexEntry {
+                        offset,
+                        level: Some(l as u8),
+                    };
+                    let block = &volume.blocks[b];
+                    let start = crate::blocks::level_offset(l);
+                    for z in 0..e {
+                        for y in 0..e {
+                            for x in 0..e {
+                                let t = [offset[0] + x, offset[1] + y, offset[2] + z];
+                                texels[(t[0] + dims[0] * (t[1] + dims[1] * t[2])) as usize] =
+                                    block.values[start + (x + e * (y + e * z)) as usize];
+                            }
+                        }
+                    }
+                }
+                page += 1;
+            }
+        }
+        Ok(Self {
+            dims,
+            texels,
+            index,
+            grid: volume.grid,
+            volume_dims: volume.dims,
+        })
+    }
+
+    /// Bytes of the atlas texture (2 per texel).
+    pub fn bytes(&self) -> u64 {
+        self.texels.len() as u64 * 2
+    }
+
+    fn texel(&self, t: [u32; 3]) -> f32 {
+        f32::from(self.texels[(t[0] + self.dims[0] * (t[1] + self.dims[1] * t[2])) as usize])
+            / 65535.0
+    }
+
+    /// Intrablock sampling at volume texture coordinate p ∈ [0, 1]³ (the volume's
+    /// texel centres at (i + ½)/N, as the ray caster samples): the block holding p,
+    /// its level's samples, the local position clamped to [δ, 1 − δ]. 0 in empty
+    /// blocks.
+    pub fn sample_intrablock(&self, p: [f32; 3]) -> f32 {
+        // Voxel coordinates: voxel centres at integers + ½.
+        let v = [0, 1, 2]
+            .map(|a| (p[a] * self.volume_dims[a] as f32).clamp(0.0, self.volume_dims[a] as f32));
+        let b = [0, 1, 2].map(|a| ((v[a] / BLOCK_EDGE as f32) as u32).min(self.grid[a] - 1));
+        let entry = self.index[(b[0] + self.grid[0] * (b[1] + self.grid[1] * b[2])) as usize];
+        let Some(level) = entry.level else {
+            return 0.0;
+        };
+        let e = level_edge(level as usize) as f32;
+        let delta = 0.5 / e;
+        // Block-local position in [0, 1], clamped; then in the level's samples.
+        let local = [0, 1, 2].map(|a| {
+            let q = (v[a] - (b[a] * BLOCK_EDGE) as f32) / BLOCK_EDGE as f32;
+            q.clamp(delta, 1.0 - delta) * e - 0.5
+        });
+        let base = local.map(|q| q.floor());
+        let f = [0, 1, 2].map(|a| local[a] - base[a]);
+        let last = e as u32 - 1;
+        let mut value = 0.0;
+        for k in 0..8u32 {
+            let o = [k & 1, (k >> 1) & 1, k >> 2];
+            let mut w = 1.0;
+            let mut t = [0u32; 3];
+            for a in 0..3 {
+                w *= if o[a] == 1 { f[a] } else { 1.0 - f[a] };
+                t[a] = entry.offset[a] + ((base[a] as u32) + o[a]).min(last);
+            }
+            value += w * self.texel(t);
+        }
+        value
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lumivox_volume::{ValueRange, Volume, VoxelData};
+
+    fn ramp_volume(dims: [u32; 3]) -> Volume {
+        let data = (0..dims[2])
+            .flat_map(|z| {
+                (0..dims[1])
+                    .flat_map(move |y| (0..dims[0]).map(move |x| (x + 2 * y + 3 * z) as f32))
+            })
+            .collect();
+        Volume::new(dims, VoxelData::F32(data)).unwrap()
+    }
+
+    fn all_at(volume: &MultiresVolume, level: u8) -> Selection {
+        Selection {
+            levels: vec![Some(level); volume.blocks.len()],
+            bytes: 0,
+            total_error: 0.0,
+            mean_error: 0.0,
+            full_bytes: 0,
+        }
+    }
+
+    /// Trilinear sampling of the volume itself at texture coordinate p.
+    fn reference(m: &MultiresVolume, volume: &Volume, p: [f32; 3]) -> f32 {
+        let [lo, hi] = m.value_range;
+        let d = volume.dims();
+        let x = [0, 1, 2].map(|a| p[a] * d[a] as f32 - 0.5);
+        let base = x.map(|q| q.floor());
+        let mut value = 0.0;
+        for k in 0..8u32 {
+            let o = [k & 1, (k >> 1) & 1, k >> 2];
+            let mut w = 1.0;
+            let mut c = [0u32; 3];
+            for a in 0..3 {
+                let f = x[a] - base[a];
+                w *= if o[a] == 1 { f } else { 1.0 - f };
+                c[a] = (base[a] as i64 + i64::from(o[a])).clamp(0, i64::from(d[a]) - 1) as u32;
+            }
+            value += w * ((volume.get(c[0], c[1], c[2]) - lo) / (hi - lo)) as f32;
+        }
+        value
+    }
+
+    #[test]
+    fn packing_places_every_block_and_its_samples() {
+        let volume = ramp_volume([40, 24, 20]);
+        let m = MultiresVolume::build(&volume, ValueRange::Data, &|_, _| {}).unwrap();
+        // Mixed levels: block i at level i mod 5, one empty.
+        let mut s = all_at(&m, 0);
+        for (i, l) in s.levels.iter_mut().enumerate() {
+            *l = Some((i % LEVELS) as u8);
+        }
+        s.levels[1] = None;
+        let atlas = Atlas::pack(&m, &s, 2048).unwrap();
+        assert!(atlas.dims.iter().all(|d| d % 16 == 0));
+        for (i, entry) in atlas.index.iter().enumerate() {
+            assert_eq!(entry.level, s.levels[i]);
+            if let Some(l) = entry.level {
+                let e = level_edge(l as usize);
+                let block = &m.blocks[i];
+                for (x, y, z) in [(0, 0, 0), (e - 1, e - 1, e - 1), (e / 2, 0, e - 1)] {
+                    let t = [
+                        entry.offset[0] + x,
+                        entry.offset[1] + y,
+                        entry.offset[2] + z,
+                    ];
+                    assert_eq!(atlas.texel(t), block.value(l as usize, x, y, z));
+                }
+            }
+        }
+        // Too many pages for a small texture limit: an error that says what to do.
+        let e = Atlas::pack(&m, &all_at(&m, 0), 16).unwrap_err();
+        assert!(e.to_string().contains("lower the memory budget"), "{e}");
+    }
+
+    #[test]
+    fn full_resolution_intrablock_sampling_matches_the_volume_inside_blocks_with_seams_at_faces() {
+        let volume = ramp_volume([48, 32, 32]);
+        let m = MultiresVolume::build(&volume, ValueRange::Data, &|_, _| {}).unwrap();
+        let atlas = Atlas::pack(&m, &all_at(&m, 0), 2048).unwrap();
+        let (mut inside, mut seam) = (0.0f32, 0.0f32);
+        for i in 0..200 {
+            let t = i as f32 / 200.0;
+            let p = [0.05 + 0.9 * t, 0.3 + 0.1 * t, 0.6];
+            let d = (atlas.sample_intrablock(p) - reference(&m, &volume, p)).abs();
+            // Within half a voxel of a block face the clamp shows.
+            let v = p[0] * 48.0;
+            let near_face = (v / 16.0 - (v / 16.0).round()).abs() * 16.0 < 0.5;
+            if near_face {
+                seam = seam.max(d);
+            } else {
+                inside = inside.max(d);
+            }
+        }
+        assert!(inside < 1e-4, "inside blocks {inside}");
+        assert!(
+            seam > 1e-3,
+            "the clamp leaves a seam at block faces ({seam})"
+        );
+    }
+
+    #[test]
+    fn a_coarse_level_samples_its_averages() {
+        let volume = ramp_volume([32, 32, 32]);
+        let m = MultiresVolume::build(&volume, ValueRange::Data, &|_, _| {}).unwrap();
+        let atlas = Atlas::pack(&m, &all_at(&m, 4), 2048).unwrap();
+        // Level 4 is one value per block: every sample in the block is its mean.
+        let mean = m.blocks[0].value(4, 0, 0, 0);
+        for p in [[0.1, 0.1, 0.1], [0.45, 0.02, 0.3]] {
+            assert!((atlas.sample_intrablock(p) - mean).abs() < 1e-6);
+        }
+    }
+}
