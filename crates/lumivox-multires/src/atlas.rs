@@ -17,13 +17,19 @@
 
 use crate::blocks::{BLOCK_EDGE, LEVELS, MultiresVolume, level_edge};
 use crate::lod::Selection;
+use lumivox_scene::multires::BlockInterpolation;
 
 /// Where a block's samples are: texel offset in the atlas and level (`None`: empty).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct IndexEntry {
     pub offset: [u32; 3],
     pub level: Option<u8>,
+    /// The block's mean (its 1³ level), what an empty block samples as.
+    pub mean: u16,
 }
+
+/// `level` of a GPU index texel for an empty block (its x then holds the mean).
+pub const EMPTY_LEVEL: u16 = 7;
 
 /// The atlas layout and its texels (16-bit normalised values, x fastest).
 #[derive(Debug, Clone)]
@@ -94,9 +100,13 @@ impl Atlas {
             IndexEntry {
                 offset: [0; 3],
                 level: None,
+                mean: 0,
             };
             volume.blocks.len()
         ];
+        for (entry, block) in index.iter_mut().zip(&volume.blocks) {
+            entry.mean = block.values[crate::blocks::level_offset(LEVELS - 1)];
+        }
         let mut page = 0u64;
         for (l, blocks) in by_level.iter().enumerate() {
             let e = level_edge(l);
@@ -111,10 +121,8 @@ impl Atlas {
                     let s = slot as u32;
                     let cell = [s % slots, (s / slots) % slots, s / (slots * slots)];
                     let offset = [0, 1, 2].map(|a| p[a] * BLOCK_EDGE + cell[a] * e);
-                    index[b] = IndexEntry {
-                        offset,
-                        level: Some(l as u8),
-                    };
+                    index[b].offset = offset;
+                    index[b].level = Some(l as u8);
                     let block = &volume.blocks[b];
                     let start = crate::blocks::level_offset(l);
                     for z in 0..e {
@@ -149,22 +157,39 @@ impl Atlas {
             / 65535.0
     }
 
-    /// Intrablock sampling at volume texture coordinate p ∈ [0, 1]³ (the volume's
-    /// texel centres at (i + ½)/N, as the ray caster samples): the block holding p,
-    /// its level's samples, the local position clamped to [δ, 1 − δ]. 0 in empty
-    /// blocks.
-    pub fn sample_intrablock(&self, p: [f32; 3]) -> f32 {
-        // Voxel coordinates: voxel centres at integers + ½.
-        let v = [0, 1, 2]
-            .map(|a| (p[a] * self.volume_dims[a] as f32).clamp(0.0, self.volume_dims[a] as f32));
-        let b = [0, 1, 2].map(|a| ((v[a] / BLOCK_EDGE as f32) as u32).min(self.grid[a] - 1));
-        let entry = self.index[(b[0] + self.grid[0] * (b[1] + self.grid[1] * b[2])) as usize];
-        let Some(level) = entry.level else {
-            return 0.0;
-        };
-        let e = level_edge(level as usize) as f32;
+    /// The index texture's texels (`Rgba16Uint`, one per block, x fastest): the
+    /// atlas offset and the level, or for an empty block its mean in x and
+    /// [`EMPTY_LEVEL`].
+    pub fn gpu_index(&self) -> Vec<[u16; 4]> {
+        self.index
+            .iter()
+            .map(|e| match e.level {
+                Some(l) => [
+                    e.offset[0] as u16,
+                    e.offset[1] as u16,
+                    e.offset[2] as u16,
+                    l.into(),
+                ],
+                None => [e.mean, 0, 0, EMPTY_LEVEL],
+            })
+            .collect()
+    }
+
+    /// Samples per axis of a block's level (an empty block is one value).
+    fn samples_per_axis(entry: &IndexEntry) -> f32 {
+        entry.level.map_or(1.0, |l| level_edge(l as usize) as f32)
+    }
+
+    /// Block b's sample at voxel position v, clamped to its sample boundary (twin of
+    /// `block_sample` in common/multires.wgsl): trilinear in the block's own samples.
+    fn block_sample(&self, b: [u32; 3], v: [f32; 3]) -> f32 {
+        let entry = &self.index[(b[0] + self.grid[0] * (b[1] + self.grid[1] * b[2])) as usize];
+        if entry.level.is_none() {
+            return f32::from(entry.mean) / 65535.0;
+        }
+        let e = Self::samples_per_axis(entry);
         let delta = 0.5 / e;
-        // Block-local position in [0, 1], clamped; then in the level's samples.
+        // Block-local position in [δ, 1 − δ], then in the level's samples.
         let local = [0, 1, 2].map(|a| {
             let q = (v[a] - (b[a] * BLOCK_EDGE) as f32) / BLOCK_EDGE as f32;
             q.clamp(delta, 1.0 - delta) * e - 0.5
@@ -184,6 +209,52 @@ impl Atlas {
             value += w * self.texel(t);
         }
         value
+    }
+
+    /// Sampling at volume texture coordinate p ∈ [0, 1]³ (voxel centres at
+    /// (i + ½)/N, as the ray caster samples), the twin of `multires_texel` in
+    /// common/multires.wgsl: intrablock, or the normalised sum of the eight blocks
+    /// around the nearest block corner with the mode's edge weights
+    /// (`lumivox_scene::multires` has the formulas).
+    pub fn sample(&self, p: [f32; 3], mode: BlockInterpolation) -> f32 {
+        let v = [0, 1, 2].map(|a| p[a].clamp(0.0, 1.0) * self.volume_dims[a] as f32);
+        let edge = BLOCK_EDGE as f32;
+        let clamp_block = |a: usize, b: i64| b.clamp(0, i64::from(self.grid[a]) - 1) as u32;
+        if mode == BlockInterpolation::Intrablock {
+            let b = [0, 1, 2].map(|a| clamp_block(a, (v[a] / edge).floor() as i64));
+            return self.block_sample(b, v);
+        }
+        // The nearest block corner c (between blocks c − 1 and c on each axis) and
+        // p's signed distance from it, in voxels.
+        let c = [0, 1, 2].map(|a| (v[a] / edge).round_ties_even() as i64);
+        let rho = [0, 1, 2].map(|a| v[a] - c[a] as f32 * edge);
+        let mut blocks = [[0u32; 3]; 8];
+        let mut delta = [0f32; 8];
+        for (k, (b, d)) in blocks.iter_mut().zip(&mut delta).enumerate() {
+            let o = [k & 1, (k >> 1) & 1, k >> 2];
+            *b = [0, 1, 2].map(|a| clamp_block(a, c[a] - 1 + o[a] as i64));
+            let entry = &self.index[(b[0] + self.grid[0] * (b[1] + self.grid[1] * b[2])) as usize];
+            *d = 0.5 * edge / Self::samples_per_axis(entry);
+        }
+        let (mut sum, mut weights) = (0.0, 0.0);
+        for k in 0..8 {
+            let mut w = 1.0;
+            for (a, r) in rho.iter().enumerate() {
+                let bit = 1 << a;
+                let e = mode.edge_weight(*r, delta[k & !bit], delta[k | bit]);
+                w *= if k & bit != 0 { e } else { 1.0 - e };
+            }
+            if w > 0.0 {
+                sum += w * self.block_sample(blocks[k], v);
+            }
+            weights += w;
+        }
+        sum / weights.max(1e-6)
+    }
+
+    /// Intrablock sampling: [`Atlas::sample`] with the nearest block only.
+    pub fn sample_intrablock(&self, p: [f32; 3]) -> f32 {
+        self.sample(p, BlockInterpolation::Intrablock)
     }
 }
 
@@ -300,6 +371,62 @@ mod tests {
         let mean = m.blocks[0].value(4, 0, 0, 0);
         for p in [[0.1, 0.1, 0.1], [0.45, 0.02, 0.3]] {
             assert!((atlas.sample_intrablock(p) - mean).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn interblock_interpolation_at_one_level_is_trilinear_across_block_faces() {
+        let volume = ramp_volume([40, 32, 24]);
+        let m = MultiresVolume::build(&volume, ValueRange::Data, &|_, _| {}).unwrap();
+        let atlas = Atlas::pack(&m, &all_at(&m, 0), 2048).unwrap();
+        for mode in BlockInterpolation::ALL.into_iter().skip(1) {
+            let mut worst = 0.0f32;
+            for i in 0..400 {
+                let t = i as f32 / 400.0;
+                let p = [0.01 + 0.98 * t, 0.9 - 0.8 * t, 0.3 + 0.5 * t];
+                worst = worst.max((atlas.sample(p, mode) - reference(&m, &volume, p)).abs());
+            }
+            assert!(worst < 1e-4, "{mode:?}: {worst}");
+        }
+    }
+
+    #[test]
+    fn interblock_interpolation_closes_the_seams_between_levels() {
+        let volume = ramp_volume([64, 32, 32]);
+        let m = MultiresVolume::build(&volume, ValueRange::Data, &|_, _| {}).unwrap();
+        // Levels 0, 2, 4, 1 along x: every face joins two different levels.
+        let mut s = all_at(&m, 0);
+        for (i, l) in s.levels.iter_mut().enumerate() {
+            *l = Some([0, 2, 4, 1][i % 4]);
+        }
+        let atlas = Atlas::pack(&m, &s, 2048).unwrap();
+        // The largest change between samples 1/64 voxel apart along x.
+        let largest_jump = |mode| {
+            let (mut worst, mut last) = (0.0f32, None::<f32>);
+            for i in 0..(60 * 64) {
+                let x = (2.0 + i as f32 / 64.0) / 64.0;
+                let v = atlas.sample([x, 0.5, 0.5], mode);
+                if let Some(l) = last {
+                    worst = worst.max((v - l).abs());
+                }
+                last = Some(v);
+            }
+            worst
+        };
+        // The ramp rises 1/ (63 + 2·31 + 3·31) per voxel: 1/64 voxel changes it by
+        // 7e-5; a seam jumps by about half a coarse block's slope.
+        let ramp_per_step = 1.0 / 218.0 / 64.0;
+        let intrablock = largest_jump(BlockInterpolation::Intrablock);
+        assert!(
+            intrablock > 100.0 * ramp_per_step,
+            "intrablock {intrablock}"
+        );
+        for mode in BlockInterpolation::ALL.into_iter().skip(1) {
+            let jump = largest_jump(mode);
+            assert!(
+                jump < 20.0 * ramp_per_step,
+                "{mode:?} {jump} vs {ramp_per_step}"
+            );
         }
     }
 }

@@ -16,7 +16,8 @@
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use lumivox_volume::{ValueRange, Volume};
+use lumivox_scene::VolumeGeometry;
+use lumivox_volume::{ValueRange, ValueSummary, Volume};
 use rayon::prelude::*;
 
 use crate::MultiresError;
@@ -95,6 +96,10 @@ pub struct MultiresVolume {
     pub value_range: [f64; 2],
     /// Block (i, j, k) at i + grid_x (j + grid_y k).
     pub blocks: Vec<Block>,
+    /// Where the volume sits in the scene, and what its value ranges resolve
+    /// against, as a renderer needs them without the voxels.
+    pub geometry: VolumeGeometry,
+    pub summary: ValueSummary,
 }
 
 fn quantise(s: f64) -> u16 {
@@ -137,7 +142,37 @@ impl MultiresVolume {
             grid,
             value_range,
             blocks,
+            geometry: VolumeGeometry::of(volume),
+            summary: ValueSummary::of(volume),
         })
+    }
+
+    /// Per block, the range of normalised values a sample inside it can take: the
+    /// union over the block and its 26 neighbours, since interblock interpolation
+    /// mixes them in (every level's values lie inside the fine range of their
+    /// block). Empty-space skipping classifies blocks by these.
+    pub fn sample_ranges(&self) -> Vec<[f32; 2]> {
+        let g = self.grid.map(i64::from);
+        (0..self.blocks.len())
+            .map(|i| {
+                let i = i as i64;
+                let b = [i % g[0], (i / g[0]) % g[1], i / (g[0] * g[1])];
+                let mut range = [f32::INFINITY, f32::NEG_INFINITY];
+                for dz in -1..=1 {
+                    for dy in -1..=1 {
+                        for dx in -1..=1 {
+                            let n = [b[0] + dx, b[1] + dy, b[2] + dz];
+                            if (0..3).any(|a| n[a] < 0 || n[a] >= g[a]) {
+                                continue;
+                            }
+                            let block = &self.blocks[(n[0] + g[0] * (n[1] + g[1] * n[2])) as usize];
+                            range = [range[0].min(block.min), range[1].max(block.max)];
+                        }
+                    }
+                }
+                range
+            })
+            .collect()
     }
 
     pub fn block_index(&self, b: [u32; 3]) -> usize {

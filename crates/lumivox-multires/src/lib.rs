@@ -12,6 +12,7 @@
 //!   budget;
 //! - [`atlas`]: the selected blocks packed into one 3D texture of 16³ pages with an
 //!   index of levels and offsets, and intrablock sampling with the inset δ(l);
+//! - [`plan`]: from a GPU memory budget to the selection and its atlas;
 //! - [`color`]: CIE L\*u\*v\* and ΔE\*uv of the transfer function's colours.
 //!
 //! Preprocessing runs over the blocks in parallel (rayon) and reports its progress;
@@ -21,9 +22,12 @@ pub mod atlas;
 pub mod blocks;
 pub mod color;
 pub mod lod;
+pub mod plan;
 
+pub use atlas::{Atlas, AtlasError};
 pub use blocks::{BLOCK_EDGE, Block, LEVELS, MultiresVolume};
 pub use lod::{BlockClass, LevelErrors, Selection};
+pub use plan::{Plan, plan, table_in_block_units};
 
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -35,4 +39,6 @@ pub enum MultiresError {
     BudgetTooSmall { needed: u64, budget: u64 },
     #[error("the volume has {0} components; multiresolution blocking takes scalar volumes")]
     NotScalar(u8),
+    #[error(transparent)]
+    Atlas(#[from] AtlasError),
 }

@@ -28,6 +28,7 @@ pub mod light_map;
 pub mod lighting;
 mod local_histograms;
 pub mod mc_iso;
+pub mod multires;
 pub mod occlusion;
 mod occlusion_data;
 mod path;

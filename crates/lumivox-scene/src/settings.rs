@@ -142,6 +142,9 @@ pub struct RenderSettings {
     pub path_tracing: crate::path_tracing::PathTracing,
     /// Monte-Carlo isosurface ray casting (`illumination: mc-iso`).
     pub mc_iso: crate::mc_iso::McIso,
+    /// Sampling of multiresolution volumes (interblock interpolation, adaptive
+    /// steps); plain volumes ignore it.
+    pub multires: crate::multires::MultiresSampling,
 }
 
 /// Most stops of exposure either way.
@@ -295,6 +298,7 @@ impl Default for RenderSettings {
             illumination: crate::path_tracing::Illumination::Raycast,
             path_tracing: crate::path_tracing::PathTracing::default(),
             mc_iso: crate::mc_iso::McIso::default(),
+            multires: crate::multires::MultiresSampling::default(),
         }
     }
 }
@@ -404,6 +408,7 @@ impl RenderSettings {
             )));
         }
         self.mc_iso.validate()?;
+        self.multires.validate()?;
         if self.illumination == crate::path_tracing::Illumination::McIso {
             if self.mode != RenderMode::Iso {
                 return Err(SceneError::Settings(format!(

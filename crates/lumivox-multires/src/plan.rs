@@ -1,0 +1,108 @@
+//! From a GPU memory budget to what the renderer uploads: the levels the TF-based
+//! selection ([`crate::lod::select`]) chooses and the atlas that packs them.
+//!
+//! The budget covers everything the multiresolution volume keeps on the GPU: the
+//! atlas (2 bytes per texel, pages included), the index (8 bytes per block) and the
+//! renderer's per-block skipping grid (24 bytes per block). The selection is given
+//! the budget less the per-block parts; if page rounding then overshoots, it is run
+//! again with the excess taken off.
+
+use std::time::{Duration, Instant};
+
+use crate::atlas::Atlas;
+use crate::lod::{Selection, all_errors, select, tf_lookup};
+use crate::{MultiresError, MultiresVolume};
+
+/// The index texture's bytes per block (`Rgba16Uint`).
+pub const INDEX_BYTES_PER_BLOCK: u64 = 8;
+/// The renderer's skipping grid per block: min–max (8), occupancy, distance, its
+/// scratch and its texture (4 each).
+pub const SKIPPING_BYTES_PER_BLOCK: u64 = 24;
+/// Atlas bytes per texel (`R16Unorm`).
+pub const ATLAS_BYTES_PER_TEXEL: u64 = 2;
+
+/// A selection under a budget and its packed atlas.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    pub selection: Selection,
+    pub atlas: Atlas,
+    /// Errors and selection (what a TF change reruns).
+    pub select_time: Duration,
+    pub pack_time: Duration,
+}
+
+impl Plan {
+    /// Everything the plan keeps on the GPU, in bytes.
+    pub fn gpu_bytes(&self) -> u64 {
+        self.atlas.bytes()
+            + self.atlas.index.len() as u64 * (INDEX_BYTES_PER_BLOCK + SKIPPING_BYTES_PER_BLOCK)
+    }
+}
+
+/// The table `table` (entries over `table_range` in data values, as the renderer's
+/// value range maps them) resampled over the blocks' normalised values
+/// (`volume.value_range`), so that [`crate::lod`] reads it at block values.
+pub fn table_in_block_units(
+    table: &[[f32; 4]],
+    table_range: [f64; 2],
+    block_range: [f64; 2],
+) -> Vec<[f32; 4]> {
+    let n = table.len();
+    let width = table_range[1] - table_range[0];
+    (0..n)
+        .map(|i| {
+            let data =
+                block_range[0] + (block_range[1] - block_range[0]) * i as f64 / (n - 1) as f64;
+            let s = if width > 0.0 {
+                ((data - table_range[0]) / width).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            tf_lookup(table, s as f32)
+        })
+        .collect()
+}
+
+/// The levels with the least visible error for `table` (in block units) whose
+/// atlas, index and skipping grid fit `budget_bytes`, packed for a 3D texture limit
+/// of `max_dim` texels per axis.
+pub fn plan(
+    volume: &MultiresVolume,
+    table: &[[f32; 4]],
+    budget_bytes: u64,
+    max_dim: u32,
+) -> Result<Plan, MultiresError> {
+    let started = Instant::now();
+    let errors = all_errors(volume, table);
+    let per_block = volume.blocks.len() as u64 * (INDEX_BYTES_PER_BLOCK + SKIPPING_BYTES_PER_BLOCK);
+    let too_small = |needed| MultiresError::BudgetTooSmall {
+        needed,
+        budget: budget_bytes,
+    };
+    let mut atlas_budget = budget_bytes
+        .checked_sub(per_block)
+        .ok_or_else(|| too_small(per_block))?;
+    loop {
+        let selection =
+            select(volume, &errors, atlas_budget, ATLAS_BYTES_PER_TEXEL).map_err(|e| match e {
+                MultiresError::BudgetTooSmall { needed, .. } => too_small(needed + per_block),
+                e => e,
+            })?;
+        let select_time = started.elapsed();
+        let packing = Instant::now();
+        let atlas = Atlas::pack(volume, &selection, max_dim)?;
+        let plan = Plan {
+            selection,
+            atlas,
+            select_time,
+            pack_time: packing.elapsed(),
+        };
+        let over = plan.gpu_bytes().saturating_sub(budget_bytes);
+        if over == 0 {
+            return Ok(plan);
+        }
+        atlas_budget = atlas_budget
+            .checked_sub(over)
+            .ok_or_else(|| too_small(plan.gpu_bytes()))?;
+    }
+}
