@@ -24,6 +24,9 @@
 // G-buffer only, for deferred shading (RenderSettings::raycast_kernel_id); fixed per
 // pipeline.
 override RENDER_MODE: u32 = 0u;
+// Adaptive sampling of multiresolution volumes (DVR): in a block at level l a step
+// spans min(2^l, ADAPTIVE_STEPS) base steps (1: off); fixed per pipeline.
+override ADAPTIVE_STEPS: u32 = 1u;
 
 fn composite(acc: vec4<f32>, color: vec3<f32>, alpha: f32) -> vec4<f32> {
     return acc + (1.0 - acc.a) * vec4<f32>(color * alpha, alpha);
@@ -34,11 +37,21 @@ fn march_dvr(m: RayMarch) -> vec4<f32> {
     var i = 0u;
     while i < m.full_steps && acc.a < u.ert_threshold {
         let segment = next_segment(m, i);
-        for (i = segment.x; i < segment.y && acc.a < u.ert_threshold; i++) {
-            let p = step_position(m, i);
+        i = segment.x;
+        while i < segment.y && acc.a < u.ert_threshold {
+            var p = step_position(m, i);
+            // k base steps at once where the block is coarse, sampled at their
+            // middle, with the opacity of a k-times longer step: 1 − (1 − a)^k.
+            var k = 1u;
+            if ADAPTIVE_STEPS > 1u {
+                k = min(min(1u << block_level(p), ADAPTIVE_STEPS), segment.y - i);
+                p = position_at(m, step_t(m, i) + 0.5 * f32(k - 1u) * m.dt);
+            }
             let smp = fetch_sample(p);
             let src = classify(smp.s);
-            acc = composite(acc, sample_color(p, smp, src, m), src.a);
+            let alpha = select(src.a, 1.0 - pow(max(1.0 - src.a, 0.0), f32(k)), k > 1u);
+            acc = composite(acc, sample_color(p, smp, src, m), alpha);
+            i += k;
         }
         i = max(i, segment.y);
     }

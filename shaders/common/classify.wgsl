@@ -5,9 +5,19 @@
 // far less than a texture sample on software rasterisers and no more on GPUs.
 
 #import "common/raycast_bindings.wgsl"
+#import "common/multires.wgsl"
+
+// The raw texel at a volume texture position: the volume texture's trilinear
+// sample, or a multiresolution volume's (common/multires.wgsl).
+fn volume_texel(pos_in_tex: vec3<f32>) -> f32 {
+    if MULTIRES != 0u {
+        return multires_texel(pos_in_tex);
+    }
+    return textureSampleLevel(volume_tex, linear_clamp, pos_in_tex, 0.0).r;
+}
 
 fn normalised_scalar(pos_in_tex: vec3<f32>) -> f32 {
-    let texel = textureSampleLevel(volume_tex, linear_clamp, pos_in_tex, 0.0).r;
+    let texel = volume_texel(pos_in_tex);
     return clamp(texel * u.value_scale + u.value_offset, 0.0, 1.0);
 }
 

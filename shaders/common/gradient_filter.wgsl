@@ -5,13 +5,18 @@
 // (gradient_volume*.wgsl).
 
 #import "common/raycast_bindings.wgsl"
+#import "common/multires.wgsl"
 
 // 0 central differences, 1 Sobel.
 override FILTER: u32 = 0u;
 
 fn texel(i: vec3<i32>) -> f32 {
     let last = vec3<i32>(u.volume_dims) - 1;
-    return textureLoad(volume_tex, clamp(i, vec3<i32>(0), last), 0).r;
+    let c = clamp(i, vec3<i32>(0), last);
+    if MULTIRES != 0u {
+        return multires_texel((vec3<f32>(c) + 0.5) / u.volume_dims);
+    }
+    return textureLoad(volume_tex, c, 0).r;
 }
 
 fn sobel_weight_of(offset: i32) -> f32 {

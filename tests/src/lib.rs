@@ -140,6 +140,7 @@ impl Case {
             self.settings.mode,
         );
         let base = lumivox_reference::raycast::Inputs {
+            multires: None,
             texels: &texels,
             tf_table: &table,
             u: &u,
@@ -194,6 +195,7 @@ impl Case {
             _ => None,
         };
         f(&lumivox_reference::raycast::Inputs {
+            multires: None,
             light: Some(lumivox_reference::lighting::LightInputs {
                 l: &l,
                 shading: variant.shading,

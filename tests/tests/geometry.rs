@@ -147,6 +147,7 @@ fn rays_stop_at_the_geometry_in_orthographic_and_perspective_views() {
             settings.mode,
         );
         let inputs = lumivox_reference::raycast::Inputs {
+            multires: None,
             texels: &texels,
             tf_table: &table,
             u: &u,

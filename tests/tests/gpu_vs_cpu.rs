@@ -240,6 +240,7 @@ fn display_and_fetch_ceiling_kernels_match_their_twins() {
     let u = Renderer::uniforms(&gv, &case.camera, &case.settings, case.size).unwrap();
     let table = Renderer::transfer_table(&case.tf, &case.settings);
     let inputs = lumivox_reference::raycast::Inputs {
+        multires: None,
         texels: &texels,
         tf_table: &table,
         u: &u,

@@ -191,6 +191,7 @@ fn skipping(args: &BenchArgs) -> Result<()> {
         let texels = lumivox::texels::Texels::encode(&volume, gv.format);
         let table = Renderer::transfer_table(&tf, &on);
         let inputs = lumivox_reference::raycast::Inputs {
+            multires: None,
             texels: &texels,
             tf_table: &table,
             u: &uniforms,

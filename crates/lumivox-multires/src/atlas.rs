@@ -252,6 +252,17 @@ impl Atlas {
         sum / weights.max(1e-6)
     }
 
+    /// The level of the block holding p (4 for an empty one), as adaptive sampling
+    /// reads it (`block_level` in common/multires.wgsl).
+    pub fn block_level(&self, p: [f32; 3]) -> u32 {
+        let b = [0, 1, 2].map(|a| {
+            let v = p[a].clamp(0.0, 1.0) * self.volume_dims[a] as f32;
+            ((v / BLOCK_EDGE as f32).floor() as u32).min(self.grid[a] - 1)
+        });
+        let entry = &self.index[(b[0] + self.grid[0] * (b[1] + self.grid[1] * b[2])) as usize];
+        entry.level.map_or(LEVELS as u32 - 1, u32::from)
+    }
+
     /// Intrablock sampling: [`Atlas::sample`] with the nearest block only.
     pub fn sample_intrablock(&self, p: [f32; 3]) -> f32 {
         self.sample(p, BlockInterpolation::Intrablock)

@@ -27,7 +27,7 @@ pub mod plan;
 pub use atlas::{Atlas, AtlasError};
 pub use blocks::{BLOCK_EDGE, Block, LEVELS, MultiresVolume};
 pub use lod::{BlockClass, LevelErrors, Selection};
-pub use plan::{Plan, plan, table_in_block_units};
+pub use plan::{Plan, plan, plan_for_tf, table_in_block_units};
 
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]

@@ -106,3 +106,20 @@ pub fn plan(
             .ok_or_else(|| too_small(plan.gpu_bytes()))?;
     }
 }
+
+/// [`plan`] for a transfer function as the renderer applies it: baked per unit
+/// length over the value range `range` (resolved against the volume's summary).
+pub fn plan_for_tf(
+    volume: &MultiresVolume,
+    tf: &lumivox_scene::TransferFunction,
+    range: lumivox_volume::ValueRange,
+    budget_bytes: u64,
+    max_dim: u32,
+) -> Result<Plan, MultiresError> {
+    let table = table_in_block_units(
+        &tf.bake(None),
+        range.resolve(&volume.summary),
+        volume.value_range,
+    );
+    plan(volume, &table, budget_bytes, max_dim)
+}

@@ -20,6 +20,16 @@ pub struct Inputs<'a> {
     pub geometry: Option<GeometryImages<'a>>,
     /// Lights, shading and shadow caches; `None` is the unshaded pipeline.
     pub light: Option<crate::lighting::LightInputs<'a>>,
+    /// A multiresolution volume (common/multires.wgsl): samples come from its
+    /// atlas, not from `texels`; `None` is a plain volume.
+    pub multires: Option<MultiresInputs<'a>>,
+}
+
+/// A multiresolution volume's atlas and how it is sampled.
+#[derive(Debug, Clone, Copy)]
+pub struct MultiresInputs<'a> {
+    pub atlas: &'a lumivox_multires::Atlas,
+    pub sampling: lumivox_scene::multires::MultiresSampling,
 }
 
 /// What `geometry_depth` and `geometry_color` hold, row-major from the top.
@@ -334,8 +344,18 @@ pub fn kept(inp: &Inputs<'_>, p: Vec3) -> bool {
     inside
 }
 
+/// `volume_texel`: the volume texture's sample, or the multiresolution atlas's.
+pub fn volume_texel(inp: &Inputs<'_>, pos_in_tex: Vec3) -> f32 {
+    match inp.multires {
+        Some(m) => m
+            .atlas
+            .sample(pos_in_tex.to_array(), m.sampling.interpolation),
+        None => sample_volume(inp.texels, pos_in_tex),
+    }
+}
+
 pub fn normalised_scalar(inp: &Inputs<'_>, pos_in_tex: Vec3) -> f32 {
-    let texel = sample_volume(inp.texels, pos_in_tex);
+    let texel = volume_texel(inp, pos_in_tex);
     (texel * inp.u.value_scale + inp.u.value_offset).clamp(0.0, 1.0)
 }
 
@@ -413,11 +433,22 @@ pub fn march_dvr(inp: &Inputs<'_>, m: &RayMarch) -> Vec4 {
         let (start, end) = next_segment(inp, m, i);
         i = start;
         while i < end && acc.w < u.ert_threshold {
-            let p = step_position(m, i);
+            let mut p = step_position(m, i);
+            let mut k = 1;
+            if let Some(mr) = inp.multires.filter(|mr| mr.sampling.adaptive_steps > 1) {
+                let level = mr.atlas.block_level(p.to_array());
+                k = (1 << level).min(mr.sampling.adaptive_steps).min(end - i);
+                p = position_at(m, step_t(m, i) + 0.5 * (k - 1) as f32 * m.dt);
+            }
             let smp = fetch_sample(inp, p);
             let src = classify(inp, smp.s);
-            acc = composite(acc, sample_color(inp, p, smp, src, m), src.w);
-            i += 1;
+            let alpha = if k > 1 {
+                1.0 - (1.0 - src.w).max(0.0).powf(k as f32)
+            } else {
+                src.w
+            };
+            acc = composite(acc, sample_color(inp, p, smp, src, m), alpha);
+            i += k;
         }
         i = i.max(end);
     }

@@ -83,12 +83,21 @@ fn uniform_buffer(ctx: &GpuContext, uniforms: &BrickUniforms) -> wgpu::Buffer {
 }
 
 impl BrickGrid {
-    /// Creates the buffers and records every brick's range from `view` (the volume).
-    pub(crate) fn build(
+    /// Creates the buffers with every brick's range given (texels, e.g. from a
+    /// multiresolution volume's block summaries).
+    pub(crate) fn from_ranges(
         ctx: &GpuContext,
-        view: &wgpu::TextureView,
         layout: BrickLayout,
+        ranges: &[[f32; 2]],
     ) -> Result<Self, RenderError> {
+        assert_eq!(ranges.len(), layout.count(), "one range per brick");
+        let grid = Self::allocate(ctx, layout)?;
+        ctx.queue
+            .write_buffer(&grid.minmax, 0, bytemuck::cast_slice(ranges));
+        Ok(grid)
+    }
+
+    fn allocate(ctx: &GpuContext, layout: BrickLayout) -> Result<Self, RenderError> {
         let count = layout.count() as u64;
         let limit = ctx.device.limits().max_storage_buffer_binding_size;
         if count * 8 > limit {
@@ -109,7 +118,9 @@ impl BrickGrid {
         let minmax = buffer(
             "lumivox brick min-max",
             count * 8,
-            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_SRC
+                | wgpu::BufferUsages::COPY_DST,
         );
         let flags = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
         let occupancy = buffer("lumivox brick occupancy", count * 4, flags);
@@ -132,7 +143,24 @@ impl BrickGrid {
                 view_formats: &[],
             })
             .create_view(&Default::default());
+        Ok(Self {
+            layout,
+            minmax,
+            occupancy,
+            distance,
+            scratch,
+            distance_texture,
+            classified: Mutex::new(None),
+        })
+    }
 
+    /// Creates the buffers and records every brick's range from `view` (the volume).
+    pub(crate) fn build(
+        ctx: &GpuContext,
+        view: &wgpu::TextureView,
+        layout: BrickLayout,
+    ) -> Result<Self, RenderError> {
+        let grid = Self::allocate(ctx, layout)?;
         let bind_group_layout =
             ctx.device
                 .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -176,7 +204,7 @@ impl BrickGrid {
                 },
                 wgpu::BindGroupEntry {
                     binding: 2,
-                    resource: minmax.as_entire_binding(),
+                    resource: grid.minmax.as_entire_binding(),
                 },
             ],
         });
@@ -196,15 +224,7 @@ impl BrickGrid {
             pass.dispatch_workgroups(gx.div_ceil(4), gy.div_ceil(4), gz.div_ceil(4));
         }
         ctx.queue.submit([encoder.finish()]);
-        Ok(Self {
-            layout,
-            minmax,
-            occupancy,
-            distance,
-            scratch,
-            distance_texture,
-            classified: Mutex::new(None),
-        })
+        Ok(grid)
     }
 
     /// Reads the (min, max) texel of every brick back (for tests and tools).

@@ -30,6 +30,6 @@ pub use passes::occlusion::LaoProgress;
 pub use renderer::{GlobalLightMaps, Renderer};
 pub use target::{Convergence, Frame, RenderTarget};
 pub use timing::PassTime;
-pub use volume_texture::GpuVolume;
+pub use volume_texture::{GpuVolume, MultiresResidency};
 /// The wgpu this crate is built on, for hosts that render alongside it.
 pub use wgpu;

@@ -614,6 +614,13 @@ impl Renderer {
     ) -> Result<wgpu::SubmissionIndex, RenderError> {
         let size = [target.width, target.height];
         let mut uniforms = Self::uniforms(volume, camera, settings, size)?;
+        // Every kernel that reads the volume is built for how this one is read.
+        let sampling = volume.sampling(settings);
+        self.raycast.pipelines.set_sampling(sampling);
+        self.deferred.pipelines.set_sampling(sampling);
+        self.mc_iso.pipeline.set_sampling(sampling);
+        self.path_tracer.pipeline.set_sampling(sampling);
+        self.lighting.set_sampling(sampling);
         let geometry_views = match geometry {
             Some(g) => {
                 g.validate(size)?;
@@ -739,6 +746,10 @@ impl Renderer {
                         binding: 9,
                         resource: wgpu::BindingResource::TextureView(color_view),
                     },
+                    wgpu::BindGroupEntry {
+                        binding: 10,
+                        resource: wgpu::BindingResource::TextureView(&volume.block_index),
+                    },
                 ],
             })
         };
@@ -785,7 +796,7 @@ impl Renderer {
             && matches!(kernel, RaycastKernel::Render(_));
         let inputs = CacheInputs {
             settings,
-            volume_id: volume.id,
+            volume_id: volume.sampled_id(sampling),
             volume_dims: volume.geometry.dims,
             volume_format: volume.format,
             table_bake: self.tf_table.bake_id,
@@ -889,6 +900,10 @@ impl Renderer {
                         wgpu::BindGroupEntry {
                             binding: 9,
                             resource: wgpu::BindingResource::TextureView(color_view),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 10,
+                            resource: wgpu::BindingResource::TextureView(&volume.block_index),
                         },
                     ],
                 })

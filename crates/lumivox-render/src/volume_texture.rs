@@ -1,4 +1,7 @@
-//! Uploads a volume to a filterable 3D texture (formats: see `lumivox_scene::texels`).
+//! Uploads a volume to a filterable 3D texture (formats: see `lumivox_scene::texels`),
+//! or a multiresolution volume's packed atlas and block index
+//! ([`GpuVolume::upload_multires`]; the kernels then sample it through
+//! `common/multires.wgsl`).
 //!
 //! Limits are checked before any resource is created. The upload is split into
 //! z-slabs of at most 64 MiB so that the staging memory stays bounded.
@@ -10,13 +13,17 @@ use lumivox_scene::bricks::{BrickLayout, DEFAULT_BRICK_SIZE};
 use lumivox_scene::texels::{TexelFormat, Texels, value_map};
 use lumivox_volume::{ValueRange, ValueSummary, Volume};
 
+use lumivox_multires::{MultiresVolume, Plan};
+
 use crate::bricks::BrickGrid;
 use crate::{GpuContext, RenderError};
 
-static NEXT_ID: AtomicU64 = AtomicU64::new(1);
+static NEXT_ID: AtomicU64 = AtomicU64::new(8);
 
+/// Ids are multiples of 8, so that a volume's caches can be keyed by
+/// [`GpuVolume::sampled_id`].
 pub(crate) fn next_id() -> u64 {
-    NEXT_ID.fetch_add(1, Ordering::Relaxed)
+    NEXT_ID.fetch_add(8, Ordering::Relaxed)
 }
 
 const UPLOAD_SLAB_BYTES: usize = 64 << 20;
@@ -35,6 +42,26 @@ pub struct GpuVolume {
     pub summary: ValueSummary,
     /// Brick min–max ranges and occupancy, for empty-space skipping.
     pub bricks: BrickGrid,
+    /// A multiresolution volume's block index (`Rgba16Uint`, one texel per block);
+    /// one placeholder texel for a plain volume.
+    pub(crate) block_index: wgpu::TextureView,
+    /// What a multiresolution volume keeps resident; `None` for a plain volume.
+    pub multires: Option<MultiresResidency>,
+}
+
+/// The resident part of a multiresolution volume.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MultiresResidency {
+    pub atlas_dims: [u32; 3],
+    /// Atlas, index and skipping grid on the GPU.
+    pub gpu_bytes: u64,
+    /// Visible blocks at full resolution over the selected bytes.
+    pub reduction: f64,
+    /// The selection's estimated mean ΔE per visible voxel.
+    pub mean_error: f64,
+    /// Blocks per level (finest first) and empty blocks.
+    pub blocks_per_level: [usize; lumivox_multires::LEVELS],
+    pub empty_blocks: usize,
 }
 
 pub(crate) fn wgpu_format(format: TexelFormat) -> wgpu::TextureFormat {
@@ -74,52 +101,24 @@ impl GpuVolume {
         let format = TexelFormat::choose(volume, ctx.texel_caps());
         let texels = Texels::encode(volume, format);
         let bpt = format.bytes_per_texel();
-        let size = wgpu::Extent3d {
-            width: dims[0],
-            height: dims[1],
-            depth_or_array_layers: dims[2],
-        };
-        let texture = ctx.scoped("creating the volume texture", |device| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("lumivox volume"),
-                size,
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D3,
-                format: wgpu_format(format),
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            })
-        })?;
-        let slice_bytes = dims[0] as usize * dims[1] as usize * bpt;
-        let slices_per_slab = (UPLOAD_SLAB_BYTES / slice_bytes.max(1)).max(1) as u32;
-        let mut z = 0;
-        while z < dims[2] {
-            let depth = slices_per_slab.min(dims[2] - z);
-            let start = z as usize * slice_bytes;
-            let end = start + depth as usize * slice_bytes;
-            ctx.queue.write_texture(
-                wgpu::TexelCopyTextureInfo {
-                    texture: &texture,
-                    mip_level: 0,
-                    origin: wgpu::Origin3d { x: 0, y: 0, z },
-                    aspect: wgpu::TextureAspect::All,
-                },
-                &texels.bytes[start..end],
-                wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(dims[0] * bpt as u32),
-                    rows_per_image: Some(dims[1]),
-                },
-                wgpu::Extent3d {
-                    depth_or_array_layers: depth,
-                    ..size
-                },
-            );
-            z += depth;
-        }
+        let texture = upload_texture_3d(
+            ctx,
+            "lumivox volume",
+            dims,
+            wgpu_format(format),
+            bpt,
+            &texels.bytes,
+        )?;
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
         let bricks = BrickGrid::build(ctx, &view, BrickLayout::new(dims, brick_size))?;
+        let placeholder = upload_texture_3d(
+            ctx,
+            "lumivox block index placeholder",
+            [1; 3],
+            wgpu::TextureFormat::Rgba16Uint,
+            8,
+            &[0; 8],
+        )?;
         Ok(Self {
             id: next_id(),
             texture,
@@ -129,7 +128,100 @@ impl GpuVolume {
             data_affine: [texels.data_scale, texels.data_offset],
             summary: ValueSummary::of(volume),
             bricks,
+            block_index: placeholder.create_view(&Default::default()),
+            multires: None,
         })
+    }
+
+    /// Uploads a multiresolution volume as `plan` selected and packed it (its
+    /// atlas and block index); skipping takes each block's sample range
+    /// (`MultiresVolume::sample_ranges`), one brick per block.
+    pub fn upload_multires(
+        ctx: &GpuContext,
+        volume: &MultiresVolume,
+        plan: &Plan,
+    ) -> Result<Self, RenderError> {
+        let atlas = &plan.atlas;
+        let max = ctx.device.limits().max_texture_dimension_3d;
+        for dims in [atlas.dims, volume.grid] {
+            if dims.iter().any(|&d| d > max) {
+                return Err(RenderError::VolumeTooLarge { dims, max });
+            }
+        }
+        // 16-bit normalised where the device has it, else half floats (the same
+        // bytes, 11 bits of precision).
+        let caps = ctx.texel_caps();
+        let (format, texel_format, bytes): (_, _, Vec<u8>) = if caps.norm16 {
+            (
+                wgpu::TextureFormat::R16Unorm,
+                TexelFormat::R16Unorm,
+                bytemuck::cast_slice(&atlas.texels).to_vec(),
+            )
+        } else {
+            let halves: Vec<half::f16> = atlas
+                .texels
+                .iter()
+                .map(|t| half::f16::from_f32(f32::from(*t) / 65535.0))
+                .collect();
+            (
+                wgpu::TextureFormat::R16Float,
+                TexelFormat::R16Float,
+                bytemuck::cast_slice(&halves).to_vec(),
+            )
+        };
+        let texture =
+            upload_texture_3d(ctx, "lumivox multires atlas", atlas.dims, format, 2, &bytes)?;
+        let index = upload_texture_3d(
+            ctx,
+            "lumivox block index",
+            volume.grid,
+            wgpu::TextureFormat::Rgba16Uint,
+            8,
+            bytemuck::cast_slice(&atlas.gpu_index()),
+        )?;
+        let layout = BrickLayout::new(volume.dims, lumivox_multires::BLOCK_EDGE);
+        let bricks = BrickGrid::from_ranges(ctx, layout, &volume.sample_ranges())?;
+        let mut blocks_per_level = [0; lumivox_multires::LEVELS];
+        for l in plan.selection.levels.iter().flatten() {
+            blocks_per_level[*l as usize] += 1;
+        }
+        let [lo, hi] = volume.value_range;
+        Ok(Self {
+            id: next_id(),
+            view: texture.create_view(&Default::default()),
+            texture,
+            format: texel_format,
+            geometry: volume.geometry,
+            data_affine: [hi - lo, lo],
+            summary: volume.summary.clone(),
+            bricks,
+            block_index: index.create_view(&Default::default()),
+            multires: Some(MultiresResidency {
+                atlas_dims: atlas.dims,
+                gpu_bytes: plan.gpu_bytes(),
+                reduction: plan.selection.reduction(),
+                mean_error: plan.selection.mean_error,
+                blocks_per_level,
+                empty_blocks: plan.selection.levels.iter().filter(|l| l.is_none()).count(),
+            }),
+        })
+    }
+
+    /// What the light caches of this volume read with `sampling`
+    /// ([`GpuVolume::sampling`]): another interpolation of a multiresolution
+    /// volume gives other values, so other caches.
+    pub(crate) fn sampled_id(&self, sampling: u32) -> u64 {
+        self.id + u64::from(sampling)
+    }
+
+    /// How the kernels read this volume with `settings` (their `MULTIRES`
+    /// constant): 0 for a plain volume texture.
+    pub fn sampling(&self, settings: &lumivox_scene::RenderSettings) -> u32 {
+        if self.multires.is_some() {
+            settings.multires.interpolation.shader_id()
+        } else {
+            0
+        }
     }
 
     pub fn dims(&self) -> [u32; 3] {
@@ -152,4 +244,61 @@ impl GpuVolume {
             range.resolve(&self.summary),
         )
     }
+}
+
+/// A 3D texture of `dims` texels created and filled from `bytes` (x fastest,
+/// `bytes_per_texel` each) in z-slabs of at most 64 MiB.
+fn upload_texture_3d(
+    ctx: &GpuContext,
+    label: &'static str,
+    dims: [u32; 3],
+    format: wgpu::TextureFormat,
+    bytes_per_texel: usize,
+    bytes: &[u8],
+) -> Result<wgpu::Texture, RenderError> {
+    let size = wgpu::Extent3d {
+        width: dims[0],
+        height: dims[1],
+        depth_or_array_layers: dims[2],
+    };
+    let texture = ctx.scoped("creating a volume texture", |device| {
+        device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        })
+    })?;
+    let slice_bytes = dims[0] as usize * dims[1] as usize * bytes_per_texel;
+    let slices_per_slab = (UPLOAD_SLAB_BYTES / slice_bytes.max(1)).max(1) as u32;
+    let mut z = 0;
+    while z < dims[2] {
+        let depth = slices_per_slab.min(dims[2] - z);
+        let start = z as usize * slice_bytes;
+        let end = start + depth as usize * slice_bytes;
+        ctx.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d { x: 0, y: 0, z },
+                aspect: wgpu::TextureAspect::All,
+            },
+            &bytes[start..end],
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(dims[0] * bytes_per_texel as u32),
+                rows_per_image: Some(dims[1]),
+            },
+            wgpu::Extent3d {
+                depth_or_array_layers: depth,
+                ..size
+            },
+        );
+        z += depth;
+    }
+    Ok(texture)
 }

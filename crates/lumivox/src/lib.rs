@@ -49,6 +49,14 @@ pub use lumivox_scene::{
     TransferFunctionSource, VolumeGeometry, global_light, gpu_data, light_map, lighting, mc_iso,
     occlusion, path_tracing, texels,
 };
+/// Multiresolution volumes: blocking, TF-based level of detail, the atlas
+/// (`lumivox-multires`), and how the renderer samples them
+/// (`lumivox_scene::multires`).
+pub mod multires {
+    pub use lumivox_multires::*;
+    pub use lumivox_render::MultiresResidency;
+    pub use lumivox_scene::multires::*;
+}
 pub use lumivox_shaders as shaders;
 pub use lumivox_volume as volume;
 pub use lumivox_volume::{Volume, VolumeError};

@@ -3,10 +3,8 @@
 //! One pipeline per lighting variant (`SHADING`, `GRADIENT`, `SHADOWS`, `AMBIENT`),
 //! built on first use; group 1 is the lighting (`passes::lighting`).
 
-use std::collections::HashMap;
-
 use super::raycast::RaycastVariant;
-use super::{compute_pipeline, workgroups};
+use super::workgroups;
 use crate::{GpuContext, RenderError};
 
 #[derive(Debug)]
@@ -14,7 +12,7 @@ pub struct DeferredShadePass {
     pub(crate) bind_group_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
     /// By (SHADING, GRADIENT, SHADOWS, AMBIENT).
-    pipelines: HashMap<(u32, u32, u32, u32, u32, u32), wgpu::ComputePipeline>,
+    pub(crate) pipelines: super::Pipelines<(u32, u32, u32, u32, u32, u32)>,
 }
 
 impl DeferredShadePass {
@@ -91,6 +89,7 @@ impl DeferredShadePass {
                                 multisampled: false,
                             },
                         ),
+                        entry(10, super::raycast::BLOCK_INDEX),
                     ],
                 });
         let layout = ctx
@@ -103,7 +102,7 @@ impl DeferredShadePass {
         Self {
             bind_group_layout,
             layout,
-            pipelines: HashMap::new(),
+            pipelines: Default::default(),
         }
     }
 
@@ -125,23 +124,20 @@ impl DeferredShadePass {
             v.global,
             v.environment,
         );
-        if !self.pipelines.contains_key(&key) {
-            let p = compute_pipeline(
-                ctx,
-                &self.layout,
-                lumivox_shaders::SHADE_DEFERRED,
-                &[
-                    ("SHADING", f64::from(v.shading)),
-                    ("GRADIENT", f64::from(v.gradient)),
-                    ("SHADOWS", f64::from(v.shadows)),
-                    ("AMBIENT", f64::from(v.ambient)),
-                    ("GLOBAL", f64::from(v.global)),
-                    ("ENVIRONMENT", f64::from(v.environment)),
-                ],
-            )?;
-            self.pipelines.insert(key, p);
-        }
-        Ok(&self.pipelines[&key])
+        self.pipelines.get(
+            ctx,
+            &self.layout,
+            lumivox_shaders::SHADE_DEFERRED,
+            key,
+            &[
+                ("SHADING", f64::from(v.shading)),
+                ("GRADIENT", f64::from(v.gradient)),
+                ("SHADOWS", f64::from(v.shadows)),
+                ("AMBIENT", f64::from(v.ambient)),
+                ("GLOBAL", f64::from(v.global)),
+                ("ENVIRONMENT", f64::from(v.environment)),
+            ],
+        )
     }
 
     #[allow(clippy::too_many_arguments)]

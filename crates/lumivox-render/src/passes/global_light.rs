@@ -129,7 +129,7 @@ pub(crate) struct GlobalBuilds {
 pub(crate) struct GlobalLightPass {
     out_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
-    pipelines: std::collections::HashMap<&'static str, wgpu::ComputePipeline>,
+    pub(crate) pipelines: super::Pipelines<&'static str>,
     uniforms: wgpu::Buffer,
     segments: Option<Cached<SegmentKey>>,
     svr: Option<Cached<SvrKey>>,
@@ -245,10 +245,8 @@ impl GlobalLightPass {
         views: [&wgpu::TextureView; 4],
         threads: [u32; 3],
     ) -> Result<(), RenderError> {
-        if !self.pipelines.contains_key(kernel.file) {
-            let p = super::compute_pipeline(ctx, &self.layout, kernel, &[])?;
-            self.pipelines.insert(kernel.file, p);
-        }
+        self.pipelines
+            .get(ctx, &self.layout, kernel, kernel.file, &[])?;
         let mut entries: Vec<wgpu::BindGroupEntry> = views
             .iter()
             .enumerate()
@@ -270,7 +268,7 @@ impl GlobalLightPass {
             label: Some(kernel.entry_point),
             timestamp_writes: None,
         });
-        pass.set_pipeline(&self.pipelines[kernel.file]);
+        pass.set_pipeline(self.pipelines.built(&kernel.file));
         pass.set_bind_group(0, inp.raycast_group, &[]);
         pass.set_bind_group(1, inp.uniform_group, &[]);
         pass.set_bind_group(2, &group, &[]);

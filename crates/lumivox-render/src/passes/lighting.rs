@@ -17,7 +17,6 @@
 use lumivox_scene::gpu_data::{LightingUniforms, RaycastUniforms};
 use lumivox_scene::{GradientFilter, RenderSettings, ShadowMode};
 
-use super::compute_pipeline;
 use super::global_light::{GlobalInputs, GlobalLightPass};
 use super::occlusion::{LaoInputs, LaoProgress, OcclusionPass};
 use crate::{GpuContext, RenderError};
@@ -164,7 +163,7 @@ pub struct LightingPass {
     sweep_layout: wgpu::PipelineLayout,
     map_layout: wgpu::PipelineLayout,
     dsm_layout: wgpu::PipelineLayout,
-    pipelines: std::collections::HashMap<&'static str, wgpu::ComputePipeline>,
+    pub(crate) pipelines: super::Pipelines<&'static str>,
     dummy_3d: Texture,
     dummy_map: Texture,
     dummy_dsm: wgpu::Buffer,
@@ -465,6 +464,14 @@ impl LightingPass {
         })
     }
 
+    /// Builds this pass's kernels (and LAO's and global light's) for volumes read
+    /// with `sampling` (`GpuVolume::sampling`).
+    pub(crate) fn set_sampling(&mut self, sampling: u32) {
+        self.pipelines.set_sampling(sampling);
+        self.occlusion.pipeline.set_sampling(sampling);
+        self.global.pipelines.set_sampling(sampling);
+    }
+
     fn pipeline(
         &mut self,
         ctx: &GpuContext,
@@ -472,7 +479,7 @@ impl LightingPass {
         kernel: lumivox_shaders::Kernel,
         constants: &[(&str, f64)],
     ) -> Result<&wgpu::ComputePipeline, RenderError> {
-        if !self.pipelines.contains_key(name) {
+        {
             let layout = match kernel.file {
                 "gradient_volume.wgsl" => &self.gradient_layout,
                 "gradient_volume_f32.wgsl" => &self.gradient_layout_f32,
@@ -481,10 +488,8 @@ impl LightingPass {
                 "shadow_map.wgsl" => &self.map_layout,
                 _ => &self.dsm_layout,
             };
-            let p = compute_pipeline(ctx, layout, kernel, constants)?;
-            self.pipelines.insert(name, p);
+            self.pipelines.get(ctx, layout, kernel, name, constants)
         }
-        Ok(&self.pipelines[name])
     }
 
     /// Writes the frame's lighting uniforms, brings the caches the frame reads up to

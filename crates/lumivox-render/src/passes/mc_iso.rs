@@ -4,13 +4,13 @@
 
 use lumivox_scene::gpu_data::McIsoUniforms;
 
-use super::{compute_pipeline, workgroups};
+use super::workgroups;
 use crate::{GpuContext, RenderError};
 
 #[derive(Debug)]
 pub struct McIsoPass {
     layout: wgpu::PipelineLayout,
-    pipeline: Option<wgpu::ComputePipeline>,
+    pub(crate) pipeline: super::Pipelines<()>,
     uniforms: wgpu::Buffer,
     group: wgpu::BindGroup,
 }
@@ -60,7 +60,7 @@ impl McIsoPass {
         });
         Self {
             layout,
-            pipeline: None,
+            pipeline: Default::default(),
             uniforms,
             group,
         }
@@ -79,19 +79,13 @@ impl McIsoPass {
     ) -> Result<(), RenderError> {
         ctx.queue
             .write_buffer(&self.uniforms, 0, bytemuck::bytes_of(uniforms));
-        if self.pipeline.is_none() {
-            self.pipeline = Some(compute_pipeline(
-                ctx,
-                &self.layout,
-                lumivox_shaders::MC_ISO,
-                &[],
-            )?);
-        }
+        self.pipeline
+            .get(ctx, &self.layout, lumivox_shaders::MC_ISO, (), &[])?;
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("lumivox mc iso"),
             timestamp_writes,
         });
-        pass.set_pipeline(self.pipeline.as_ref().expect("built above"));
+        pass.set_pipeline(self.pipeline.built(&()));
         pass.set_bind_group(0, deferred_group, &[]);
         pass.set_bind_group(1, lighting_group, &[]);
         pass.set_bind_group(2, &self.group, &[]);

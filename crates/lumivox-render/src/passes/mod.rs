@@ -49,6 +49,62 @@ pub(crate) fn compute_pipeline(
     })
 }
 
+/// A pass's pipelines, all built for one way of reading the volume: the shaders'
+/// `MULTIRES` constant, 0 for a plain volume texture, else the multiresolution
+/// atlas's `BlockInterpolation::shader_id`. A frame whose volume is read another
+/// way drops them ([`Pipelines::set_sampling`]).
+#[derive(Debug)]
+pub(crate) struct Pipelines<K> {
+    sampling: u32,
+    built: std::collections::HashMap<K, wgpu::ComputePipeline>,
+}
+
+impl<K> Default for Pipelines<K> {
+    fn default() -> Self {
+        Self {
+            sampling: 0,
+            built: std::collections::HashMap::new(),
+        }
+    }
+}
+
+impl<K: std::hash::Hash + Eq + Clone> Pipelines<K> {
+    pub(crate) fn set_sampling(&mut self, sampling: u32) {
+        if sampling != self.sampling {
+            self.built.clear();
+            self.sampling = sampling;
+        }
+    }
+
+    pub(crate) fn sampling(&self) -> u32 {
+        self.sampling
+    }
+
+    /// A pipeline [`Pipelines::get`] built.
+    pub(crate) fn built(&self, key: &K) -> &wgpu::ComputePipeline {
+        &self.built[key]
+    }
+
+    /// The pipeline for `key`, built from `kernel` with `constants` (and
+    /// `MULTIRES`) the first time.
+    pub(crate) fn get(
+        &mut self,
+        ctx: &GpuContext,
+        layout: &wgpu::PipelineLayout,
+        kernel: lumivox_shaders::Kernel,
+        key: K,
+        constants: &[(&str, f64)],
+    ) -> Result<&wgpu::ComputePipeline, RenderError> {
+        if !self.built.contains_key(&key) {
+            let mut all = constants.to_vec();
+            all.push(("MULTIRES", f64::from(self.sampling)));
+            let p = compute_pipeline(ctx, layout, kernel, &all)?;
+            self.built.insert(key.clone(), p);
+        }
+        Ok(&self.built[&key])
+    }
+}
+
 /// Workgroups covering a `width × height` image with 8×8 groups.
 pub(crate) fn workgroups(width: u32, height: u32) -> (u32, u32) {
     (

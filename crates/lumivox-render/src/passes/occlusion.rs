@@ -128,7 +128,7 @@ pub(crate) struct OcclusionPass {
     pub(crate) dao_updates: u64,
     out_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
-    pipeline: Option<wgpu::ComputePipeline>,
+    pub(crate) pipeline: super::Pipelines<()>,
     uniforms: wgpu::Buffer,
     map: Option<LaoMap>,
     /// Directions computed, over all maps: to check reuse and to time them.
@@ -198,7 +198,7 @@ impl OcclusionPass {
             dao_updates: 0,
             out_layout,
             layout,
-            pipeline: None,
+            pipeline: Default::default(),
             uniforms,
             map: None,
             directions_computed: 0,
@@ -433,19 +433,13 @@ impl OcclusionPass {
                 },
             ],
         });
-        if self.pipeline.is_none() {
-            self.pipeline = Some(super::compute_pipeline(
-                ctx,
-                &self.layout,
-                lumivox_shaders::LAO_MAP,
-                &[],
-            )?);
-        }
+        self.pipeline
+            .get(ctx, &self.layout, lumivox_shaders::LAO_MAP, (), &[])?;
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("lumivox lao map"),
             timestamp_writes: None,
         });
-        pass.set_pipeline(self.pipeline.as_ref().expect("built above"));
+        pass.set_pipeline(self.pipeline.built(&()));
         pass.set_bind_group(0, inp.raycast_group, &[]);
         pass.set_bind_group(1, inp.uniform_group, &[]);
         pass.set_bind_group(2, &group, &[]);

@@ -25,7 +25,7 @@ pub struct PathTracePass {
     majorant_pipeline: wgpu::ComputePipeline,
     group2_layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    pipeline: Option<wgpu::ComputePipeline>,
+    pub(crate) pipeline: super::Pipelines<()>,
     uniforms: wgpu::Buffer,
     majorant_uniforms: wgpu::Buffer,
     majorants: Option<(MajorantKey, wgpu::Buffer)>,
@@ -126,7 +126,7 @@ impl PathTracePass {
             majorant_pipeline,
             group2_layout,
             pipeline_layout,
-            pipeline: None,
+            pipeline: Default::default(),
             uniforms: buffer(
                 "lumivox path uniforms",
                 std::mem::size_of::<PathUniforms>() as u64,
@@ -244,14 +244,13 @@ impl PathTracePass {
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) -> Result<(), RenderError> {
         // The pipeline first: nothing after the majorants' encoding can fail.
-        if self.pipeline.is_none() {
-            self.pipeline = Some(compute_pipeline(
-                ctx,
-                &self.pipeline_layout,
-                lumivox_shaders::PATHTRACE,
-                &[],
-            )?);
-        }
+        self.pipeline.get(
+            ctx,
+            &self.pipeline_layout,
+            lumivox_shaders::PATHTRACE,
+            (),
+            &[],
+        )?;
         self.update_majorants(
             ctx,
             encoder,
@@ -287,7 +286,7 @@ impl PathTracePass {
             label: Some("lumivox path tracing"),
             timestamp_writes,
         });
-        pass.set_pipeline(self.pipeline.as_ref().expect("built above"));
+        pass.set_pipeline(self.pipeline.built(&()));
         pass.set_bind_group(0, raycast_group, &[]);
         pass.set_bind_group(1, lighting_group, &[]);
         pass.set_bind_group(2, self.group.as_ref().expect("made above"), &[]);

@@ -4,8 +4,6 @@
 //! ([`RaycastVariant`]) so that no per-sample branch on them remains; each is built
 //! the first time it is used. Group 1 is the lighting (`passes::lighting`).
 
-use std::collections::HashMap;
-
 use lumivox_scene::{RenderMode, RenderSettings, Shading};
 
 use super::{compute_pipeline, workgroups};
@@ -16,7 +14,7 @@ pub struct RaycastPass {
     pub(crate) bind_group_layout: wgpu::BindGroupLayout,
     pub(crate) lighting_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
-    pipelines: HashMap<RaycastVariant, wgpu::ComputePipeline>,
+    pub(crate) pipelines: super::Pipelines<RaycastVariant>,
     ceiling: Option<wgpu::ComputePipeline>,
 }
 
@@ -35,7 +33,7 @@ impl RaycastPass {
             bind_group_layout,
             lighting_layout,
             layout,
-            pipelines: HashMap::new(),
+            pipelines: Default::default(),
             ceiling: None,
         }
     }
@@ -117,6 +115,7 @@ impl RaycastPass {
                             multisampled: false,
                         },
                     ),
+                    entry(10, BLOCK_INDEX),
                 ],
             })
     }
@@ -126,25 +125,29 @@ impl RaycastPass {
         ctx: &GpuContext,
         variant: RaycastVariant,
     ) -> Result<&wgpu::ComputePipeline, RenderError> {
-        if !self.pipelines.contains_key(&variant) {
-            let p = compute_pipeline(
-                ctx,
-                &self.layout,
-                lumivox_shaders::RAYCAST,
-                &[
-                    ("RENDER_MODE", f64::from(variant.mode)),
-                    ("SHADING", f64::from(variant.shading)),
-                    ("GRADIENT", f64::from(variant.gradient)),
-                    ("SHADOWS", f64::from(variant.shadows)),
-                    ("AMBIENT", f64::from(variant.ambient)),
-                    ("GLOBAL", f64::from(variant.global)),
-                    ("ENVIRONMENT", f64::from(variant.environment)),
-                    ("LIGHT_MAP", f64::from(variant.light_map)),
-                ],
-            )?;
-            self.pipelines.insert(variant, p);
-        }
-        Ok(&self.pipelines[&variant])
+        // Adaptive steps follow the blocks of a multiresolution volume only.
+        let adaptive = if self.pipelines.sampling() == 0 {
+            1
+        } else {
+            variant.adaptive_steps
+        };
+        self.pipelines.get(
+            ctx,
+            &self.layout,
+            lumivox_shaders::RAYCAST,
+            variant,
+            &[
+                ("RENDER_MODE", f64::from(variant.mode)),
+                ("SHADING", f64::from(variant.shading)),
+                ("GRADIENT", f64::from(variant.gradient)),
+                ("SHADOWS", f64::from(variant.shadows)),
+                ("AMBIENT", f64::from(variant.ambient)),
+                ("GLOBAL", f64::from(variant.global)),
+                ("ENVIRONMENT", f64::from(variant.environment)),
+                ("LIGHT_MAP", f64::from(variant.light_map)),
+                ("ADAPTIVE_STEPS", f64::from(adaptive)),
+            ],
+        )
     }
 
     fn ceiling_pipeline(
@@ -201,6 +204,14 @@ impl RaycastPass {
     }
 }
 
+/// Binding 10 of group 0: a multiresolution volume's block index
+/// (common/multires.wgsl; a 1-texel placeholder for plain volumes).
+pub(crate) const BLOCK_INDEX: wgpu::BindingType = wgpu::BindingType::Texture {
+    sample_type: wgpu::TextureSampleType::Uint,
+    view_dimension: wgpu::TextureViewDimension::D3,
+    multisampled: false,
+};
+
 /// `RENDER_MODE` of the G-buffer pass of deferred iso shading.
 pub const DEFERRED_ISO_KERNEL: u32 = 6;
 
@@ -223,6 +234,9 @@ pub struct RaycastVariant {
     pub environment: u32,
     /// `LIGHT_MAP`: 1 when the light map lights the key light.
     pub light_map: u32,
+    /// `ADAPTIVE_STEPS` (`MultiresSampling::adaptive_steps`; DVR of multiresolution
+    /// volumes only, else 1).
+    pub adaptive_steps: u32,
 }
 
 impl RaycastVariant {
@@ -236,6 +250,7 @@ impl RaycastVariant {
             global: 0,
             environment: 0,
             light_map: 0,
+            adaptive_steps: 1,
         }
     }
 
@@ -247,7 +262,14 @@ impl RaycastVariant {
         if v.mode == DEFERRED_ISO_KERNEL {
             return Self::unshaded(v.mode);
         }
-        v
+        Self {
+            adaptive_steps: if settings.mode == RenderMode::Dvr {
+                settings.multires.adaptive_steps
+            } else {
+                1
+            },
+            ..v
+        }
     }
 
     /// How the frame's samples or surfaces are lit, wherever that happens. The
@@ -290,6 +312,7 @@ impl RaycastVariant {
             global,
             environment: u32::from(l.environment.enabled),
             light_map,
+            adaptive_steps: 1,
         }
     }
 }

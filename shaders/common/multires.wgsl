@@ -1,0 +1,111 @@
+// Sampling a multiresolution volume (tutorial, "Memory Management", Ljung et al.
+// 2004, 2006): volume_tex is then the packed atlas of 16³ blocks, each at its
+// level, and block_index holds per block its atlas offset and level (or, for a
+// block the TF leaves empty, its mean in x and level EMPTY_LEVEL). The CPU twin is
+// lumivox_multires::Atlas::sample; lumivox_scene::multires has the formulas.
+//
+// Intrablock sampling: the nearest block, its local position clamped to the sample
+// boundary [δ, 1 − δ], δ = 1/(2e) for e samples per axis, then one trilinear fetch
+// inside the block's samples.
+//
+// Interblock interpolation: the normalised sum over the eight blocks around the
+// nearest block corner,
+//     φ(p) = Σ_b ω_b φ_b(p) / Σ_b ω_b,   ω_b = Π_axes (e or 1 − e),
+// with e(ρ, δ_i, δ_j) the edge weight of the edge joining b to its neighbour
+// along that axis.
+
+#import "common/raycast_bindings.wgsl"
+
+// 0: volume_tex is a plain volume; 1 intrablock; 2, 3, 4 interblock with the
+// minimum-distance, boundary-split, maximum-distance edge weight
+// (BlockInterpolation::shader_id); fixed per pipeline.
+override MULTIRES: u32 = 0u;
+
+@group(0) @binding(10) var block_index: texture_3d<u32>;
+
+const BLOCK_EDGE: f32 = 16.0;
+const EMPTY_LEVEL: u32 = 7u;
+
+// The index texel of block b (inside the grid).
+fn block_entry(b: vec3<i32>) -> vec4<u32> {
+    return textureLoad(block_index, b, 0);
+}
+
+fn clamp_block(b: vec3<i32>) -> vec3<i32> {
+    return clamp(b, vec3<i32>(0), vec3<i32>(textureDimensions(block_index)) - 1);
+}
+
+// Samples per axis: 16 / 2^l, one for an empty block.
+fn samples_per_axis(entry: vec4<u32>) -> f32 {
+    return select(BLOCK_EDGE / f32(1u << entry.w), 1.0, entry.w == EMPTY_LEVEL);
+}
+
+// Block b's sample at voxel position v, clamped to its sample boundary.
+fn block_sample(b: vec3<i32>, entry: vec4<u32>, v: vec3<f32>) -> f32 {
+    if entry.w == EMPTY_LEVEL {
+        return f32(entry.x) / 65535.0;
+    }
+    let e = samples_per_axis(entry);
+    let delta = 0.5 / e;
+    let local = clamp((v - vec3<f32>(b) * BLOCK_EDGE) / BLOCK_EDGE, vec3<f32>(delta), vec3<f32>(1.0 - delta));
+    let texel = vec3<f32>(entry.xyz) + local * e;
+    return textureSampleLevel(volume_tex, linear_clamp, texel / vec3<f32>(textureDimensions(volume_tex)), 0.0).r;
+}
+
+// Weight of the upper block j of an edge at signed distance rho (voxels) from the
+// face it shares with the lower block i, their insets delta_i, delta_j in voxels.
+fn edge_weight(rho: f32, delta_i: f32, delta_j: f32) -> f32 {
+    if MULTIRES == 2u {
+        let d = min(delta_i, delta_j);
+        return saturate((rho + d) / (2.0 * d));
+    }
+    if MULTIRES == 3u {
+        return select(0.5 + 0.5 * saturate(rho / delta_j), 0.5 * saturate((rho + delta_i) / delta_i), rho < 0.0);
+    }
+    return saturate((rho + delta_i) / (delta_i + delta_j));
+}
+
+// The raw atlas value at volume texture position p.
+fn multires_texel(p: vec3<f32>) -> f32 {
+    let v = clamp(p, vec3<f32>(0.0), vec3<f32>(1.0)) * u.volume_dims;
+    if MULTIRES == 1u {
+        let b = clamp_block(vec3<i32>(floor(v / BLOCK_EDGE)));
+        return block_sample(b, block_entry(b), v);
+    }
+    // The nearest block corner c, between blocks c − 1 and c on each axis, and p's
+    // signed distance from it in voxels.
+    let c = vec3<i32>(round(v / BLOCK_EDGE));
+    let rho = v - vec3<f32>(c) * BLOCK_EDGE;
+    var blocks: array<vec3<i32>, 8>;
+    var entries: array<vec4<u32>, 8>;
+    var delta: array<f32, 8>;
+    for (var k = 0u; k < 8u; k++) {
+        let o = vec3<i32>(vec3<u32>(k & 1u, (k >> 1u) & 1u, k >> 2u));
+        blocks[k] = clamp_block(c - 1 + o);
+        entries[k] = block_entry(blocks[k]);
+        delta[k] = 0.5 * BLOCK_EDGE / samples_per_axis(entries[k]);
+    }
+    var sum = 0.0;
+    var weights = 0.0;
+    for (var k = 0u; k < 8u; k++) {
+        var w = 1.0;
+        for (var a = 0u; a < 3u; a++) {
+            let bit = 1u << a;
+            let e = edge_weight(rho[a], delta[k & ~bit], delta[k | bit]);
+            w *= select(1.0 - e, e, (k & bit) != 0u);
+        }
+        if w > 0.0 {
+            sum += w * block_sample(blocks[k], entries[k], v);
+        }
+        weights += w;
+    }
+    return sum / max(weights, 1e-6);
+}
+
+// The level of the block holding p (4 for an empty one): what adaptive sampling
+// scales the step by.
+fn block_level(p: vec3<f32>) -> u32 {
+    let v = clamp(p, vec3<f32>(0.0), vec3<f32>(1.0)) * u.volume_dims;
+    let level = block_entry(clamp_block(vec3<i32>(floor(v / BLOCK_EDGE)))).w;
+    return select(level, 4u, level == EMPTY_LEVEL);
+}

@@ -1,0 +1,412 @@
+//! Multiresolution rendering: the GPU's multiresolution sampling against its CPU
+//! twin, an unlimited budget against the full-resolution render, and the error as
+//! the budget shrinks, with and without interblock interpolation.
+
+use lumivox::glam::Vec3;
+use lumivox::multires::{BlockInterpolation, MultiresVolume, plan_for_tf};
+use lumivox::volume::ValueRange;
+use lumivox::{
+    Camera, GpuVolume, Projection, RenderSettings, RenderTarget, Scene, TransferFunction,
+    VolumeGeometry,
+};
+use lumivox_tests::{gpu, renderer, workspace_root};
+
+fn build(volume: &lumivox::Volume) -> MultiresVolume {
+    MultiresVolume::build(volume, ValueRange::Data, &|_, _| {}).unwrap()
+}
+
+fn render(
+    gv: &GpuVolume,
+    scene: &Scene,
+    tf: &TransferFunction,
+    settings: &RenderSettings,
+    size: u32,
+) -> lumivox::Frame {
+    let ctx = gpu();
+    let mut target = RenderTarget::new(ctx, size, size).unwrap();
+    renderer()
+        .render_frame(ctx, gv, tf, &scene.camera(), settings, &mut target)
+        .unwrap()
+}
+
+fn mean_delta_e(a: &lumivox::Frame, b: &lumivox::Frame) -> f32 {
+    use lumivox::output::display_image;
+    lumivox::compare::mean_delta_e(&display_image(a), &display_image(b))
+}
+
+fn save(frame: &lumivox::Frame, name: &str) {
+    let dir = workspace_root().join("target/test-output/multires");
+    std::fs::create_dir_all(&dir).unwrap();
+    lumivox::output::save_png(frame, dir.join(name)).unwrap();
+}
+
+#[test]
+fn an_unlimited_budget_renders_like_the_full_resolution_volume() {
+    let volume = lumivox::assets::default_volume().unwrap();
+    let scene = lumivox::assets::default_scene().unwrap();
+    let tf = scene.transfer_function().unwrap();
+    let settings = RenderSettings {
+        jitter: false,
+        ..scene.settings.clone()
+    };
+    let m = build(&volume);
+    let plan = plan_for_tf(&m, &tf, settings.value_range(), u64::MAX, 4096).unwrap();
+    let ctx = gpu();
+    let full = render(
+        &GpuVolume::upload(ctx, &volume).unwrap(),
+        &scene,
+        &tf,
+        &settings,
+        256,
+    );
+    let mr = render(
+        &GpuVolume::upload_multires(ctx, &m, &plan).unwrap(),
+        &scene,
+        &tf,
+        &settings,
+        256,
+    );
+    save(&full, "full.png");
+    save(&mr, "unlimited.png");
+    let de = mean_delta_e(&full, &mr);
+    println!(
+        "unlimited budget: mean ΔE {de:.3}, reduction {:.2}",
+        plan.selection.reduction()
+    );
+    assert!(de <= 0.5, "mean ΔE {de}");
+}
+
+/// The default scene seen straight down its z axis, orthographically, so that block
+/// faces normal to x and y project to image columns and rows.
+fn top_view(scene: &Scene) -> Scene {
+    Scene {
+        camera: Some(Camera {
+            projection: Projection::Orthographic { height: 1.0 },
+            eye: Vec3::new(0.0, 0.0, 3.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            near: 0.1,
+        }),
+        ..scene.clone()
+    }
+}
+
+type Pairs = Vec<(usize, usize)>;
+
+/// Neighbouring pixel pairs of a `size`² top view over the volume: those whose rays
+/// lie on either side of a block face normal to x (horizontal pairs) or y
+/// (vertical pairs), and those inside one block.
+fn face_pairs(geometry: &VolumeGeometry, size: u32) -> (Pairs, Pairs) {
+    let tex_from_scene = geometry.tex_from_scene();
+    let voxel = |px: u32, py: u32| {
+        let scene = Vec3::new(
+            -0.5 + (px as f32 + 0.5) / size as f32,
+            0.5 - (py as f32 + 0.5) / size as f32,
+            0.0,
+        );
+        let tex = tex_from_scene.transform_point3(scene);
+        [
+            tex.x * geometry.dims[0] as f32,
+            tex.y * geometry.dims[1] as f32,
+        ]
+    };
+    let block = |v: f32, a: usize| {
+        (v >= 0.0 && v < geometry.dims[a] as f32).then(|| (v / 16.0).floor() as i32)
+    };
+    let (mut across, mut within) = (Vec::new(), Vec::new());
+    for py in 0..size - 1 {
+        for px in 0..size - 1 {
+            let here = voxel(px, py);
+            let at = (py * size + px) as usize;
+            for (a, (qx, qy)) in [(0, (px + 1, py)), (1, (px, py + 1))] {
+                let there = voxel(qx, qy);
+                if let (Some(b0), Some(b1)) = (block(here[a], a), block(there[a], a)) {
+                    let inside = block(here[1 - a], 1 - a).is_some();
+                    if inside {
+                        let pair = (at, (qy * size + qx) as usize);
+                        if b0 != b1 {
+                            across.push(pair)
+                        } else {
+                            within.push(pair)
+                        }
+                    }
+                }
+            }
+        }
+    }
+    (across, within)
+}
+
+/// The mean CIE76 ΔE between the two pixels of each pair: the contrast an image
+/// shows across block faces.
+fn contrast(frame: &lumivox::Frame, pairs: &[(usize, usize)]) -> f32 {
+    let lab = |i: usize| {
+        let p = &frame.display[4 * i..4 * i + 3];
+        lumivox::compare::srgb8_to_lab([p[0], p[1], p[2]])
+    };
+    let sum: f32 = pairs
+        .iter()
+        .map(|&(a, b)| {
+            let (x, y) = (lab(a), lab(b));
+            ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2)).sqrt()
+        })
+        .sum();
+    sum / pairs.len().max(1) as f32
+}
+
+/// At 16:1, intrablock sampling leaves seams along block faces that interblock
+/// interpolation removes. The seam measure is how much more neighbouring pixels
+/// differ (ΔE) across a block face than inside blocks, less the same in the
+/// full-resolution render (what the data itself has there). Measured on
+/// llvmpipe (Mesa 22.3.6), default chest, 256² top view: intrablock 2.2,
+/// minimum distance 0.5, boundary split 0.1, maximum distance −0.1 (the bounds
+/// below leave a wide margin).
+#[test]
+fn interblock_interpolation_removes_the_seams_of_intrablock_sampling() {
+    let volume = lumivox::assets::default_volume().unwrap();
+    let scene = top_view(&lumivox::assets::default_scene().unwrap());
+    let tf = scene.transfer_function().unwrap();
+    let base = RenderSettings {
+        jitter: false,
+        ..scene.settings.clone()
+    };
+    let m = build(&volume);
+    let full_bytes = plan_for_tf(&m, &tf, base.value_range(), u64::MAX, 4096)
+        .unwrap()
+        .selection
+        .full_bytes;
+    let plan = plan_for_tf(&m, &tf, base.value_range(), full_bytes / 16, 4096).unwrap();
+    let ctx = gpu();
+    let size = 256;
+    let full = render(
+        &GpuVolume::upload(ctx, &volume).unwrap(),
+        &scene,
+        &tf,
+        &base,
+        size,
+    );
+    save(&full, "top_full.png");
+    let gv = GpuVolume::upload_multires(ctx, &m, &plan).unwrap();
+    let (across, within) = face_pairs(&gv.geometry, size);
+    assert!(across.len() > 1000 && within.len() > 10 * across.len());
+    let face_contrast = |f: &lumivox::Frame| contrast(f, &across) - contrast(f, &within);
+    let data_contrast = face_contrast(&full);
+    let mut seams = Vec::new();
+    for mode in BlockInterpolation::ALL {
+        let mut settings = base.clone();
+        settings.multires.interpolation = mode;
+        let frame = render(&gv, &scene, &tf, &settings, size);
+        save(&frame, &format!("top_16to1_{}.png", mode.name()));
+        let seam = face_contrast(&frame) - data_contrast;
+        println!(
+            "{:>16}: reduction {:.1}:1, mean ΔE {:.2}, seams {seam:+.2} (data {data_contrast:+.2})",
+            mode.name(),
+            plan.selection.reduction(),
+            mean_delta_e(&full, &frame),
+        );
+        seams.push(seam);
+    }
+    assert!(seams[0] > 1.0, "intrablock sampling shows seams: {seams:?}");
+    for (mode, seam) in BlockInterpolation::ALL.iter().zip(&seams).skip(1) {
+        assert!(*seam < 0.5 * seams[0], "{mode:?} leaves seams: {seams:?}");
+    }
+}
+
+/// The mean ΔE against the full-resolution render grows steadily as the budget
+/// shrinks (interblock interpolation, adaptive steps on).
+#[test]
+fn the_error_grows_smoothly_as_the_budget_shrinks() {
+    let volume = lumivox::assets::default_volume().unwrap();
+    let scene = lumivox::assets::default_scene().unwrap();
+    let tf = scene.transfer_function().unwrap();
+    let settings = RenderSettings {
+        jitter: false,
+        ..scene.settings.clone()
+    };
+    let m = build(&volume);
+    let full_bytes = plan_for_tf(&m, &tf, settings.value_range(), u64::MAX, 4096)
+        .unwrap()
+        .selection
+        .full_bytes;
+    let ctx = gpu();
+    let size = 192;
+    let full = render(
+        &GpuVolume::upload(ctx, &volume).unwrap(),
+        &scene,
+        &tf,
+        &settings,
+        size,
+    );
+    let mut errors = Vec::new();
+    for ratio in [2u64, 4, 8, 16, 32, 64] {
+        let plan = plan_for_tf(&m, &tf, settings.value_range(), full_bytes / ratio, 4096).unwrap();
+        let gv = GpuVolume::upload_multires(ctx, &m, &plan).unwrap();
+        assert!(gv.multires.as_ref().unwrap().gpu_bytes <= full_bytes / ratio);
+        let frame = render(&gv, &scene, &tf, &settings, size);
+        save(&frame, &format!("budget_1_{ratio}.png"));
+        let de = mean_delta_e(&full, &frame);
+        println!(
+            "budget 1/{ratio}: reduction {:.1}:1, mean ΔE {de:.2}",
+            plan.selection.reduction()
+        );
+        errors.push(de);
+    }
+    for w in errors.windows(2) {
+        assert!(
+            w[1] >= w[0] - 0.1,
+            "error falls as the budget shrinks: {errors:?}"
+        );
+    }
+    assert!(errors[5] > errors[0] + 0.5, "{errors:?}");
+}
+
+/// A lobed ball at mixed levels (a sixth of its full-resolution bytes), a TF that
+/// shows its inside, and the twin's inputs for it.
+struct TwinCase {
+    tf: TransferFunction,
+    multires: MultiresVolume,
+    plan: lumivox::multires::Plan,
+    gv: GpuVolume,
+}
+
+fn twin_case() -> TwinCase {
+    let volume = lumivox::volume::synthetic::lobed_ball(64);
+    let tf = TransferFunction::from_json(
+        r#"{"points": [[0, 0,0,0,0], [0.2, 0.2,0.5,1,0], [0.5, 1,0.8,0.3,0.3], [1, 1,1,1,0.9]]}"#,
+    )
+    .unwrap();
+    let multires = build(&volume);
+    let range = ValueRange::Default;
+    let full = plan_for_tf(&multires, &tf, range, u64::MAX, 4096).unwrap();
+    let plan = plan_for_tf(&multires, &tf, range, full.selection.full_bytes / 6, 4096).unwrap();
+    let levels = &plan.selection.levels;
+    assert!(
+        (0..4).filter(|l| levels.contains(&Some(*l))).count() >= 2,
+        "mixed levels: {levels:?}"
+    );
+    let gv = GpuVolume::upload_multires(gpu(), &multires, &plan).unwrap();
+    TwinCase {
+        tf,
+        multires,
+        plan,
+        gv,
+    }
+}
+
+impl TwinCase {
+    fn with_twin<R>(
+        &self,
+        settings: &RenderSettings,
+        size: u32,
+        f: impl FnOnce(&lumivox_reference::raycast::Inputs<'_>) -> R,
+    ) -> R {
+        use lumivox::texels::{TexelFormat, Texels};
+        let atlas = &self.plan.atlas;
+        let [lo, hi] = self.multires.value_range;
+        let texels = Texels {
+            format: TexelFormat::R16Unorm,
+            dims: atlas.dims,
+            bytes: std::borrow::Cow::Owned(lumivox::bytemuck::cast_slice(&atlas.texels).to_vec()),
+            data_scale: hi - lo,
+            data_offset: lo,
+        };
+        let table = lumivox::Renderer::transfer_table(&self.tf, settings);
+        let camera = Camera::framing_unit_volume();
+        let u = lumivox::Renderer::uniforms(&self.gv, &camera, settings, [size, size]).unwrap();
+        f(&lumivox_reference::raycast::Inputs {
+            texels: &texels,
+            tf_table: &table,
+            u: &u,
+            brick_distance: &[],
+            geometry: None,
+            light: None,
+            multires: Some(lumivox_reference::raycast::MultiresInputs {
+                atlas,
+                sampling: settings.multires,
+            }),
+        })
+    }
+
+    fn gpu(&self, settings: &RenderSettings, size: u32) -> lumivox::Frame {
+        let ctx = gpu();
+        let mut target = RenderTarget::new(ctx, size, size).unwrap();
+        renderer()
+            .render_frame(
+                ctx,
+                &self.gv,
+                &self.tf,
+                &Camera::framing_unit_volume(),
+                settings,
+                &mut target,
+            )
+            .unwrap()
+    }
+}
+
+/// DVR of a multiresolution volume, every interpolation, adaptive steps on and
+/// off, against the twin (lumivox_multires::Atlas::sample and the twin's
+/// adaptive march). Measured on llvmpipe (Mesa 22.3.6): see the printout.
+#[test]
+fn gpu_multires_dvr_equals_the_twin() {
+    let case = twin_case();
+    let size = 40;
+    for mode in BlockInterpolation::ALL {
+        for adaptive_steps in [1, 4] {
+            let settings = RenderSettings {
+                jitter: false,
+                skip: false,
+                multires: lumivox::multires::MultiresSampling {
+                    interpolation: mode,
+                    adaptive_steps,
+                },
+                ..Default::default()
+            };
+            let gpu = case.gpu(&settings, size);
+            let cpu = case.with_twin(&settings, size, |inp| {
+                lumivox_reference::raycast::render(inp, lumivox::RenderMode::Dvr)
+            });
+            let max = lumivox_tests::max_abs_diff(&gpu.linear, &cpu);
+            let covered = cpu.iter().filter(|p| p[3] > 0.05).count();
+            println!(
+                "{mode:?} adaptive {adaptive_steps}: max |GPU − twin| {max:.2e}, {covered} pixels covered"
+            );
+            assert!(covered > 400, "{covered}");
+            assert!(max < 2e-3, "{mode:?} adaptive {adaptive_steps}: {max}");
+        }
+    }
+}
+
+/// The local-ambient-occlusion map built from a multiresolution volume against the
+/// twin's, built from the same atlas.
+#[test]
+fn lao_map_of_a_multires_volume_equals_the_twin() {
+    use lumivox::{AmbientOcclusion, Lighting, LocalOcclusion, Shading};
+    let case = twin_case();
+    let lao = LocalOcclusion {
+        directions: 8,
+        samples: 8,
+        radius_voxels: 6.0,
+        ..LocalOcclusion::default()
+    };
+    let settings = RenderSettings {
+        jitter: false,
+        skip: false,
+        lighting: Lighting {
+            shading: Shading::None,
+            ambient_occlusion: AmbientOcclusion::Lao,
+            lao,
+            ..Lighting::default()
+        },
+        ..Default::default()
+    };
+    let frame = case.gpu(&settings, 32);
+    assert!(frame.linear.iter().any(|p| p[3] > 0.1));
+    let gpu_map = renderer().read_lao_map(gpu()).unwrap();
+    let u = lumivox::Renderer::lao_uniforms(&case.gv, &case.tf, &settings, 0, lao.directions);
+    let cpu_map = case.with_twin(&settings, 32, |inp| {
+        lumivox_reference::occlusion::lao_map(inp, &u, None)
+    });
+    let max = lumivox_tests::max_abs_diff(&gpu_map, &cpu_map);
+    println!("LAO map on multires: max |GPU − twin| {max:.2e}");
+    assert!(max < 2e-3, "{max}");
+}
