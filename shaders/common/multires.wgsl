@@ -65,6 +65,17 @@ fn edge_weight(rho: f32, delta_i: f32, delta_j: f32) -> f32 {
     return saturate((rho + delta_i) / (delta_i + delta_j));
 }
 
+// Block k ∈ 0..8 of the eight around block corner c (bit a of k: the upper block
+// along axis a), clamped to the grid.
+fn corner_block(c: vec3<i32>, k: u32) -> vec3<i32> {
+    return clamp_block(c - 1 + vec3<i32>(vec3<u32>(k & 1u, (k >> 1u) & 1u, k >> 2u)));
+}
+
+// A block's inset δ in voxels: half its sample spacing.
+fn block_inset(b: vec3<i32>) -> f32 {
+    return 0.5 * BLOCK_EDGE / samples_per_axis(block_entry(b));
+}
+
 // The raw atlas value at volume texture position p.
 fn multires_texel(p: vec3<f32>) -> f32 {
     let v = clamp(p, vec3<f32>(0.0), vec3<f32>(1.0)) * u.volume_dims;
@@ -76,26 +87,39 @@ fn multires_texel(p: vec3<f32>) -> f32 {
     // signed distance from it in voxels.
     let c = vec3<i32>(round(v / BLOCK_EDGE));
     let rho = v - vec3<f32>(c) * BLOCK_EDGE;
-    var blocks: array<vec3<i32>, 8>;
-    var entries: array<vec4<u32>, 8>;
-    var delta: array<f32, 8>;
-    for (var k = 0u; k < 8u; k++) {
-        let o = vec3<i32>(vec3<u32>(k & 1u, (k >> 1u) & 1u, k >> 2u));
-        blocks[k] = clamp_block(c - 1 + o);
-        entries[k] = block_entry(blocks[k]);
-        delta[k] = 0.5 * BLOCK_EDGE / samples_per_axis(entries[k]);
-    }
+    // The eight insets: blocks 0..3 in lower, 4..7 in upper.
+    let lower = vec4<f32>(
+        block_inset(corner_block(c, 0u)),
+        block_inset(corner_block(c, 1u)),
+        block_inset(corner_block(c, 2u)),
+        block_inset(corner_block(c, 3u)),
+    );
+    let upper = vec4<f32>(
+        block_inset(corner_block(c, 4u)),
+        block_inset(corner_block(c, 5u)),
+        block_inset(corner_block(c, 6u)),
+        block_inset(corner_block(c, 7u)),
+    );
     var sum = 0.0;
     var weights = 0.0;
-    for (var k = 0u; k < 8u; k++) {
+    // 8, as a count the shader compiler cannot see (the index has one mip level):
+    // unrolled, the eight fetches of every call multiply the kernel's code, and a
+    // lit kernel calls this seven times per sample (value and gradient).
+    let corners = 8u * textureNumLevels(block_index);
+    for (var k = 0u; k < corners; k++) {
         var w = 1.0;
         for (var a = 0u; a < 3u; a++) {
             let bit = 1u << a;
-            let e = edge_weight(rho[a], delta[k & ~bit], delta[k | bit]);
+            let i = k & ~bit;
+            let j = k | bit;
+            let delta_i = select(lower[i & 3u], upper[i & 3u], i >= 4u);
+            let delta_j = select(lower[j & 3u], upper[j & 3u], j >= 4u);
+            let e = edge_weight(rho[a], delta_i, delta_j);
             w *= select(1.0 - e, e, (k & bit) != 0u);
         }
         if w > 0.0 {
-            sum += w * block_sample(blocks[k], entries[k], v);
+            let b = corner_block(c, k);
+            sum += w * block_sample(b, block_entry(b), v);
         }
         weights += w;
     }

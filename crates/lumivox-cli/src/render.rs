@@ -122,6 +122,45 @@ pub struct RenderArgs {
     /// `sky` for the generated sky with a sun (turns on lighting.environment).
     #[arg(long)]
     pub env: Option<String>,
+    /// Render through the multiresolution path under this GPU memory budget (atlas,
+    /// block index and skipping grid): bytes, or with KB, MB or GB (powers of 1024),
+    /// e.g. 64MB. Block levels are chosen by the error the TF makes visible.
+    #[arg(long, value_parser = parse_bytes)]
+    pub budget: Option<u64>,
+    /// Multiresolution sampling between blocks: maximum-distance (default),
+    /// boundary-split, minimum-distance (interblock interpolation) or intrablock
+    /// (the nearest block only; shows seams).
+    #[arg(long)]
+    pub block_interpolation: Option<lumivox::multires::BlockInterpolation>,
+    /// Multiresolution DVR: the longest step in coarse blocks, in base steps
+    /// (1: off; default 4).
+    #[arg(long)]
+    pub adaptive_steps: Option<u32>,
+}
+
+/// A byte count: digits, optionally with a fraction, then B, KB, MB or GB (also
+/// KiB, MiB, GiB; all powers of 1024), case-insensitive.
+pub(crate) fn parse_bytes(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let split = t
+        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .unwrap_or(t.len());
+    let (number, unit) = t.split_at(split);
+    let value: f64 = number
+        .parse()
+        .map_err(|_| format!("{s:?}: expected a size such as 512MB or 2GB"))?;
+    let scale = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 1u64,
+        "k" | "kb" | "kib" => 1 << 10,
+        "m" | "mb" | "mib" => 1 << 20,
+        "g" | "gb" | "gib" => 1 << 30,
+        other => return Err(format!("{s:?}: unknown unit {other:?} (B, KB, MB or GB)")),
+    };
+    let bytes = value * scale as f64;
+    if !(bytes >= 1.0 && bytes < 1.8e19) {
+        return Err(format!("{s:?}: a budget must be at least one byte"));
+    }
+    Ok(bytes as u64)
 }
 
 pub(crate) fn parse_on_off(s: &str) -> Result<bool, String> {
@@ -307,6 +346,12 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if let Some(b) = args.mc_squared {
         mc.squared_absorption = b;
     }
+    if let Some(m) = args.block_interpolation {
+        s.multires.interpolation = m;
+    }
+    if let Some(n) = args.adaptive_steps {
+        s.multires.adaptive_steps = n;
+    }
     args.light.apply(&mut s.lighting);
     if args.env.is_some() {
         s.lighting.environment.enabled = true;
@@ -323,10 +368,16 @@ pub fn run(args: RenderArgs) -> Result<()> {
         volume.voxel_type().name()
     );
 
-    let t = Instant::now();
-    let gpu_volume = GpuVolume::upload(&ctx, &volume)?;
-    ctx.wait_idle()?;
-    println!("upload: {:.1} ms ({:?})", ms(t), gpu_volume.format);
+    let gpu_volume = match args.budget {
+        Some(budget) => upload_multires(&ctx, &volume, &tf, &scene.settings, budget)?,
+        None => {
+            let t = Instant::now();
+            let gpu_volume = GpuVolume::upload(&ctx, &volume)?;
+            ctx.wait_idle()?;
+            println!("upload: {:.1} ms ({:?})", ms(t), gpu_volume.format);
+            gpu_volume
+        }
+    };
 
     let mut renderer = Renderer::new(&ctx)?;
     if scene.settings.lighting.ambient_occlusion == lumivox::AmbientOcclusion::Dao {
@@ -510,4 +561,79 @@ fn fly_through(
 
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
+}
+
+/// Blocks `volume` (with a progress bar), selects its levels for `tf` under
+/// `budget` bytes and uploads the atlas.
+fn upload_multires(
+    ctx: &GpuContext,
+    volume: &lumivox::Volume,
+    tf: &lumivox::TransferFunction,
+    settings: &lumivox::RenderSettings,
+    budget: u64,
+) -> anyhow::Result<GpuVolume> {
+    use lumivox::multires::{MultiresVolume, plan_for_tf};
+    let t = Instant::now();
+    let bar = indicatif::ProgressBar::new(0).with_style(
+        indicatif::ProgressStyle::with_template("blocking {bar:30} {pos}/{len} blocks")
+            .expect("a valid template"),
+    );
+    let multires =
+        MultiresVolume::build(volume, lumivox::volume::ValueRange::Data, &|done, total| {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        })?;
+    bar.finish_and_clear();
+    println!(
+        "multires blocking: {:.1} ms ({} blocks of 16³ at 5 levels)",
+        ms(t),
+        multires.blocks.len()
+    );
+    let max_dim = ctx.device.limits().max_texture_dimension_3d;
+    let plan = plan_for_tf(&multires, tf, settings.value_range(), budget, max_dim)?;
+    let t = Instant::now();
+    let gpu_volume = GpuVolume::upload_multires(ctx, &multires, &plan)?;
+    ctx.wait_idle()?;
+    let r = gpu_volume
+        .multires
+        .as_ref()
+        .expect("a multiresolution volume");
+    let [ax, ay, az] = r.atlas_dims;
+    println!(
+        "multires selection: {:.1} ms, packing {:.1} ms, upload {:.1} ms",
+        plan.select_time.as_secs_f64() * 1e3,
+        plan.pack_time.as_secs_f64() * 1e3,
+        ms(t)
+    );
+    println!(
+        "multires: {:.1} MB on the GPU of a {:.1} MB budget, atlas {ax}x{ay}x{az}, \
+         reduction {:.1}:1, estimated mean ΔE {:.2}; blocks per level 16³..1³ {:?}, empty {}",
+        r.gpu_bytes as f64 / 1048576.0,
+        budget as f64 / 1048576.0,
+        r.reduction,
+        r.mean_error,
+        r.blocks_per_level,
+        r.empty_blocks
+    );
+    Ok(gpu_volume)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_bytes;
+
+    #[test]
+    fn budgets_parse_with_units() {
+        assert_eq!(parse_bytes("4096").unwrap(), 4096);
+        assert_eq!(parse_bytes("64MB").unwrap(), 64 << 20);
+        assert_eq!(parse_bytes("1.5gb").unwrap(), 3 << 29);
+        assert_eq!(parse_bytes("512 KiB").unwrap(), 512 << 10);
+        assert!(
+            parse_bytes("12 parsecs")
+                .unwrap_err()
+                .contains("unknown unit")
+        );
+        assert!(parse_bytes("MB").is_err());
+        assert!(parse_bytes("0").is_err());
+    }
 }
