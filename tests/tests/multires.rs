@@ -158,9 +158,8 @@ fn contrast(frame: &lumivox::Frame, pairs: &[(usize, usize)]) -> f32 {
 /// interpolation removes. The seam measure is how much more neighbouring pixels
 /// differ (ΔE) across a block face than inside blocks, less the same in the
 /// full-resolution render (what the data itself has there). Measured on
-/// llvmpipe (Mesa 22.3.6), default chest, 256² top view: intrablock 2.2,
-/// minimum distance 0.5, boundary split 0.1, maximum distance −0.1 (the bounds
-/// below leave a wide margin).
+/// llvmpipe (Mesa 22.3.6), default chest, 256² top view: intrablock +2.06,
+/// minimum distance +0.69, boundary split +0.30, maximum distance +0.06.
 #[test]
 fn interblock_interpolation_removes_the_seams_of_intrablock_sampling() {
     let volume = lumivox::assets::default_volume().unwrap();

@@ -30,6 +30,9 @@
 //! Suite `scattering`: see `bench_scattering` (path tracer, light map, Monte-Carlo
 //! iso, and the approximations' ΔE against the path tracer).
 //!
+//! Suite `multires`: see `bench_multires` (reduction vs error, frame time vs
+//! budget, adaptive steps, re-selection on a TF change at 512³).
+//!
 //! Suites `occlusion` and `global`: see `bench_occlusion` (LAO, DAO) and
 //! `bench_global` (global light propagation).
 //!
@@ -102,9 +105,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
         "occlusion" => crate::bench_occlusion::occlusion(&args),
         "global" => crate::bench_global::global(&args),
         "scattering" => crate::bench_scattering::scattering(&args),
+        "multires" => crate::bench_multires::multires(&args),
         other => bail!(
             "unknown suite {other:?} (available: basic, skipping, shading, shadows, occlusion, \
-             global, scattering)"
+             global, scattering, multires)"
         ),
     }
 }

@@ -3,6 +3,7 @@
 mod bench;
 mod bench_global;
 mod bench_light;
+mod bench_multires;
 mod bench_occlusion;
 mod bench_scattering;
 mod convert;
