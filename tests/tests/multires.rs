@@ -263,6 +263,7 @@ fn the_error_grows_smoothly_as_the_budget_shrinks() {
 /// shows its inside, and the twin's inputs for it.
 struct TwinCase {
     tf: TransferFunction,
+    camera: Camera,
     multires: MultiresVolume,
     plan: lumivox::multires::Plan,
     gv: GpuVolume,
@@ -286,6 +287,7 @@ fn twin_case() -> TwinCase {
     let gv = GpuVolume::upload_multires(gpu(), &multires, &plan).unwrap();
     TwinCase {
         tf,
+        camera: Camera::framing_unit_volume(),
         multires,
         plan,
         gv,
@@ -310,8 +312,8 @@ impl TwinCase {
             data_offset: lo,
         };
         let table = lumivox::Renderer::transfer_table(&self.tf, settings);
-        let camera = Camera::framing_unit_volume();
-        let u = lumivox::Renderer::uniforms(&self.gv, &camera, settings, [size, size]).unwrap();
+        let u =
+            lumivox::Renderer::uniforms(&self.gv, &self.camera, settings, [size, size]).unwrap();
         f(&lumivox_reference::raycast::Inputs {
             texels: &texels,
             tf_table: &table,
@@ -330,14 +332,7 @@ impl TwinCase {
         let ctx = gpu();
         let mut target = RenderTarget::new(ctx, size, size).unwrap();
         renderer()
-            .render_frame(
-                ctx,
-                &self.gv,
-                &self.tf,
-                &Camera::framing_unit_volume(),
-                settings,
-                &mut target,
-            )
+            .render_frame(ctx, &self.gv, &self.tf, &self.camera, settings, &mut target)
             .unwrap()
     }
 }
@@ -354,6 +349,7 @@ fn gpu_multires_dvr_equals_the_twin() {
             let settings = RenderSettings {
                 jitter: false,
                 skip: false,
+                background: [0.0; 4],
                 multires: lumivox::multires::MultiresSampling {
                     interpolation: mode,
                     adaptive_steps,
@@ -369,7 +365,7 @@ fn gpu_multires_dvr_equals_the_twin() {
             println!(
                 "{mode:?} adaptive {adaptive_steps}: max |GPU − twin| {max:.2e}, {covered} pixels covered"
             );
-            assert!(covered > 400, "{covered}");
+            assert!((100..1500).contains(&covered), "{covered} of 1600");
             assert!(max < 2e-3, "{mode:?} adaptive {adaptive_steps}: {max}");
         }
     }
@@ -407,5 +403,85 @@ fn lao_map_of_a_multires_volume_equals_the_twin() {
     });
     let max = lumivox_tests::max_abs_diff(&gpu_map, &cpu_map);
     println!("LAO map on multires: max |GPU − twin| {max:.2e}");
+    assert!(max < 2e-3, "{max}");
+}
+
+/// A brick store of the procedural volume, 4160 voxels along x (more than
+/// llvmpipe's 3D texture limit of 4096), written block by block and read back only
+/// at the levels a 1 MB budget selects: it renders within the budget and equals the
+/// twin sampling the same atlas.
+#[test]
+fn a_brick_store_wider_than_the_texture_limit_renders_within_its_budget() {
+    use lumivox::multires::store::{BrickStore, Compression, write_procedural};
+    let dims = [4160, 32, 32];
+    let dir = std::env::temp_dir().join(format!("lumivox-wide-store-{}", std::process::id()));
+    write_procedural(
+        &dir,
+        dims,
+        &|x, y, z| lumivox::volume::synthetic::fine_detail(dims, x, y, z),
+        Compression::Lz4,
+        &|_, _| {},
+    )
+    .unwrap();
+    let (multires, store) = BrickStore::open(&dir).unwrap();
+    let ctx = gpu();
+    let max_dim = ctx.device.limits().max_texture_dimension_3d;
+    if max_dim < dims[0] {
+        let plain = lumivox_tests::volume_from_fn(dims, |x, y, z| {
+            lumivox::volume::synthetic::fine_detail(dims, x, y, z) as f32
+        });
+        let e = GpuVolume::upload(ctx, &plain).unwrap_err();
+        assert!(e.to_string().contains(&max_dim.to_string()), "{e}");
+    }
+    let tf = TransferFunction::from_json(
+        r#"{"points": [[0, 0,0,0,0], [0.25, 0.2,0.5,1,0], [0.5, 1,0.8,0.3,0.4], [1, 1,1,1,0.9]]}"#,
+    )
+    .unwrap();
+    let budget = 1 << 20;
+    let plan = lumivox::multires::plan_for_tf_from(
+        &multires,
+        &store,
+        &tf,
+        ValueRange::Data,
+        budget,
+        max_dim,
+    )
+    .unwrap();
+    assert!(store.bytes_read() > 0 && store.bytes_read() < budget);
+    let gv = GpuVolume::upload_multires(ctx, &multires, &plan).unwrap();
+    assert!(gv.multires.as_ref().unwrap().gpu_bytes <= budget);
+    std::fs::remove_dir_all(&dir).unwrap();
+    // Orthographic, down z, onto a stretch of 80 voxels at the middle of x.
+    let case = TwinCase {
+        tf,
+        camera: Camera {
+            projection: Projection::Orthographic { height: 0.012 },
+            eye: Vec3::new(0.0, 0.0, 1.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            near: 0.1,
+        },
+        multires,
+        plan,
+        gv,
+    };
+    let settings = RenderSettings {
+        jitter: false,
+        skip: false,
+        background: [0.0; 4],
+        ..Default::default()
+    };
+    let size = 48;
+    let gpu_frame = case.gpu(&settings, size);
+    let cpu = case.with_twin(&settings, size, |inp| {
+        lumivox_reference::raycast::render(inp, lumivox::RenderMode::Dvr)
+    });
+    let covered = cpu.iter().filter(|p| p[3] > 0.05).count();
+    let max = lumivox_tests::max_abs_diff(&gpu_frame.linear, &cpu);
+    println!("store {dims:?} at 1 MB: {covered} pixels covered, max |GPU − twin| {max:.2e}");
+    assert!((150..2000).contains(&covered), "{covered} of 2304");
+    let image = lumivox::output::display_image(&gpu_frame);
+    let dir = workspace_root().join("target/test-output/multires");
+    image.save(dir.join("wide_store.png")).unwrap();
     assert!(max < 2e-3, "{max}");
 }

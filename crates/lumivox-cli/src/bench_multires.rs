@@ -17,21 +17,28 @@ use std::time::Instant;
 
 use anyhow::Result;
 use lumivox::multires::{BlockInterpolation, MultiresVolume, plan_for_tf};
-use lumivox::{GpuContext, GpuVolume, RenderSettings, RenderTarget, Renderer, Scene, TransferFunction};
+use lumivox::{
+    GpuContext, GpuVolume, RenderSettings, RenderTarget, Renderer, Scene, TransferFunction,
+};
 use serde_json::json;
 
 use crate::bench::{BenchArgs, median, ms};
 
 fn mean_delta_e(a: &lumivox::Frame, b: &lumivox::Frame) -> f64 {
     use lumivox::output::display_image;
-    f64::from(lumivox::compare::mean_delta_e(&display_image(a), &display_image(b)))
+    f64::from(lumivox::compare::mean_delta_e(
+        &display_image(a),
+        &display_image(b),
+    ))
 }
 
 pub fn multires(args: &BenchArgs) -> Result<()> {
     let (volume, scene, name) = match &args.volume {
         Some(p) => {
-            let mut scene = Scene::default();
-            scene.transfer_function = lumivox::TransferFunctionSource::Named(args.tf.clone());
+            let scene = Scene {
+                transfer_function: lumivox::TransferFunctionSource::Named(args.tf.clone()),
+                ..Scene::default()
+            };
             (lumivox::volume::load(p)?, scene, p.display().to_string())
         }
         None => (
@@ -84,7 +91,9 @@ pub fn multires(args: &BenchArgs) -> Result<()> {
         }
         Ok((image, ms(median(&mut times))))
     };
-    let full_bytes = plan_for_tf(&m, &tf, range, u64::MAX, max_dim)?.selection.full_bytes;
+    let full_bytes = plan_for_tf(&m, &tf, range, u64::MAX, max_dim)?
+        .selection
+        .full_bytes;
     let with = |interpolation, adaptive_steps| {
         let mut s = settings.clone();
         s.multires.interpolation = interpolation;
@@ -96,7 +105,11 @@ pub fn multires(args: &BenchArgs) -> Result<()> {
         with(BlockInterpolation::Intrablock, 4),
     );
     for ratio in [1u64, 2, 4, 8, 16, 32, 64, 128] {
-        let budget = if ratio == 1 { u64::MAX } else { full_bytes / ratio };
+        let budget = if ratio == 1 {
+            u64::MAX
+        } else {
+            full_bytes / ratio
+        };
         let plan = match plan_for_tf(&m, &tf, range, budget, max_dim) {
             Ok(p) => p,
             Err(e) => {
@@ -160,7 +173,13 @@ fn reselect() -> Result<()> {
     let budget = 64 << 20;
     let mut times = Vec::new();
     for k in 0..6 {
-        let plan = plan_for_tf(&m, &tfs[k % 2], lumivox::volume::ValueRange::Data, budget, 4096)?;
+        let plan = plan_for_tf(
+            &m,
+            &tfs[k % 2],
+            lumivox::volume::ValueRange::Data,
+            budget,
+            4096,
+        )?;
         times.push(plan.select_time.as_secs_f64());
     }
     println!(

@@ -1,24 +1,70 @@
 //! `lumivox convert IN OUT`: re-write a volume as raw + JSON sidecar (`.json`,
 //! `.raw`, `.raw.gz`), NRRD (`.nrrd`) or NIfTI (`.nii`, `.nii.gz`), keeping the voxel
-//! type, the values and the geometry.
+//! type, the values and the geometry; with `--bricked`, as a brick store (a
+//! directory of 16³ blocks at five levels, see `lumivox_multires::store`) that
+//! `lumivox render OUT --budget SIZE` reads block by block.
+//!
+//! `lumivox generate OUT --dims X,Y,Z` writes the procedural test volume
+//! (`lumivox::volume::synthetic::fine_detail`) straight into a brick store, one slab
+//! of blocks at a time, so it may be larger than memory and than any texture.
 
 use std::path::PathBuf;
+use std::time::Instant;
 
 use anyhow::Result;
+use lumivox::multires::store::Compression;
 use lumivox::volume::{load_with, save};
 
 #[derive(Debug, clap::Args)]
 pub struct ConvertArgs {
     pub input: PathBuf,
     pub output: PathBuf,
+    /// Write a brick store (a directory) for multiresolution rendering.
+    #[arg(long)]
+    pub bricked: bool,
+    /// With --bricked: none (default) or lz4, per block.
+    #[arg(long, default_value = "none")]
+    pub compression: Compression,
     #[command(flatten)]
     pub load: crate::load_args::LoadArgs,
 }
 
+fn progress_bar(what: &'static str) -> indicatif::ProgressBar {
+    indicatif::ProgressBar::new(0).with_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{what} {{bar:30}} {{pos}}/{{len}} blocks {{eta}}"
+        ))
+        .expect("a valid template"),
+    )
+}
+
 pub fn run(args: ConvertArgs) -> Result<()> {
     let volume = load_with(&args.input, &args.load.options())?;
-    let written = save(&volume, &args.output)?;
     let [x, y, z] = volume.dims();
+    if args.bricked {
+        let t = Instant::now();
+        let bar = progress_bar("blocking");
+        let m = lumivox::multires::MultiresVolume::build(
+            &volume,
+            lumivox::volume::ValueRange::Data,
+            &|done, total| {
+                bar.set_length(total as u64);
+                bar.set_position(done as u64);
+            },
+        )?;
+        bar.finish_and_clear();
+        let bytes = lumivox::multires::store::write(&args.output, &m, args.compression)?;
+        println!(
+            "wrote the brick store {} ({x}x{y}x{z}, {} blocks, {:.1} MB of levels, {:?}) in {:.1} s",
+            args.output.display(),
+            m.blocks.len(),
+            bytes as f64 / 1048576.0,
+            args.compression,
+            t.elapsed().as_secs_f64()
+        );
+        return Ok(());
+    }
+    let written = save(&volume, &args.output)?;
     for path in written {
         println!(
             "wrote {} ({x}x{y}x{z} {})",
@@ -26,5 +72,48 @@ pub fn run(args: ConvertArgs) -> Result<()> {
             volume.voxel_type().name()
         );
     }
+    Ok(())
+}
+
+#[derive(Debug, clap::Args)]
+pub struct GenerateArgs {
+    /// The brick store to write (a directory).
+    pub output: PathBuf,
+    /// Voxels per axis, e.g. 2048,2048,2048 or 4608,256,256.
+    #[arg(long, value_delimiter = ',', default_value = "512,512,512")]
+    pub dims: Vec<u32>,
+    /// none (default) or lz4, per block.
+    #[arg(long, default_value = "none")]
+    pub compression: Compression,
+}
+
+pub fn generate(args: GenerateArgs) -> Result<()> {
+    let dims: [u32; 3] = args
+        .dims
+        .as_slice()
+        .try_into()
+        .map_err(|_| anyhow::anyhow!("--dims takes three numbers"))?;
+    let t = Instant::now();
+    let bar = progress_bar("generating");
+    let bytes = lumivox::multires::store::write_procedural(
+        &args.output,
+        dims,
+        &|x, y, z| lumivox::volume::synthetic::fine_detail(dims, x, y, z),
+        args.compression,
+        &|done, total| {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        },
+    )?;
+    bar.finish_and_clear();
+    let seconds = t.elapsed().as_secs_f64();
+    let [x, y, z] = dims;
+    println!(
+        "wrote the brick store {} ({x}x{y}x{z}, {:.1} MB of levels, {:?}) in {seconds:.1} s ({:.1} MB/s)",
+        args.output.display(),
+        bytes as f64 / 1048576.0,
+        args.compression,
+        bytes as f64 / 1048576.0 / seconds
+    );
     Ok(())
 }

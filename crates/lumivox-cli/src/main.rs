@@ -33,8 +33,11 @@ enum Command {
     Info(info::InfoArgs),
     /// Measure kernel throughput; prints one JSON object per case.
     Bench(bench::BenchArgs),
-    /// Re-write a volume as raw + JSON sidecar, NRRD or NIfTI.
+    /// Re-write a volume as raw + JSON sidecar, NRRD or NIfTI, or (--bricked) as a
+    /// brick store for multiresolution rendering.
     Convert(convert::ConvertArgs),
+    /// Write the procedural test volume (fine detail at any size) as a brick store.
+    Generate(convert::GenerateArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -43,5 +46,6 @@ fn main() -> anyhow::Result<()> {
         Command::Info(args) => info::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Convert(args) => convert::run(args),
+        Command::Generate(args) => convert::generate(args),
     }
 }

@@ -157,7 +157,7 @@ pub(crate) fn parse_bytes(s: &str) -> Result<u64, String> {
         other => return Err(format!("{s:?}: unknown unit {other:?} (B, KB, MB or GB)")),
     };
     let bytes = value * scale as f64;
-    if !(bytes >= 1.0 && bytes < 1.8e19) {
+    if !(1.0..1.8e19).contains(&bytes) {
         return Err(format!("{s:?}: a budget must be at least one byte"));
     }
     Ok(bytes as u64)
@@ -267,8 +267,32 @@ pub fn resolve(input: Option<&Path>, options: &LoadOptions) -> Result<(Scene, Vo
     }
 }
 
+/// What `render` draws: a volume in memory, or a brick store on disk.
+enum Source {
+    Memory(Volume),
+    Store(
+        Box<(
+            lumivox::multires::MultiresVolume,
+            lumivox::multires::store::BrickStore,
+        )>,
+    ),
+}
+
 pub fn run(args: RenderArgs) -> Result<()> {
-    let (mut scene, volume, name) = resolve(args.input.as_deref(), &args.load.options())?;
+    let (mut scene, source, name) = match args.input.as_deref() {
+        Some(path) if lumivox::multires::store::is_store(path) => {
+            let (m, store) = lumivox::multires::store::BrickStore::open(path)?;
+            (
+                Scene::default(),
+                Source::Store(Box::new((m, store))),
+                path.display().to_string(),
+            )
+        }
+        input => {
+            let (scene, volume, name) = resolve(input, &args.load.options())?;
+            (scene, Source::Memory(volume), name)
+        }
+    };
     if let Some(tf) = args.tf {
         scene.transfer_function = TransferFunctionSource::Named(tf);
     }
@@ -362,28 +386,68 @@ pub fn run(args: RenderArgs) -> Result<()> {
 
     let ctx = GpuContext::new()?;
     println!("adapter: {}", ctx.adapter_summary());
-    let [nx, ny, nz] = volume.dims();
-    println!(
-        "volume: {name}: {nx}x{ny}x{nz} {}",
-        volume.voxel_type().name()
-    );
-
-    let gpu_volume = match args.budget {
-        Some(budget) => upload_multires(&ctx, &volume, &tf, &scene.settings, budget)?,
-        None => {
-            let t = Instant::now();
-            let gpu_volume = GpuVolume::upload(&ctx, &volume)?;
-            ctx.wait_idle()?;
-            println!("upload: {:.1} ms ({:?})", ms(t), gpu_volume.format);
-            gpu_volume
+    let gpu_volume = match (&source, args.budget) {
+        (Source::Memory(volume), budget) => {
+            let [nx, ny, nz] = volume.dims();
+            println!(
+                "volume: {name}: {nx}x{ny}x{nz} {}",
+                volume.voxel_type().name()
+            );
+            match budget {
+                Some(budget) => upload_multires(&ctx, volume, &tf, &scene.settings, budget)?,
+                None => {
+                    let t = Instant::now();
+                    let gpu_volume = GpuVolume::upload(&ctx, volume)?;
+                    ctx.wait_idle()?;
+                    println!("upload: {:.1} ms ({:?})", ms(t), gpu_volume.format);
+                    gpu_volume
+                }
+            }
         }
+        (Source::Store(stored), Some(budget)) => {
+            let (m, store) = &**stored;
+            let [nx, ny, nz] = m.dims;
+            println!(
+                "brick store: {name}: {nx}x{ny}x{nz}, {} blocks",
+                m.blocks.len()
+            );
+            let max_dim = ctx.device.limits().max_texture_dimension_3d;
+            let plan = lumivox::multires::plan_for_tf_from(
+                m,
+                store,
+                &tf,
+                scene.settings.value_range(),
+                budget,
+                max_dim,
+            )?;
+            let read = plan.pack_time.as_secs_f64().max(1e-9);
+            let selected = plan.selection.levels.iter().flatten().count();
+            println!(
+                "read {:.1} MB of selected blocks from disk while packing: {:.1} ms, {:.0} MB/s, \
+                 {:.0} blocks/s",
+                store.bytes_read() as f64 / 1048576.0,
+                read * 1e3,
+                store.bytes_read() as f64 / 1048576.0 / read,
+                selected as f64 / read
+            );
+            upload_plan(&ctx, m, &plan, budget)?
+        }
+        (Source::Store(..), None) => anyhow::bail!(
+            "{name} is a brick store: it renders through the multiresolution path; give the GPU \
+             memory budget with --budget SIZE (e.g. --budget 256MB)"
+        ),
     };
 
     let mut renderer = Renderer::new(&ctx)?;
     if scene.settings.lighting.ambient_occlusion == lumivox::AmbientOcclusion::Dao {
+        let Source::Memory(volume) = &source else {
+            anyhow::bail!(
+                "dynamic ambient occlusion needs the volume in memory, not a brick store"
+            );
+        };
         let t = Instant::now();
         let histograms = lumivox::LocalHistograms::compute(
-            &volume,
+            volume,
             scene.settings.value_range(),
             &scene.settings.lighting.dao,
         )?;
@@ -591,8 +655,18 @@ fn upload_multires(
     );
     let max_dim = ctx.device.limits().max_texture_dimension_3d;
     let plan = plan_for_tf(&multires, tf, settings.value_range(), budget, max_dim)?;
+    upload_plan(ctx, &multires, &plan, budget)
+}
+
+/// Uploads a multiresolution volume's plan and prints what it keeps.
+fn upload_plan(
+    ctx: &GpuContext,
+    multires: &lumivox::multires::MultiresVolume,
+    plan: &lumivox::multires::Plan,
+    budget: u64,
+) -> anyhow::Result<GpuVolume> {
     let t = Instant::now();
-    let gpu_volume = GpuVolume::upload_multires(ctx, &multires, &plan)?;
+    let gpu_volume = GpuVolume::upload_multires(ctx, multires, plan)?;
     ctx.wait_idle()?;
     let r = gpu_volume
         .multires

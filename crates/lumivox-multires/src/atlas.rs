@@ -15,6 +15,8 @@
 //! samples, so neighbours at different levels meet with a seam that interblock
 //! interpolation (Ljung et al. 2006) removes.
 
+use crate::MultiresError;
+use crate::blocks::BlockSource;
 use crate::blocks::{BLOCK_EDGE, LEVELS, MultiresVolume, level_edge};
 use crate::lod::Selection;
 use lumivox_scene::multires::BlockInterpolation;
@@ -75,13 +77,50 @@ fn page_grid(pages: u64, max_dim: u32) -> Result<[u32; 3], AtlasError> {
 }
 
 impl Atlas {
-    /// Packs `volume`'s blocks at the `selection`'s levels; `max_dim` is the 3D
-    /// texture limit per axis.
+    /// The atlas's page grid for `selection`, without reading any block.
+    fn page_grid_of(selection: &Selection, max_dim: u32) -> Result<[u32; 3], AtlasError> {
+        let mut per_level = [0u64; LEVELS];
+        for l in selection.levels.iter().flatten() {
+            per_level[*l as usize] += 1;
+        }
+        let pages: u64 = (0..LEVELS)
+            .map(|l| per_level[l].div_ceil((BLOCK_EDGE / level_edge(l)).pow(3) as u64))
+            .sum::<u64>()
+            .max(1);
+        page_grid(pages, max_dim)
+    }
+
+    /// The bytes of the atlas texture `selection` packs into (what
+    /// [`Atlas::bytes`] of its packing gives), without reading any block.
+    pub fn bytes_for(selection: &Selection, max_dim: u32) -> Result<u64, AtlasError> {
+        let g = Self::page_grid_of(selection, max_dim)?;
+        Ok(g.iter()
+            .map(|&p| u64::from(p * BLOCK_EDGE))
+            .product::<u64>()
+            * 2)
+    }
+
+    /// Packs `volume`'s blocks (in memory) at the `selection`'s levels; `max_dim`
+    /// is the 3D texture limit per axis.
     pub fn pack(
         volume: &MultiresVolume,
         selection: &Selection,
         max_dim: u32,
     ) -> Result<Self, AtlasError> {
+        Self::pack_from(volume, volume, selection, max_dim).map_err(|e| match e {
+            MultiresError::Atlas(e) => e,
+            e => unreachable!("blocks in memory cannot fail to read: {e}"),
+        })
+    }
+
+    /// [`Atlas::pack`] reading the selected levels from `source` (memory, or a
+    /// brick store on disk).
+    pub fn pack_from(
+        volume: &MultiresVolume,
+        source: &dyn BlockSource,
+        selection: &Selection,
+        max_dim: u32,
+    ) -> Result<Self, MultiresError> {
         let mut by_level: [Vec<usize>; LEVELS] = Default::default();
         for (i, l) in selection.levels.iter().enumerate() {
             if let Some(l) = l {
@@ -89,11 +128,7 @@ impl Atlas {
             }
         }
         let per_page = |l: usize| (BLOCK_EDGE / level_edge(l)).pow(3) as u64;
-        let pages: u64 = (0..LEVELS)
-            .map(|l| (by_level[l].len() as u64).div_ceil(per_page(l)))
-            .sum::<u64>()
-            .max(1);
-        let page_grid = page_grid(pages, max_dim)?;
+        let page_grid = Self::page_grid_of(selection, max_dim)?;
         let dims = page_grid.map(|p| p * BLOCK_EDGE);
         let mut texels = vec![0u16; (dims[0] * dims[1] * dims[2]) as usize];
         let mut index = vec![
@@ -105,7 +140,7 @@ impl Atlas {
             volume.blocks.len()
         ];
         for (entry, block) in index.iter_mut().zip(&volume.blocks) {
-            entry.mean = block.values[crate::blocks::level_offset(LEVELS - 1)];
+            entry.mean = block.mean;
         }
         let mut page = 0u64;
         for (l, blocks) in by_level.iter().enumerate() {
@@ -123,14 +158,13 @@ impl Atlas {
                     let offset = [0, 1, 2].map(|a| p[a] * BLOCK_EDGE + cell[a] * e);
                     index[b].offset = offset;
                     index[b].level = Some(l as u8);
-                    let block = &volume.blocks[b];
-                    let start = crate::blocks::level_offset(l);
+                    let values = source.level_values(b, l)?;
                     for z in 0..e {
                         for y in 0..e {
                             for x in 0..e {
                                 let t = [offset[0] + x, offset[1] + y, offset[2] + z];
                                 texels[(t[0] + dims[0] * (t[1] + dims[1] * t[2])) as usize] =
-                                    block.values[start + (x + e * (y + e * z)) as usize];
+                                    values[(x + e * (y + e * z)) as usize];
                             }
                         }
                     }

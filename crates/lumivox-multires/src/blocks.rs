@@ -17,6 +17,8 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use lumivox_scene::VolumeGeometry;
+
+pub use crate::blocks_source::BlockSource;
 use lumivox_volume::{ValueRange, ValueSummary, Volume};
 use rayon::prelude::*;
 
@@ -57,8 +59,11 @@ pub const BLOCK_VALUES: usize = level_offset(LEVELS);
 /// One block at every level, with its summary.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Block {
-    /// Normalised values × 65535, level after level (finest first), x fastest.
+    /// Normalised values × 65535, level after level (finest first), x fastest;
+    /// empty for a block whose levels stay on disk (`crate::store`).
     pub values: Vec<u16>,
+    /// Its 1³ level: the mean.
+    pub mean: u16,
     /// The range of the normalised values inside the volume.
     pub min: f32,
     pub max: f32,
@@ -99,6 +104,7 @@ pub struct MultiresVolume {
     /// Where the volume sits in the scene, and what its value ranges resolve
     /// against, as a renderer needs them without the voxels.
     pub geometry: VolumeGeometry,
+    pub world_from_voxel: glam::Mat4,
     pub summary: ValueSummary,
 }
 
@@ -131,7 +137,11 @@ impl MultiresVolume {
                     (i / grid[0]) % grid[1],
                     i / (grid[0] * grid[1]),
                 ];
-                let block = build_block(volume, value_range, b);
+                let block = build_block(dims, b, &|x, y, z| {
+                    let [lo, hi] = value_range;
+                    let scale = if hi > lo { 1.0 / (hi - lo) } else { 0.0 };
+                    ((volume.get(x, y, z) - lo) * scale).clamp(0.0, 1.0)
+                });
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 progress(n, total);
                 block
@@ -143,6 +153,7 @@ impl MultiresVolume {
             value_range,
             blocks,
             geometry: VolumeGeometry::of(volume),
+            world_from_voxel: volume.world_from_voxel(),
             summary: ValueSummary::of(volume),
         })
     }
@@ -180,9 +191,13 @@ impl MultiresVolume {
     }
 }
 
-fn build_block(volume: &Volume, [lo, hi]: [f64; 2], b: [u32; 3]) -> Block {
-    let dims = volume.dims();
-    let scale = if hi > lo { 1.0 / (hi - lo) } else { 0.0 };
+/// Block `b` of a volume of `dims` voxels whose normalised value at voxel (x, y, z)
+/// is `value(x, y, z)` ∈ [0, 1]: its levels and summary.
+pub fn build_block(
+    dims: [u32; 3],
+    b: [u32; 3],
+    value: &(dyn Fn(u32, u32, u32) -> f64 + Sync),
+) -> Block {
     let e = BLOCK_EDGE;
     let mut values = vec![0u16; BLOCK_VALUES];
     // Level 0: the voxels, padded by repeating the last one.
@@ -193,7 +208,7 @@ fn build_block(volume: &Volume, [lo, hi]: [f64; 2], b: [u32; 3]) -> Block {
             for x in 0..e {
                 let v = [b[0] * e + x, b[1] * e + y, b[2] * e + z];
                 let c = [0, 1, 2].map(|a| v[a].min(dims[a] - 1));
-                let s = ((volume.get(c[0], c[1], c[2]) - lo) * scale).clamp(0.0, 1.0);
+                let s = value(c[0], c[1], c[2]);
                 let at = (x + e * (y + e * z)) as usize;
                 level[at] = s;
                 inside[at] = (0..3).all(|a| v[a] < dims[a]);
@@ -236,6 +251,7 @@ fn build_block(volume: &Volume, [lo, hi]: [f64; 2], b: [u32; 3]) -> Block {
     }
     let mut block = Block {
         values: Vec::new(),
+        mean: values[level_offset(LEVELS - 1)],
         min: min as f32,
         max: max as f32,
         count: 0,

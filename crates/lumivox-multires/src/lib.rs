@@ -20,14 +20,17 @@
 
 pub mod atlas;
 pub mod blocks;
+mod blocks_source;
 pub mod color;
 pub mod lod;
 pub mod plan;
+pub mod store;
 
 pub use atlas::{Atlas, AtlasError};
+pub use blocks::BlockSource;
 pub use blocks::{BLOCK_EDGE, Block, LEVELS, MultiresVolume};
 pub use lod::{BlockClass, LevelErrors, Selection};
-pub use plan::{Plan, plan, plan_for_tf, table_in_block_units};
+pub use plan::{Plan, plan, plan_for_tf, plan_for_tf_from, plan_from, table_in_block_units};
 
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -41,4 +44,8 @@ pub enum MultiresError {
     NotScalar(u8),
     #[error(transparent)]
     Atlas(#[from] AtlasError),
+    #[error("this multiresolution volume keeps its blocks on disk: read them from its brick store")]
+    NotInMemory,
+    #[error(transparent)]
+    Store(#[from] crate::store::StoreError),
 }

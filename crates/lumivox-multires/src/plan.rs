@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 use crate::atlas::Atlas;
 use crate::lod::{Selection, all_errors, select, tf_lookup};
-use crate::{MultiresError, MultiresVolume};
+use crate::{BlockSource, MultiresError, MultiresVolume};
 
 /// The index texture's bytes per block (`Rgba16Uint`).
 pub const INDEX_BYTES_PER_BLOCK: u64 = 8;
@@ -72,6 +72,17 @@ pub fn plan(
     budget_bytes: u64,
     max_dim: u32,
 ) -> Result<Plan, MultiresError> {
+    plan_from(volume, volume, table, budget_bytes, max_dim)
+}
+
+/// [`plan`] reading the selected levels from `source` (e.g. a brick store).
+pub fn plan_from(
+    volume: &MultiresVolume,
+    source: &dyn BlockSource,
+    table: &[[f32; 4]],
+    budget_bytes: u64,
+    max_dim: u32,
+) -> Result<Plan, MultiresError> {
     let started = Instant::now();
     let errors = all_errors(volume, table);
     let per_block = volume.blocks.len() as u64 * (INDEX_BYTES_PER_BLOCK + SKIPPING_BYTES_PER_BLOCK);
@@ -82,29 +93,31 @@ pub fn plan(
     let mut atlas_budget = budget_bytes
         .checked_sub(per_block)
         .ok_or_else(|| too_small(per_block))?;
-    loop {
+    // Fit the pages first (no block is read), then pack once.
+    let selection = loop {
         let selection =
             select(volume, &errors, atlas_budget, ATLAS_BYTES_PER_TEXEL).map_err(|e| match e {
                 MultiresError::BudgetTooSmall { needed, .. } => too_small(needed + per_block),
                 e => e,
             })?;
-        let select_time = started.elapsed();
-        let packing = Instant::now();
-        let atlas = Atlas::pack(volume, &selection, max_dim)?;
-        let plan = Plan {
-            selection,
-            atlas,
-            select_time,
-            pack_time: packing.elapsed(),
-        };
-        let over = plan.gpu_bytes().saturating_sub(budget_bytes);
+        let bytes = Atlas::bytes_for(&selection, max_dim)? + per_block;
+        let over = bytes.saturating_sub(budget_bytes);
         if over == 0 {
-            return Ok(plan);
+            break selection;
         }
         atlas_budget = atlas_budget
             .checked_sub(over)
-            .ok_or_else(|| too_small(plan.gpu_bytes()))?;
-    }
+            .ok_or_else(|| too_small(bytes))?;
+    };
+    let select_time = started.elapsed();
+    let packing = Instant::now();
+    let atlas = Atlas::pack_from(volume, source, &selection, max_dim)?;
+    Ok(Plan {
+        selection,
+        atlas,
+        select_time,
+        pack_time: packing.elapsed(),
+    })
 }
 
 /// [`plan`] for a transfer function as the renderer applies it: baked per unit
@@ -116,10 +129,22 @@ pub fn plan_for_tf(
     budget_bytes: u64,
     max_dim: u32,
 ) -> Result<Plan, MultiresError> {
+    plan_for_tf_from(volume, volume, tf, range, budget_bytes, max_dim)
+}
+
+/// [`plan_for_tf`] reading the selected levels from `source`.
+pub fn plan_for_tf_from(
+    volume: &MultiresVolume,
+    source: &dyn BlockSource,
+    tf: &lumivox_scene::TransferFunction,
+    range: lumivox_volume::ValueRange,
+    budget_bytes: u64,
+    max_dim: u32,
+) -> Result<Plan, MultiresError> {
     let table = table_in_block_units(
         &tf.bake(None),
         range.resolve(&volume.summary),
         volume.value_range,
     );
-    plan(volume, &table, budget_bytes, max_dim)
+    plan_from(volume, source, &table, budget_bytes, max_dim)
 }

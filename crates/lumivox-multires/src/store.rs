@@ -1,0 +1,626 @@
+//! The brick store: a multiresolution volume on disk, so that a renderer reads
+//! only the block summaries up front and then only the levels it selects
+//! (tutorial, "Out-of-Core Data Management": few large reads, precomputed levels).
+//!
+//! A store is a directory:
+//!
+//! - `store.json`: the header. It holds the format and version, the voxel dims, the
+//!   value range the blocks are normalised over, `world_from_voxel`, the
+//!   compression (`none` or `lz4`) and the value summary (data range and a
+//!   4096-bin histogram) that value ranges resolve against.
+//! - `summary.bin`: per block in index order (x fastest), its mean, voxel count,
+//!   value range, 32-bin histogram and per level the values shown per bin; 782
+//!   bytes per block, little-endian.
+//! - `level0.bin` … `level4.bin`: per level, every block's samples (16-bit,
+//!   x fastest) one after another in index order, so a row of blocks is one
+//!   contiguous read. Each block is lz4-compressed on its own when asked.
+//! - `level0.idx` … `level4.idx`: per level, the byte offset of every block in its
+//!   `.bin` and the file's end (u64 each).
+//!
+//! Every size is checked against the header before anything is allocated. A store
+//! whose files disagree is an error that names the file, never a panic.
+
+use std::borrow::Cow;
+use std::fs::File;
+use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use glam::Mat4;
+use lumivox_scene::VolumeGeometry;
+use lumivox_volume::Histogram;
+use lumivox_volume::ValueSummary;
+use serde::{Deserialize, Serialize};
+
+use crate::MultiresError;
+use crate::blocks::BlockSource;
+use crate::blocks::{BINS, BLOCK_EDGE, Block, LEVELS, MultiresVolume, level_voxels};
+
+pub const FORMAT: &str = "lumivox-bricks";
+pub const VERSION: u32 = 1;
+/// Bytes of one block's record in `summary.bin`.
+pub const SUMMARY_RECORD: usize = 2 + 4 + 4 + 4 + 4 * BINS + 4 * BINS * LEVELS;
+/// Bins of the stored value histogram.
+const HISTOGRAM_BINS: usize = ValueSummary::BINS;
+/// The largest dims a store may declare per axis (about a million voxels).
+const MAX_DIM: u32 = 1 << 20;
+
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum StoreError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Format { path: PathBuf, message: String },
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> StoreError + '_ {
+    move |source| StoreError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn format_error(path: &Path, message: impl Into<String>) -> StoreError {
+    StoreError::Format {
+        path: path.to_path_buf(),
+        message: message.into(),
+    }
+}
+
+/// How each block's samples are stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Compression {
+    #[default]
+    None,
+    Lz4,
+}
+
+impl std::str::FromStr for Compression {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "none" => Ok(Self::None),
+            "lz4" => Ok(Self::Lz4),
+            _ => Err(format!("unknown compression {s:?} (none, lz4)")),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Header {
+    format: String,
+    version: u32,
+    dims: [u32; 3],
+    value_range: [f64; 2],
+    /// Column-major.
+    world_from_voxel: [f32; 16],
+    compression: Compression,
+    default_range: [f64; 2],
+    data_range: [f64; 2],
+    histogram_range: [f64; 2],
+    histogram: Vec<u64>,
+}
+
+fn grid_of(dims: [u32; 3]) -> [u32; 3] {
+    dims.map(|n| n.div_ceil(BLOCK_EDGE))
+}
+
+fn level_path(dir: &Path, l: usize, ext: &str) -> PathBuf {
+    dir.join(format!("level{l}.{ext}"))
+}
+
+/// Whether `path` is a brick store (a directory with a `store.json`).
+pub fn is_store(path: &Path) -> bool {
+    path.is_dir() && path.join("store.json").is_file()
+}
+
+/// Writes a store block by block, in index order, never holding the volume.
+#[derive(Debug)]
+pub struct StoreWriter {
+    dir: PathBuf,
+    dims: [u32; 3],
+    value_range: [f64; 2],
+    world_from_voxel: Mat4,
+    compression: Compression,
+    levels: Vec<BufWriter<File>>,
+    offsets: [Vec<u64>; LEVELS],
+    summary: BufWriter<File>,
+    next_block: usize,
+    histogram: Vec<u64>,
+    data_range: [f64; 2],
+    /// Bytes written to the level files.
+    pub bytes_written: u64,
+}
+
+impl StoreWriter {
+    /// Creates `dir` (if needed) and the store's files for a volume of `dims` voxels
+    /// whose blocks hold values normalised over `value_range`.
+    pub fn create(
+        dir: &Path,
+        dims: [u32; 3],
+        value_range: [f64; 2],
+        world_from_voxel: Mat4,
+        compression: Compression,
+    ) -> Result<Self, StoreError> {
+        if dims.iter().any(|&d| d == 0 || d > MAX_DIM) {
+            return Err(format_error(
+                dir,
+                format!("dims {dims:?} must be in 1..={MAX_DIM}"),
+            ));
+        }
+        std::fs::create_dir_all(dir).map_err(io(dir))?;
+        let create = |path: PathBuf| {
+            File::create(&path)
+                .map(BufWriter::new)
+                .map_err(|e| StoreError::Io { path, source: e })
+        };
+        let levels = (0..LEVELS)
+            .map(|l| create(level_path(dir, l, "bin")))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            dims,
+            value_range,
+            world_from_voxel,
+            compression,
+            levels,
+            offsets: std::array::from_fn(|_| vec![0]),
+            summary: create(dir.join("summary.bin"))?,
+            next_block: 0,
+            histogram: vec![0; HISTOGRAM_BINS],
+            data_range: [f64::INFINITY, f64::NEG_INFINITY],
+            bytes_written: 0,
+        })
+    }
+
+    /// Appends the next block (index order) with all its levels.
+    pub fn add(&mut self, block: &Block) -> Result<(), StoreError> {
+        let grid = grid_of(self.dims);
+        let i = self.next_block as u32;
+        let b = [
+            i % grid[0],
+            (i / grid[0]) % grid[1],
+            i / (grid[0] * grid[1]),
+        ];
+        // The value histogram over the voxels inside the volume.
+        let e = BLOCK_EDGE;
+        for z in 0..e {
+            for y in 0..e {
+                for x in 0..e {
+                    let v = [b[0] * e + x, b[1] * e + y, b[2] * e + z];
+                    if (0..3).all(|a| v[a] < self.dims[a]) {
+                        let s = f64::from(block.values[(x + e * (y + e * z)) as usize]) / 65535.0;
+                        let bin = ((s * HISTOGRAM_BINS as f64) as usize).min(HISTOGRAM_BINS - 1);
+                        self.histogram[bin] += 1;
+                    }
+                }
+            }
+        }
+        let [lo, hi] = self.value_range;
+        for s in [block.min, block.max] {
+            let data = lo + f64::from(s) * (hi - lo);
+            self.data_range = [self.data_range[0].min(data), self.data_range[1].max(data)];
+        }
+        for l in 0..LEVELS {
+            let start = crate::blocks::level_offset(l);
+            let values = &block.values[start..start + level_voxels(l)];
+            let raw: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+            let bytes = match self.compression {
+                Compression::None => raw,
+                Compression::Lz4 => lz4_flex::block::compress(&raw),
+            };
+            let path = level_path(&self.dir, l, "bin");
+            self.levels[l].write_all(&bytes).map_err(io(&path))?;
+            let end = self.offsets[l].last().copied().unwrap_or(0) + bytes.len() as u64;
+            self.offsets[l].push(end);
+            self.bytes_written += bytes.len() as u64;
+        }
+        let mut record = Vec::with_capacity(SUMMARY_RECORD);
+        record.extend(block.mean.to_le_bytes());
+        record.extend(block.count.to_le_bytes());
+        record.extend(block.min.to_le_bytes());
+        record.extend(block.max.to_le_bytes());
+        for h in block.histogram {
+            record.extend(h.to_le_bytes());
+        }
+        for level in &block.shown {
+            for s in level {
+                record.extend(s.to_le_bytes());
+            }
+        }
+        let path = self.dir.join("summary.bin");
+        self.summary.write_all(&record).map_err(io(&path))?;
+        self.next_block += 1;
+        Ok(())
+    }
+
+    /// Writes the offsets and the header once every block was added.
+    pub fn finish(mut self) -> Result<(), StoreError> {
+        let grid = grid_of(self.dims);
+        let count = (grid[0] * grid[1] * grid[2]) as usize;
+        if self.next_block != count {
+            return Err(format_error(
+                &self.dir,
+                format!("{} of {count} blocks were written", self.next_block),
+            ));
+        }
+        for (l, offsets) in self.offsets.iter().enumerate() {
+            let path = level_path(&self.dir, l, "idx");
+            let bytes: Vec<u8> = offsets.iter().flat_map(|o| o.to_le_bytes()).collect();
+            std::fs::write(&path, bytes).map_err(io(&path))?;
+            self.levels[l]
+                .flush()
+                .map_err(io(&level_path(&self.dir, l, "bin")))?;
+        }
+        let summary_path = self.dir.join("summary.bin");
+        self.summary.flush().map_err(io(&summary_path))?;
+        let header = Header {
+            format: FORMAT.into(),
+            version: VERSION,
+            dims: self.dims,
+            value_range: self.value_range,
+            world_from_voxel: self.world_from_voxel.to_cols_array(),
+            compression: self.compression,
+            default_range: self.value_range,
+            data_range: self.data_range,
+            histogram_range: [0.0, 1.0],
+            histogram: self.histogram,
+        };
+        let path = self.dir.join("store.json");
+        let text = serde_json::to_string_pretty(&header).expect("a header serialises");
+        std::fs::write(&path, text).map_err(io(&path))
+    }
+}
+
+/// Writes `volume` (with its levels in memory) as a store in `dir`.
+pub fn write(
+    dir: &Path,
+    volume: &MultiresVolume,
+    compression: Compression,
+) -> Result<u64, StoreError> {
+    let mut w = StoreWriter::create(
+        dir,
+        volume.dims,
+        volume.value_range,
+        volume.world_from_voxel,
+        compression,
+    )?;
+    for block in &volume.blocks {
+        w.add(block)?;
+    }
+    let bytes = w.bytes_written;
+    w.finish()?;
+    Ok(bytes)
+}
+
+/// Writes a store for the procedural volume of `dims` voxels whose normalised value
+/// at voxel (x, y, z) is `value(x, y, z)` ∈ [0, 1], without ever holding it: one
+/// slab of blocks at a time, built in parallel. `progress(done, total)` counts
+/// blocks. Returns the bytes of the level files.
+pub fn write_procedural(
+    dir: &Path,
+    dims: [u32; 3],
+    value: &(dyn Fn(u32, u32, u32) -> f64 + Sync),
+    compression: Compression,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<u64, StoreError> {
+    use rayon::prelude::*;
+    let mut w = StoreWriter::create(dir, dims, [0.0, 1.0], Mat4::IDENTITY, compression)?;
+    let grid = grid_of(dims);
+    let per_slab = (grid[0] * grid[1]) as usize;
+    let total = per_slab * grid[2] as usize;
+    for z in 0..grid[2] {
+        let blocks: Vec<Block> = (0..per_slab)
+            .into_par_iter()
+            .map(|i| {
+                let i = i as u32;
+                crate::blocks::build_block(dims, [i % grid[0], i / grid[0], z], value)
+            })
+            .collect();
+        for block in &blocks {
+            w.add(block)?;
+        }
+        progress(per_slab * (z as usize + 1), total);
+    }
+    let bytes = w.bytes_written;
+    w.finish()?;
+    Ok(bytes)
+}
+
+/// An open store: reads the levels the atlas asks for.
+#[derive(Debug)]
+pub struct BrickStore {
+    dir: PathBuf,
+    compression: Compression,
+    files: Vec<Mutex<File>>,
+    offsets: Vec<Vec<u64>>,
+    bytes_read: std::sync::atomic::AtomicU64,
+}
+
+impl BrickStore {
+    /// Opens the store in `dir`: the header and the block summaries are read into
+    /// a [`MultiresVolume`] without samples; the samples stay on disk.
+    pub fn open(dir: &Path) -> Result<(MultiresVolume, Self), StoreError> {
+        let header_path = dir.join("store.json");
+        let text = std::fs::read_to_string(&header_path).map_err(io(&header_path))?;
+        let h: Header = serde_json::from_str(&text)
+            .map_err(|e| format_error(&header_path, format!("not a brick store header: {e}")))?;
+        if h.format != FORMAT || h.version != VERSION {
+            return Err(format_error(
+                &header_path,
+                format!(
+                    "format {:?} version {} (this build reads {FORMAT:?} version {VERSION})",
+                    h.format, h.version
+                ),
+            ));
+        }
+        if h.dims.iter().any(|&d| d == 0 || d > MAX_DIM) {
+            return Err(format_error(
+                &header_path,
+                format!("dims {:?} must be in 1..={MAX_DIM}", h.dims),
+            ));
+        }
+        if h.histogram.is_empty() || h.histogram.len() > 1 << 20 {
+            return Err(format_error(
+                &header_path,
+                "the value histogram has no or too many bins",
+            ));
+        }
+        let grid = grid_of(h.dims);
+        let count = grid.iter().map(|&g| u64::from(g)).product::<u64>();
+        let file_len = |path: &Path| std::fs::metadata(path).map(|m| m.len()).map_err(io(path));
+        let summary_path = dir.join("summary.bin");
+        let expected = count * SUMMARY_RECORD as u64;
+        if file_len(&summary_path)? != expected {
+            return Err(format_error(
+                &summary_path,
+                format!(
+                    "{} bytes, the header's {count} blocks need {expected}",
+                    file_len(&summary_path)?
+                ),
+            ));
+        }
+        let mut offsets = Vec::new();
+        let mut files = Vec::new();
+        for l in 0..LEVELS {
+            let idx_path = level_path(dir, l, "idx");
+            let bin_path = level_path(dir, l, "bin");
+            if file_len(&idx_path)? != (count + 1) * 8 {
+                return Err(format_error(
+                    &idx_path,
+                    format!("expected {} offsets", count + 1),
+                ));
+            }
+            let bytes = std::fs::read(&idx_path).map_err(io(&idx_path))?;
+            let o: Vec<u64> = bytes
+                .chunks_exact(8)
+                .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
+                .collect();
+            let raw = level_voxels(l) as u64 * 2;
+            let bin_len = file_len(&bin_path)?;
+            let consistent = o[0] == 0
+                && o.windows(2).all(|w| {
+                    w[1] >= w[0]
+                        && (h.compression != Compression::None || w[1] - w[0] == raw)
+                        && w[1] - w[0] <= 2 * raw + 64
+                })
+                && *o.last().expect("count + 1 offsets") == bin_len;
+            if !consistent {
+                return Err(format_error(
+                    &idx_path,
+                    format!(
+                        "the offsets do not describe {} ({bin_len} bytes)",
+                        bin_path.display()
+                    ),
+                ));
+            }
+            offsets.push(o);
+            files.push(Mutex::new(File::open(&bin_path).map_err(io(&bin_path))?));
+        }
+        let mut summary = Vec::new();
+        File::open(&summary_path)
+            .and_then(|mut f| f.read_to_end(&mut summary))
+            .map_err(io(&summary_path))?;
+        let blocks = summary
+            .chunks_exact(SUMMARY_RECORD)
+            .map(|r| {
+                parse_record(r)
+                    .ok_or_else(|| format_error(&summary_path, "a block summary is out of range"))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let world_from_voxel = Mat4::from_cols_array(&h.world_from_voxel);
+        let volume = MultiresVolume {
+            dims: h.dims,
+            grid,
+            value_range: h.value_range,
+            blocks,
+            geometry: VolumeGeometry::new(h.dims, world_from_voxel),
+            world_from_voxel,
+            summary: ValueSummary {
+                default_range: h.default_range,
+                data_range: h.data_range,
+                histogram: Histogram {
+                    lo: h.histogram_range[0] * (h.value_range[1] - h.value_range[0])
+                        + h.value_range[0],
+                    hi: h.histogram_range[1] * (h.value_range[1] - h.value_range[0])
+                        + h.value_range[0],
+                    counts: h.histogram,
+                },
+            },
+        };
+        Ok((
+            volume,
+            Self {
+                dir: dir.to_path_buf(),
+                compression: h.compression,
+                files,
+                offsets,
+                bytes_read: Default::default(),
+            },
+        ))
+    }
+
+    /// Bytes read from the level files so far.
+    pub fn bytes_read(&self) -> u64 {
+        self.bytes_read.load(std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
+fn parse_record(r: &[u8]) -> Option<Block> {
+    let u32_at = |i: usize| u32::from_le_bytes(r[i..i + 4].try_into().expect("4 bytes"));
+    let f32_at = |i: usize| f32::from_le_bytes(r[i..i + 4].try_into().expect("4 bytes"));
+    let mut block = Block {
+        values: Vec::new(),
+        mean: u16::from_le_bytes([r[0], r[1]]),
+        count: u32_at(2),
+        min: f32_at(6),
+        max: f32_at(10),
+        histogram: [0; BINS],
+        shown: [[0.0; BINS]; LEVELS],
+    };
+    let mut at = 14;
+    for h in &mut block.histogram {
+        *h = u32_at(at);
+        at += 4;
+    }
+    for level in &mut block.shown {
+        for s in level.iter_mut() {
+            *s = f32_at(at);
+            at += 4;
+        }
+    }
+    let unit = |s: f32| (0.0..=1.0).contains(&s);
+    let ok = block.count <= BLOCK_EDGE.pow(3)
+        && block.histogram.iter().map(|&h| u64::from(h)).sum::<u64>() == u64::from(block.count)
+        && (block.count == 0 || (unit(block.min) && unit(block.max) && block.min <= block.max))
+        && block.shown.iter().flatten().all(|s| unit(*s));
+    ok.then_some(block)
+}
+
+impl BlockSource for BrickStore {
+    fn level_values(&self, block: usize, level: usize) -> Result<Cow<'_, [u16]>, MultiresError> {
+        let path = level_path(&self.dir, level, "bin");
+        let (start, end) = (self.offsets[level][block], self.offsets[level][block + 1]);
+        let mut bytes = vec![0u8; (end - start) as usize];
+        {
+            let mut file = self.files[level].lock().unwrap_or_else(|e| e.into_inner());
+            file.seek(SeekFrom::Start(start))
+                .and_then(|_| file.read_exact(&mut bytes))
+                .map_err(io(&path))?;
+        }
+        self.bytes_read
+            .fetch_add(bytes.len() as u64, std::sync::atomic::Ordering::Relaxed);
+        let raw_len = level_voxels(level) * 2;
+        let raw = match self.compression {
+            Compression::None => bytes,
+            Compression::Lz4 => lz4_flex::block::decompress(&bytes, raw_len)
+                .map_err(|e| format_error(&path, format!("block {block}: {e}")))?,
+        };
+        if raw.len() != raw_len {
+            return Err(format_error(
+                &path,
+                format!("block {block} holds {} bytes, not {raw_len}", raw.len()),
+            )
+            .into());
+        }
+        Ok(Cow::Owned(
+            raw.chunks_exact(2)
+                .map(|c| u16::from_le_bytes([c[0], c[1]]))
+                .collect(),
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Atlas;
+    use crate::lod::Selection;
+    use lumivox_volume::{ValueRange, Volume, VoxelData};
+
+    fn volume() -> MultiresVolume {
+        let dims = [40, 24, 20];
+        let data = (0..dims[0] * dims[1] * dims[2])
+            .map(|i| ((i * 37) % 251) as u8)
+            .collect();
+        let v = Volume::new(dims, VoxelData::U8(data)).unwrap();
+        MultiresVolume::build(&v, ValueRange::Data, &|_, _| {}).unwrap()
+    }
+
+    fn mixed(m: &MultiresVolume) -> Selection {
+        Selection {
+            levels: (0..m.blocks.len())
+                .map(|i| (i % 3 != 1).then_some((i % LEVELS) as u8))
+                .collect(),
+            bytes: 0,
+            total_error: 0.0,
+            mean_error: 0.0,
+            full_bytes: 0,
+        }
+    }
+
+    #[test]
+    fn a_store_round_trips_and_packs_like_memory() {
+        let m = volume();
+        for compression in [Compression::None, Compression::Lz4] {
+            let dir = std::env::temp_dir().join(format!(
+                "lumivox-store-test-{compression:?}-{}",
+                std::process::id()
+            ));
+            write(&dir, &m, compression).unwrap();
+            let (opened, store) = BrickStore::open(&dir).unwrap();
+            assert_eq!(opened.dims, m.dims);
+            assert_eq!(opened.summary.data_range, m.summary.data_range);
+            for (a, b) in opened.blocks.iter().zip(&m.blocks) {
+                assert_eq!(
+                    (a.mean, a.count, a.min, a.max, a.histogram, a.shown),
+                    (b.mean, b.count, b.min, b.max, b.histogram, b.shown)
+                );
+            }
+            let s = mixed(&m);
+            let from_disk = Atlas::pack_from(&opened, &store, &s, 2048).unwrap();
+            let from_memory = Atlas::pack(&m, &s, 2048).unwrap();
+            assert_eq!(from_disk.texels, from_memory.texels);
+            assert_eq!(from_disk.index, from_memory.index);
+            assert!(store.bytes_read() > 0);
+            // A store opened from disk has no samples in memory.
+            assert!(matches!(
+                Atlas::pack_from(&opened, &opened, &s, 2048),
+                Err(MultiresError::NotInMemory)
+            ));
+            std::fs::remove_dir_all(&dir).unwrap();
+        }
+    }
+
+    #[test]
+    fn a_damaged_store_is_a_clear_error() {
+        let m = volume();
+        let dir =
+            std::env::temp_dir().join(format!("lumivox-store-damaged-{}", std::process::id()));
+        write(&dir, &m, Compression::None).unwrap();
+        // A truncated level file.
+        let bin = level_path(&dir, 2, "bin");
+        let len = std::fs::metadata(&bin).unwrap().len();
+        let f = std::fs::OpenOptions::new().write(true).open(&bin).unwrap();
+        f.set_len(len - 10).unwrap();
+        let e = BrickStore::open(&dir).unwrap_err().to_string();
+        assert!(e.contains("level2.idx") && e.contains("offsets"), "{e}");
+        f.set_len(len).unwrap();
+        // A header whose dims disagree with the summaries.
+        let header = dir.join("store.json");
+        let text = std::fs::read_to_string(&header).unwrap();
+        std::fs::write(&header, text.replacen("40", "4000", 1)).unwrap();
+        let e = BrickStore::open(&dir).unwrap_err().to_string();
+        assert!(e.contains("summary.bin"), "{e}");
+        std::fs::write(&header, "{").unwrap();
+        let e = BrickStore::open(&dir).unwrap_err().to_string();
+        assert!(e.contains("not a brick store header"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
