@@ -279,16 +279,31 @@ enum Source {
 }
 
 pub fn run(args: RenderArgs) -> Result<()> {
-    let (mut scene, source, name) = match args.input.as_deref() {
-        Some(path) if lumivox::multires::store::is_store(path) => {
-            let (m, store) = lumivox::multires::store::BrickStore::open(path)?;
-            (
-                Scene::default(),
-                Source::Store(Box::new((m, store))),
-                path.display().to_string(),
-            )
+    let open_store = |path: &Path| -> Result<Source> {
+        let (m, store) = lumivox::multires::store::BrickStore::open(path)?;
+        Ok(Source::Store(Box::new((m, store))))
+    };
+    let is_store = lumivox::multires::store::is_store;
+    // A scene whose volume is a brick store.
+    let scene_of_store = match args.input.as_deref() {
+        Some(path) if is_scene_file(path)? => {
+            let scene = Scene::load(path)?;
+            scene
+                .volume
+                .clone()
+                .filter(|v| is_store(v))
+                .map(|v| (scene, v))
         }
-        input => {
+        _ => None,
+    };
+    let (mut scene, source, name) = match (args.input.as_deref(), scene_of_store) {
+        (_, Some((scene, store))) => (scene, open_store(&store)?, store.display().to_string()),
+        (Some(path), None) if is_store(path) => (
+            Scene::default(),
+            open_store(path)?,
+            path.display().to_string(),
+        ),
+        (input, None) => {
             let (scene, volume, name) = resolve(input, &args.load.options())?;
             (scene, Source::Memory(volume), name)
         }

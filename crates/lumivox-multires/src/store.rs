@@ -623,4 +623,68 @@ mod tests {
         assert!(e.contains("not a brick store header"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
+
+    /// Damage the store at random (a byte changed, or a file cut short) many times:
+    /// opening and packing every block either works or is an error, never a panic.
+    #[test]
+    fn randomly_damaged_stores_never_panic() {
+        let m = volume();
+        let pristine =
+            std::env::temp_dir().join(format!("lumivox-store-fuzz-{}", std::process::id()));
+        write(&pristine, &m, Compression::Lz4).unwrap();
+        let mut names: Vec<String> = vec!["store.json".into(), "summary.bin".into()];
+        for l in 0..LEVELS {
+            names.push(format!("level{l}.bin"));
+            names.push(format!("level{l}.idx"));
+        }
+        let originals: Vec<Vec<u8>> = names
+            .iter()
+            .map(|n| std::fs::read(pristine.join(n)).unwrap())
+            .collect();
+        let mut state = 12345u64;
+        let mut next = |n: usize| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 33) as usize) % n.max(1)
+        };
+        let (mut opened, mut failed) = (0, 0);
+        for _ in 0..300 {
+            let f = next(names.len());
+            let mut bytes = originals[f].clone();
+            if next(4) == 0 {
+                bytes.truncate(next(bytes.len()));
+            } else {
+                for _ in 0..1 + next(4) {
+                    let at = next(bytes.len());
+                    if let Some(b) = bytes.get_mut(at) {
+                        *b ^= 1 << next(8);
+                    }
+                }
+            }
+            std::fs::write(pristine.join(&names[f]), &bytes).unwrap();
+            match BrickStore::open(&pristine) {
+                Ok((v, store)) => {
+                    opened += 1;
+                    for level in 0..LEVELS as u8 {
+                        let s = Selection {
+                            levels: vec![Some(level); v.blocks.len()],
+                            bytes: 0,
+                            total_error: 0.0,
+                            mean_error: 0.0,
+                            full_bytes: 0,
+                        };
+                        let _ = Atlas::pack_from(&v, &store, &s, 2048);
+                    }
+                }
+                Err(_) => failed += 1,
+            }
+            std::fs::write(pristine.join(&names[f]), &originals[f]).unwrap();
+        }
+        assert!(
+            opened > 0 && failed > 0,
+            "opened {opened}, refused {failed}"
+        );
+        std::fs::remove_dir_all(&pristine).unwrap();
+    }
 }
