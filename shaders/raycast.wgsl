@@ -32,6 +32,19 @@ fn composite(acc: vec4<f32>, color: vec3<f32>, alpha: f32) -> vec4<f32> {
     return acc + (1.0 - acc.a) * vec4<f32>(color * alpha, alpha);
 }
 
+// Adaptive sampling: the base steps one sample spans from step i, at p, in a block
+// at level l: min(2^l, ADAPTIVE_STEPS), but never past the block's far face (the
+// steps whose samples lie before the ray leaves it) nor the segment's end.
+fn adaptive_steps(m: RayMarch, p: vec3<f32>, i: u32, segment_end: u32) -> u32 {
+    let v = clamp(p, vec3<f32>(0.0), vec3<f32>(1.0)) * u.volume_dims;
+    let b = clamp_block(vec3<i32>(floor(v / BLOCK_EDGE)));
+    let lo = vec3<f32>(b) * BLOCK_EDGE / u.volume_dims;
+    let hi = min(vec3<f32>(b + 1) * BLOCK_EDGE / u.volume_dims, vec3<f32>(1.0));
+    let t_exit = intersect_box(m.origin, m.dir, lo, hi).y;
+    let in_block = u32(max(floor((t_exit - step_t(m, i)) / m.dt), 0.0)) + 1u;
+    return min(min(min(1u << block_level(p), ADAPTIVE_STEPS), segment_end - i), in_block);
+}
+
 fn march_dvr(m: RayMarch) -> vec4<f32> {
     var acc = vec4<f32>(0.0);
     var i = 0u;
@@ -44,12 +57,12 @@ fn march_dvr(m: RayMarch) -> vec4<f32> {
             // middle, with the opacity of a k-times longer step: 1 − (1 − a)^k.
             var k = 1u;
             if ADAPTIVE_STEPS > 1u {
-                k = min(min(1u << block_level(p), ADAPTIVE_STEPS), segment.y - i);
+                k = adaptive_steps(m, p, i, segment.y);
                 p = position_at(m, step_t(m, i) + 0.5 * f32(k - 1u) * m.dt);
             }
             let smp = fetch_sample(p);
             let src = classify(smp.s);
-            let alpha = select(src.a, 1.0 - pow(max(1.0 - src.a, 0.0), f32(k)), k > 1u);
+            let alpha = select(src.a, 1.0 - pow(max(1.0 - src.a, 0.0), f32(k)), k > 1u && src.a < 1.0);
             acc = composite(acc, sample_color(p, smp, src, m), alpha);
             i += k;
         }

@@ -480,8 +480,6 @@ fn a_brick_store_wider_than_the_texture_limit_renders_within_its_budget() {
     let max = lumivox_tests::max_abs_diff(&gpu_frame.linear, &cpu);
     println!("store {dims:?} at 1 MB: {covered} pixels covered, max |GPU − twin| {max:.2e}");
     assert!((150..2000).contains(&covered), "{covered} of 2304");
-    let image = lumivox::output::display_image(&gpu_frame);
-    let dir = workspace_root().join("target/test-output/multires");
-    image.save(dir.join("wide_store.png")).unwrap();
+    save(&gpu_frame, "wide_store.png");
     assert!(max < 2e-3, "{max}");
 }

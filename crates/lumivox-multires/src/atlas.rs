@@ -130,7 +130,11 @@ impl Atlas {
         let per_page = |l: usize| (BLOCK_EDGE / level_edge(l)).pow(3) as u64;
         let page_grid = Self::page_grid_of(selection, max_dim)?;
         let dims = page_grid.map(|p| p * BLOCK_EDGE);
-        let mut texels = vec![0u16; (dims[0] * dims[1] * dims[2]) as usize];
+        // Sizes and texel indices in usize: an atlas may exceed 2³² texels.
+        let texel_at = |t: [u32; 3]| {
+            t[0] as usize + dims[0] as usize * (t[1] as usize + dims[1] as usize * t[2] as usize)
+        };
+        let mut texels = vec![0u16; dims.iter().map(|&d| d as usize).product()];
         let mut index = vec![
             IndexEntry {
                 offset: [0; 3],
@@ -163,8 +167,7 @@ impl Atlas {
                         for y in 0..e {
                             for x in 0..e {
                                 let t = [offset[0] + x, offset[1] + y, offset[2] + z];
-                                texels[(t[0] + dims[0] * (t[1] + dims[1] * t[2])) as usize] =
-                                    values[(x + e * (y + e * z)) as usize];
+                                texels[texel_at(t)] = values[(x + e * (y + e * z)) as usize];
                             }
                         }
                     }
@@ -187,8 +190,9 @@ impl Atlas {
     }
 
     fn texel(&self, t: [u32; 3]) -> f32 {
-        f32::from(self.texels[(t[0] + self.dims[0] * (t[1] + self.dims[1] * t[2])) as usize])
-            / 65535.0
+        let d = self.dims.map(|d| d as usize);
+        let i = t[0] as usize + d[0] * (t[1] as usize + d[1] * t[2] as usize);
+        f32::from(self.texels[i]) / 65535.0
     }
 
     /// The index texture's texels (`Rgba16Uint`, one per block, x fastest): the

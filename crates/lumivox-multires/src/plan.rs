@@ -10,7 +10,8 @@
 use std::time::{Duration, Instant};
 
 use crate::atlas::Atlas;
-use crate::lod::{Selection, all_errors, select, tf_lookup};
+use crate::blocks::LEVELS;
+use crate::lod::{BlockClass, Selection, all_errors, select, tf_lookup};
 use crate::{BlockSource, MultiresError, MultiresVolume};
 
 /// The index texture's bytes per block (`Rgba16Uint`).
@@ -90,14 +91,28 @@ pub fn plan_from(
         needed,
         budget: budget_bytes,
     };
-    let mut atlas_budget = budget_bytes
-        .checked_sub(per_block)
-        .ok_or_else(|| too_small(per_block))?;
+    // What the coarsest selection takes on the GPU, pages included: the least
+    // budget that works.
+    let coarsest = Selection {
+        levels: errors
+            .iter()
+            .map(|e| (e.class != BlockClass::Empty).then_some(LEVELS as u8 - 1))
+            .collect(),
+        bytes: 0,
+        total_error: 0.0,
+        mean_error: 0.0,
+        full_bytes: 0,
+    };
+    let least = Atlas::bytes_for(&coarsest, max_dim)? + per_block;
+    if least > budget_bytes {
+        return Err(too_small(least));
+    }
+    let mut atlas_budget = budget_bytes - per_block;
     // Fit the pages first (no block is read), then pack once.
     let selection = loop {
         let selection =
             select(volume, &errors, atlas_budget, ATLAS_BYTES_PER_TEXEL).map_err(|e| match e {
-                MultiresError::BudgetTooSmall { needed, .. } => too_small(needed + per_block),
+                MultiresError::BudgetTooSmall { .. } => too_small(least),
                 e => e,
             })?;
         let bytes = Atlas::bytes_for(&selection, max_dim)? + per_block;
@@ -107,7 +122,7 @@ pub fn plan_from(
         }
         atlas_budget = atlas_budget
             .checked_sub(over)
-            .ok_or_else(|| too_small(bytes))?;
+            .ok_or_else(|| too_small(least))?;
     };
     let select_time = started.elapsed();
     let packing = Instant::now();

@@ -44,6 +44,25 @@ pub const SUMMARY_RECORD: usize = 2 + 4 + 4 + 4 + 4 * BINS + 4 * BINS * LEVELS;
 const HISTOGRAM_BINS: usize = ValueSummary::BINS;
 /// The largest dims a store may declare per axis (about a million voxels).
 const MAX_DIM: u32 = 1 << 20;
+/// The most blocks a store may hold (block indices are u32).
+const MAX_BLOCKS: u64 = u32::MAX as u64;
+
+/// Blocks of a volume of `dims`, if it is a size a store may have.
+fn block_count(dims: [u32; 3]) -> Option<u64> {
+    if dims.iter().any(|&d| d == 0 || d > MAX_DIM) {
+        return None;
+    }
+    let n = grid_of(dims).iter().map(|&g| u64::from(g)).product::<u64>();
+    (n <= MAX_BLOCKS).then_some(n)
+}
+
+fn bad_dims(dims: [u32; 3]) -> String {
+    format!("dims {dims:?}: each must be in 1..={MAX_DIM}, and the blocks at most {MAX_BLOCKS}")
+}
+
+fn valid_range(r: [f64; 2]) -> bool {
+    r[0].is_finite() && r[1].is_finite() && r[0] <= r[1]
+}
 
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -148,11 +167,8 @@ impl StoreWriter {
         world_from_voxel: Mat4,
         compression: Compression,
     ) -> Result<Self, StoreError> {
-        if dims.iter().any(|&d| d == 0 || d > MAX_DIM) {
-            return Err(format_error(
-                dir,
-                format!("dims {dims:?} must be in 1..={MAX_DIM}"),
-            ));
+        if block_count(dims).is_none() {
+            return Err(format_error(dir, bad_dims(dims)));
         }
         std::fs::create_dir_all(dir).map_err(io(dir))?;
         let create = |path: PathBuf| {
@@ -360,20 +376,39 @@ impl BrickStore {
                 ),
             ));
         }
-        if h.dims.iter().any(|&d| d == 0 || d > MAX_DIM) {
-            return Err(format_error(
-                &header_path,
-                format!("dims {:?} must be in 1..={MAX_DIM}", h.dims),
-            ));
-        }
+        let Some(count) = block_count(h.dims) else {
+            return Err(format_error(&header_path, bad_dims(h.dims)));
+        };
         if h.histogram.is_empty() || h.histogram.len() > 1 << 20 {
             return Err(format_error(
                 &header_path,
                 "the value histogram has no or too many bins",
             ));
         }
+        let voxels = h.dims.iter().map(|&d| u64::from(d)).product::<u64>();
+        let binned = h
+            .histogram
+            .iter()
+            .try_fold(0u64, |sum, &c| sum.checked_add(c));
+        if binned != Some(voxels) {
+            return Err(format_error(
+                &header_path,
+                format!("the value histogram does not count the {voxels} voxels"),
+            ));
+        }
+        let ranges = [
+            h.value_range,
+            h.default_range,
+            h.data_range,
+            h.histogram_range,
+        ];
+        if !ranges.iter().all(|r| valid_range(*r)) {
+            return Err(format_error(
+                &header_path,
+                "a value range is not finite or has lo above hi",
+            ));
+        }
         let grid = grid_of(h.dims);
-        let count = grid.iter().map(|&g| u64::from(g)).product::<u64>();
         let file_len = |path: &Path| std::fs::metadata(path).map(|m| m.len()).map_err(io(path));
         let summary_path = dir.join("summary.bin");
         let expected = count * SUMMARY_RECORD as u64;
@@ -434,7 +469,19 @@ impl BrickStore {
                     .ok_or_else(|| format_error(&summary_path, "a block summary is out of range"))
             })
             .collect::<Result<Vec<_>, _>>()?;
+        if blocks.len() as u64 != count {
+            return Err(format_error(
+                &summary_path,
+                "the file changed while it was read",
+            ));
+        }
         let world_from_voxel = Mat4::from_cols_array(&h.world_from_voxel);
+        if !world_from_voxel.is_finite() || world_from_voxel.determinant() == 0.0 {
+            return Err(format_error(
+                &header_path,
+                "world_from_voxel is not an invertible finite matrix",
+            ));
+        }
         let volume = MultiresVolume {
             dims: h.dims,
             grid,
@@ -496,9 +543,12 @@ fn parse_record(r: &[u8]) -> Option<Block> {
         }
     }
     let unit = |s: f32| (0.0..=1.0).contains(&s);
-    let ok = block.count <= BLOCK_EDGE.pow(3)
+    // Every block holds at least one voxel of the volume.
+    let ok = (1..=BLOCK_EDGE.pow(3)).contains(&block.count)
         && block.histogram.iter().map(|&h| u64::from(h)).sum::<u64>() == u64::from(block.count)
-        && (block.count == 0 || (unit(block.min) && unit(block.max) && block.min <= block.max))
+        && unit(block.min)
+        && unit(block.max)
+        && block.min <= block.max
         && block.shown.iter().flatten().all(|s| unit(*s));
     ok.then_some(block)
 }
@@ -617,7 +667,7 @@ mod tests {
         let text = std::fs::read_to_string(&header).unwrap();
         std::fs::write(&header, text.replacen("40", "4000", 1)).unwrap();
         let e = BrickStore::open(&dir).unwrap_err().to_string();
-        assert!(e.contains("summary.bin"), "{e}");
+        assert!(e.contains("does not count"), "{e}");
         std::fs::write(&header, "{").unwrap();
         let e = BrickStore::open(&dir).unwrap_err().to_string();
         assert!(e.contains("not a brick store header"), "{e}");

@@ -425,6 +425,31 @@ fn composite(acc: Vec4, color: Vec3, alpha: f32) -> Vec4 {
     acc + (1.0 - acc.w) * (color * alpha).extend(alpha)
 }
 
+/// `adaptive_steps`: min(2^level, N) base steps, not past the block's far face
+/// nor the segment's end.
+pub fn adaptive_steps(
+    inp: &Inputs<'_>,
+    mr: &MultiresInputs<'_>,
+    m: &RayMarch,
+    p: Vec3,
+    i: u32,
+    segment_end: u32,
+) -> u32 {
+    let dims = Vec3::from(inp.u.volume_dims);
+    let v = p.clamp(Vec3::ZERO, Vec3::ONE) * dims;
+    let grid = mr.atlas.grid.map(|g| g as f32 - 1.0);
+    let b = (v / 16.0).floor().clamp(Vec3::ZERO, Vec3::from(grid));
+    let lo = b * 16.0 / dims;
+    let hi = ((b + 1.0) * 16.0 / dims).min(Vec3::ONE);
+    let t_exit = intersect_box(m.origin, m.dir, lo, hi).y;
+    let in_block = ((t_exit - step_t(m, i)) / m.dt).floor().max(0.0) as u32 + 1;
+    let level = mr.atlas.block_level(p.to_array());
+    (1 << level)
+        .min(mr.sampling.adaptive_steps)
+        .min(segment_end - i)
+        .min(in_block)
+}
+
 pub fn march_dvr(inp: &Inputs<'_>, m: &RayMarch) -> Vec4 {
     let u = inp.u;
     let mut acc = Vec4::ZERO;
@@ -436,13 +461,12 @@ pub fn march_dvr(inp: &Inputs<'_>, m: &RayMarch) -> Vec4 {
             let mut p = step_position(m, i);
             let mut k = 1;
             if let Some(mr) = inp.multires.filter(|mr| mr.sampling.adaptive_steps > 1) {
-                let level = mr.atlas.block_level(p.to_array());
-                k = (1 << level).min(mr.sampling.adaptive_steps).min(end - i);
+                k = adaptive_steps(inp, &mr, m, p, i, end);
                 p = position_at(m, step_t(m, i) + 0.5 * (k - 1) as f32 * m.dt);
             }
             let smp = fetch_sample(inp, p);
             let src = classify(inp, smp.s);
-            let alpha = if k > 1 {
+            let alpha = if k > 1 && src.w < 1.0 {
                 1.0 - (1.0 - src.w).max(0.0).powf(k as f32)
             } else {
                 src.w

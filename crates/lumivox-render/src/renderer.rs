@@ -403,6 +403,13 @@ impl Renderer {
         settings: &RenderSettings,
         target: &mut RenderTarget,
     ) -> Result<wgpu::SubmissionIndex, RenderError> {
+        if volume.multires.is_some() {
+            return Err(RenderError::UnsupportedVolume(
+                "the fetch-only ceiling reads a plain volume texture; upload the volume with \
+                 GpuVolume::upload to measure it"
+                    .into(),
+            ));
+        }
         target.samples = 1;
         self.run(
             ctx,

@@ -26,6 +26,11 @@ pub(crate) fn next_id() -> u64 {
     NEXT_ID.fetch_add(8, Ordering::Relaxed)
 }
 
+/// The volume's own id from one of its [`GpuVolume::sampled_id`]s.
+pub(crate) fn base_id(sampled_id: u64) -> u64 {
+    sampled_id & !7
+}
+
 const UPLOAD_SLAB_BYTES: usize = 64 << 20;
 
 /// A volume resident on the GPU.

@@ -560,7 +560,14 @@ impl LightingPass {
             updated = match inp.tf {
                 Some(tf) => {
                     self.occlusion
-                        .update_dao(ctx, inp.volume_id, inp.settings, tf, inp.table_bake)
+                        // The histograms belong to the volume, whichever way it is sampled.
+                        .update_dao(
+                            ctx,
+                            crate::volume_texture::base_id(inp.volume_id),
+                            inp.settings,
+                            tf,
+                            inp.table_bake,
+                        )
                 }
                 None => Err(RenderError::Scene(lumivox_scene::SceneError::Settings(
                     "dynamic ambient occlusion needs a transfer function".into(),
