@@ -213,6 +213,9 @@ fn interblock_interpolation_removes_the_seams_of_intrablock_sampling() {
 
 /// The mean ΔE against the full-resolution render grows steadily as the budget
 /// shrinks (interblock interpolation, adaptive steps on).
+/// Measured on llvmpipe (Mesa 22.3.6): 0.62, 1.22, 1.66, 2.00, 2.32, 3.56 at 1/2 …
+/// 1/64; the bounds allow a fall of 0.1 between budgets (rounding) and ask for a
+/// rise of at least 0.5 overall.
 #[test]
 fn the_error_grows_smoothly_as_the_budget_shrinks() {
     let volume = lumivox::assets::default_volume().unwrap();
