@@ -486,3 +486,96 @@ fn a_brick_store_wider_than_the_texture_limit_renders_within_its_budget() {
     save(&gpu_frame, "wide_store.png");
     assert!(max < 2e-3, "{max}");
 }
+
+#[test]
+fn a_streamed_volume_starts_at_block_means_and_ends_equal_to_the_packed_plan() {
+    use lumivox::multires::stream::StreamConfig;
+    use lumivox::multires::{Atlas, Plan, Selection};
+    let volume = lumivox::assets::default_volume().unwrap();
+    let scene = lumivox::assets::default_scene().unwrap();
+    let tf = scene.transfer_function().unwrap();
+    // The lit default scene: its light caches must follow the arriving blocks.
+    let settings = RenderSettings {
+        jitter: false,
+        ..scene.settings.clone()
+    };
+    let m = build(&volume);
+    let full = plan_for_tf(&m, &tf, settings.value_range(), u64::MAX, 4096).unwrap();
+    let plan = plan_for_tf(
+        &m,
+        &tf,
+        settings.value_range(),
+        full.selection.full_bytes / 8,
+        4096,
+    )
+    .unwrap();
+    let packed = |selection: Selection| {
+        let atlas = Atlas::pack(&m, &selection, 4096).unwrap();
+        let plan = Plan {
+            selection,
+            atlas,
+            select_time: Default::default(),
+            pack_time: Default::default(),
+        };
+        GpuVolume::upload_multires(gpu(), &m, &plan).unwrap()
+    };
+    let means = Selection {
+        levels: plan.selection.levels.iter().map(|l| l.map(|_| 4)).collect(),
+        ..plan.selection.clone()
+    };
+    let size = 160;
+    let coarse_reference = render(&packed(means), &scene, &tf, &settings, size);
+    let fine_reference = render(
+        &packed(plan.selection.clone()),
+        &scene,
+        &tf,
+        &settings,
+        size,
+    );
+
+    let ctx = gpu();
+    // Small updates, so that the volume arrives over several frames.
+    let config = StreamConfig {
+        upload_bytes_per_update: 256 << 10,
+        ..Default::default()
+    };
+    let (mut gv, mut stream) = GpuVolume::stream_multires(
+        ctx,
+        &m,
+        std::sync::Arc::new(m.clone()),
+        plan.gpu_bytes() * 2,
+        config,
+    )
+    .unwrap();
+    assert!(gv.multires.as_ref().unwrap().gpu_bytes <= plan.gpu_bytes() * 2);
+    stream.retarget(&mut gv, &plan.selection);
+    let first = render(&gv, &scene, &tf, &settings, size);
+    save(&first, "stream_first.png");
+    let mut frames = 1;
+    let mut last = first.clone();
+    while !stream.is_complete() {
+        stream.update(ctx, &mut gv).unwrap();
+        last = render(&gv, &scene, &tf, &settings, size);
+        frames += 1;
+        assert!(frames < 10_000, "the stream does not finish");
+        if frames == 3 {
+            save(&last, "stream_partial.png");
+        }
+    }
+    save(&last, "stream_complete.png");
+    let coarse = lumivox_tests::max_abs_diff(&first.linear, &coarse_reference.linear);
+    let fine = lumivox_tests::max_abs_diff(&last.linear, &fine_reference.linear);
+    let apart = mean_delta_e(&first, &last);
+    println!(
+        "streamed in {frames} frames ({:?}): first frame vs block means {coarse:.2e}, \
+         complete vs packed {fine:.2e}; first vs complete mean ΔE {apart:.2}",
+        stream.stats()
+    );
+    assert!(frames > 3, "{frames}");
+    assert!(coarse < 1e-4, "{coarse}");
+    assert!(fine < 1e-4, "{fine}");
+    assert!(
+        apart > 1.0,
+        "the means alone look like the selection: {apart}"
+    );
+}

@@ -3,6 +3,7 @@
 //! [--shadows MODE] [--light L].. [--out F]`
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -136,6 +137,15 @@ pub struct RenderArgs {
     /// (1: off; default 4).
     #[arg(long)]
     pub adaptive_steps: Option<u32>,
+    /// A brick store with --budget: stream the selected blocks in the background
+    /// while frames go on, coarse first (the first frame draws block means and
+    /// reads nothing), until every selected level is shown; then the timed frames
+    /// and the image.
+    #[arg(long)]
+    pub stream: bool,
+    /// With --stream: also save the first frame (block means only) here.
+    #[arg(long, requires = "stream")]
+    pub stream_first: Option<PathBuf>,
 }
 
 /// A byte count: digits, optionally with a fraction, then B, KB, MB or GB (also
@@ -273,7 +283,7 @@ enum Source {
     Store(
         Box<(
             lumivox::multires::MultiresVolume,
-            lumivox::multires::store::BrickStore,
+            Arc<lumivox::multires::store::BrickStore>,
         )>,
     ),
 }
@@ -281,7 +291,7 @@ enum Source {
 pub fn run(args: RenderArgs) -> Result<()> {
     let open_store = |path: &Path| -> Result<Source> {
         let (m, store) = lumivox::multires::store::BrickStore::open(path)?;
-        Ok(Source::Store(Box::new((m, store))))
+        Ok(Source::Store(Box::new((m, Arc::new(store)))))
     };
     let is_store = lumivox::multires::store::is_store;
     // A scene whose volume is a brick store.
@@ -401,7 +411,13 @@ pub fn run(args: RenderArgs) -> Result<()> {
 
     let ctx = GpuContext::new()?;
     println!("adapter: {}", ctx.adapter_summary());
-    let gpu_volume = match (&source, args.budget) {
+    if args.stream && !matches!((&source, args.budget), (Source::Store(..), Some(_))) {
+        anyhow::bail!(
+            "--stream reads a brick store under a budget: give a store and --budget SIZE"
+        );
+    }
+    let mut stream = None;
+    let mut gpu_volume = match (&source, args.budget) {
         (Source::Memory(volume), budget) => {
             let [nx, ny, nz] = volume.dims();
             println!(
@@ -419,6 +435,23 @@ pub fn run(args: RenderArgs) -> Result<()> {
                 }
             }
         }
+        (Source::Store(stored), Some(budget)) if args.stream => {
+            let (m, store) = &**stored;
+            let [nx, ny, nz] = m.dims;
+            println!(
+                "brick store: {name}: {nx}x{ny}x{nz}, {} blocks, streamed",
+                m.blocks.len()
+            );
+            let (gpu_volume, s) = GpuVolume::stream_multires(
+                &ctx,
+                m,
+                store.clone(),
+                budget,
+                lumivox::multires::stream::StreamConfig::default(),
+            )?;
+            stream = Some(s);
+            gpu_volume
+        }
         (Source::Store(stored), Some(budget)) => {
             let (m, store) = &**stored;
             let [nx, ny, nz] = m.dims;
@@ -429,7 +462,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
             let max_dim = ctx.device.limits().max_texture_dimension_3d;
             let plan = lumivox::multires::plan_for_tf_from(
                 m,
-                store,
+                &**store,
                 &tf,
                 scene.settings.value_range(),
                 budget,
@@ -520,6 +553,22 @@ pub fn run(args: RenderArgs) -> Result<()> {
             &mut target,
             &args.out,
         );
+    }
+    if let (Some(stream), Source::Store(stored)) = (&mut stream, &source) {
+        let (m, store) = &**stored;
+        stream_until_complete(
+            &ctx,
+            &mut renderer,
+            &mut gpu_volume,
+            stream,
+            m,
+            store,
+            &tf,
+            &camera,
+            &scene.settings,
+            &mut target,
+            args.stream_first.as_deref(),
+        )?;
     }
     let mut frame_ms = Vec::new();
     for i in 0..args.frames.max(1) {
@@ -634,6 +683,93 @@ fn fly_through(
         target.width,
         target.height,
         scene.settings.mode.name()
+    );
+    Ok(())
+}
+
+/// Renders frames while `stream` brings in the levels selected for `tf`, until
+/// every one is shown, and prints how fast the blocks came.
+#[allow(clippy::too_many_arguments)]
+fn stream_until_complete(
+    ctx: &GpuContext,
+    renderer: &mut Renderer,
+    gpu_volume: &mut GpuVolume,
+    stream: &mut lumivox::VolumeStream,
+    m: &lumivox::multires::MultiresVolume,
+    store: &lumivox::multires::store::BrickStore,
+    tf: &lumivox::TransferFunction,
+    camera: &lumivox::Camera,
+    settings: &lumivox::RenderSettings,
+    target: &mut RenderTarget,
+    first_out: Option<&Path>,
+) -> Result<()> {
+    let started = Instant::now();
+    let selection = stream.retarget_tf(gpu_volume, m, tf, settings.value_range())?;
+    let r = gpu_volume
+        .multires
+        .as_ref()
+        .expect("a multiresolution volume");
+    let [ax, ay, az] = r.atlas_dims;
+    println!(
+        "multires selection: {:.1} ms; {:.1} MB on the GPU, atlas {ax}x{ay}x{az} ({} pages), \
+         reduction {:.1}:1, estimated mean ΔE {:.2}; blocks per level 16³..1³ {:?}, empty {}",
+        stream.select_time().as_secs_f64() * 1e3,
+        r.gpu_bytes as f64 / 1048576.0,
+        stream.capacity_pages(),
+        selection.reduction(),
+        selection.mean_error,
+        r.blocks_per_level,
+        r.empty_blocks
+    );
+    let bar = indicatif::ProgressBar::new(0).with_style(
+        indicatif::ProgressStyle::with_template("streaming {bar:30} {pos}/{len} blocks shown")
+            .expect("a valid template"),
+    );
+    let mut unmet_total = None::<usize>;
+    let mut frame_ms = Vec::new();
+    loop {
+        let t = Instant::now();
+        renderer.render(ctx, gpu_volume, tf, camera, settings, target)?;
+        ctx.wait_idle()?;
+        frame_ms.push(ms(t));
+        if frame_ms.len() == 1 {
+            println!(
+                "first frame (block means, nothing read): {:.1} ms after the selection",
+                ms(started)
+            );
+            if let Some(path) = first_out {
+                lumivox::output::save(&target.read_frame(ctx)?, path)?;
+                println!("wrote {}", path.display());
+            }
+        }
+        if stream.is_complete() {
+            break;
+        }
+        let frame = stream.update(ctx, gpu_volume)?;
+        let total = *unmet_total.get_or_insert(frame.unmet + frame.blocks_uploaded);
+        bar.set_length(total as u64);
+        bar.set_position(total.saturating_sub(frame.unmet) as u64);
+    }
+    bar.finish_and_clear();
+    let seconds = started.elapsed().as_secs_f64().max(1e-9);
+    let stats = stream.stats();
+    let mb = |b: u64| b as f64 / 1048576.0;
+    let mut sorted = frame_ms.clone();
+    sorted.sort_by(f64::total_cmp);
+    println!(
+        "streamed {} levels in {:.2} s over {} frames: {:.1} MB read from disk ({:.0} MB/s), \
+         {:.1} MB of texels uploaded, {:.0} blocks/s; frames while streaming: median {:.1} ms, \
+         longest {:.1} ms; evictions {}",
+        stats.blocks_uploaded,
+        seconds,
+        frame_ms.len(),
+        mb(store.bytes_read()),
+        mb(store.bytes_read()) / seconds,
+        mb(stats.bytes_loaded),
+        stats.blocks_uploaded as f64 / seconds,
+        sorted[sorted.len() / 2],
+        sorted[sorted.len() - 1],
+        stats.evictions
     );
     Ok(())
 }

@@ -30,6 +30,22 @@ pub struct IndexEntry {
     pub mean: u16,
 }
 
+impl IndexEntry {
+    /// The entry as an index texel (`Rgba16Uint`): the atlas offset and the
+    /// level, or for an empty block its mean in x and [`EMPTY_LEVEL`].
+    pub fn gpu_texel(&self) -> [u16; 4] {
+        match self.level {
+            Some(l) => [
+                self.offset[0] as u16,
+                self.offset[1] as u16,
+                self.offset[2] as u16,
+                l.into(),
+            ],
+            None => [self.mean, 0, 0, EMPTY_LEVEL],
+        }
+    }
+}
+
 /// `level` of a GPU index texel for an empty block (its x then holds the mean).
 pub const EMPTY_LEVEL: u16 = 7;
 
@@ -56,6 +72,15 @@ pub enum AtlasError {
     TooLarge { pages: u64, max: u32 },
 }
 
+/// Blocks of level `l` one 16³ page holds.
+pub const fn blocks_per_page(l: usize) -> u64 {
+    let per_axis = (BLOCK_EDGE / level_edge(l)) as u64;
+    per_axis * per_axis * per_axis
+}
+
+/// Texels of one page (16³).
+pub const PAGE_TEXELS: u64 = (BLOCK_EDGE as u64).pow(3);
+
 /// The page grid (pages per axis) for `pages` pages within `max_dim` texels per axis:
 /// x and y as even as possible, z what is left.
 fn page_grid(pages: u64, max_dim: u32) -> Result<[u32; 3], AtlasError> {
@@ -77,17 +102,21 @@ fn page_grid(pages: u64, max_dim: u32) -> Result<[u32; 3], AtlasError> {
 }
 
 impl Atlas {
-    /// The atlas's page grid for `selection`, without reading any block.
-    fn page_grid_of(selection: &Selection, max_dim: u32) -> Result<[u32; 3], AtlasError> {
+    /// Pages of 16³ texels `selection` packs into (at least one).
+    pub fn pages_for(selection: &Selection) -> u64 {
         let mut per_level = [0u64; LEVELS];
         for l in selection.levels.iter().flatten() {
             per_level[*l as usize] += 1;
         }
-        let pages: u64 = (0..LEVELS)
-            .map(|l| per_level[l].div_ceil((BLOCK_EDGE / level_edge(l)).pow(3) as u64))
+        (0..LEVELS)
+            .map(|l| per_level[l].div_ceil(blocks_per_page(l)))
             .sum::<u64>()
-            .max(1);
-        page_grid(pages, max_dim)
+            .max(1)
+    }
+
+    /// The atlas's page grid for `selection`, without reading any block.
+    fn page_grid_of(selection: &Selection, max_dim: u32) -> Result<[u32; 3], AtlasError> {
+        page_grid(Self::pages_for(selection), max_dim)
     }
 
     /// The bytes of the atlas texture `selection` packs into (what
@@ -127,7 +156,6 @@ impl Atlas {
                 by_level[*l as usize].push(i);
             }
         }
-        let per_page = |l: usize| (BLOCK_EDGE / level_edge(l)).pow(3) as u64;
         let page_grid = Self::page_grid_of(selection, max_dim)?;
         let dims = page_grid.map(|p| p * BLOCK_EDGE);
         // Sizes and texel indices in usize: an atlas may exceed 2³² texels.
@@ -150,7 +178,7 @@ impl Atlas {
         for (l, blocks) in by_level.iter().enumerate() {
             let e = level_edge(l);
             let slots = BLOCK_EDGE / e;
-            for chunk in blocks.chunks(per_page(l) as usize) {
+            for chunk in blocks.chunks(blocks_per_page(l) as usize) {
                 let p = [
                     (page % u64::from(page_grid[0])) as u32,
                     ((page / u64::from(page_grid[0])) % u64::from(page_grid[1])) as u32,
@@ -199,18 +227,7 @@ impl Atlas {
     /// atlas offset and the level, or for an empty block its mean in x and
     /// [`EMPTY_LEVEL`].
     pub fn gpu_index(&self) -> Vec<[u16; 4]> {
-        self.index
-            .iter()
-            .map(|e| match e.level {
-                Some(l) => [
-                    e.offset[0] as u16,
-                    e.offset[1] as u16,
-                    e.offset[2] as u16,
-                    l.into(),
-                ],
-                None => [e.mean, 0, 0, EMPTY_LEVEL],
-            })
-            .collect()
+        self.index.iter().map(IndexEntry::gpu_texel).collect()
     }
 
     /// Samples per axis of a block's level (an empty block is one value).

@@ -13,6 +13,9 @@
 //! - [`atlas`]: the selected blocks packed into one 3D texture of 16³ pages with an
 //!   index of levels and offsets, and intrablock sampling with the inset δ(l);
 //! - [`plan`]: from a GPU memory budget to the selection and its atlas;
+//! - [`store`]: the brick store on disk, read level by level;
+//! - [`stream`]: an atlas of fixed size filled from a store in the background,
+//!   an LRU cache of block slots, coarse first;
 //! - [`color`]: CIE L\*u\*v\* and ΔE\*uv of the transfer function's colours.
 //!
 //! Preprocessing runs over the blocks in parallel (rayon) and reports its progress;
@@ -25,12 +28,15 @@ pub mod color;
 pub mod lod;
 pub mod plan;
 pub mod store;
+pub mod stream;
 
 pub use atlas::{Atlas, AtlasError};
 pub use blocks::BlockSource;
 pub use blocks::{BLOCK_EDGE, Block, LEVELS, MultiresVolume};
 pub use lod::{BlockClass, LevelErrors, Selection};
-pub use plan::{Plan, plan, plan_for_tf, plan_for_tf_from, plan_from, table_in_block_units};
+pub use plan::{
+    Plan, plan, plan_for_tf, plan_for_tf_from, plan_from, select_for_pages, table_in_block_units,
+};
 
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -48,4 +54,6 @@ pub enum MultiresError {
     NotInMemory,
     #[error(transparent)]
     Store(#[from] crate::store::StoreError),
+    #[error("could not start a block reader thread: {0}")]
+    Reader(std::io::Error),
 }

@@ -9,7 +9,7 @@
 
 use std::time::{Duration, Instant};
 
-use crate::atlas::Atlas;
+use crate::atlas::{Atlas, PAGE_TEXELS};
 use crate::blocks::LEVELS;
 use crate::lod::{BlockClass, Selection, all_errors, select, tf_lookup};
 use crate::{BlockSource, MultiresError, MultiresVolume};
@@ -133,6 +133,47 @@ pub fn plan_from(
         select_time,
         pack_time: packing.elapsed(),
     })
+}
+
+/// The levels with the least visible error for `table` (in block units) whose
+/// blocks pack into at most `pages` pages of 16³ texels: what a streamed atlas of
+/// that many pages ([`crate::stream`]) holds. A TF change reruns only this.
+pub fn select_for_pages(
+    volume: &MultiresVolume,
+    table: &[[f32; 4]],
+    pages: u64,
+) -> Result<Selection, MultiresError> {
+    let errors = all_errors(volume, table);
+    let page_bytes = PAGE_TEXELS * ATLAS_BYTES_PER_TEXEL;
+    let coarsest = Selection {
+        levels: errors
+            .iter()
+            .map(|e| (e.class != BlockClass::Empty).then_some(LEVELS as u8 - 1))
+            .collect(),
+        bytes: 0,
+        total_error: 0.0,
+        mean_error: 0.0,
+        full_bytes: 0,
+    };
+    let too_small = MultiresError::BudgetTooSmall {
+        needed: Atlas::pages_for(&coarsest) * page_bytes,
+        budget: pages * page_bytes,
+    };
+    let mut atlas_budget = pages * page_bytes;
+    loop {
+        let selection = match select(volume, &errors, atlas_budget, ATLAS_BYTES_PER_TEXEL) {
+            Err(MultiresError::BudgetTooSmall { .. }) => return Err(too_small),
+            other => other?,
+        };
+        let over = Atlas::pages_for(&selection).saturating_sub(pages);
+        if over == 0 {
+            return Ok(selection);
+        }
+        atlas_budget = match atlas_budget.checked_sub(over * page_bytes) {
+            Some(b) => b,
+            None => return Err(too_small),
+        };
+    }
 }
 
 /// [`plan`] for a transfer function as the renderer applies it: baked per unit

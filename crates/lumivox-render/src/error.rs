@@ -16,7 +16,8 @@ pub enum RenderError {
     },
     #[error(
         "volume {dims:?} exceeds this GPU's 3D texture limit of {max} texels per side; \
-         downsample it or crop it (bricking for larger volumes is planned)"
+         render it under a memory budget instead (`lumivox render --budget SIZE`, or \
+         lumivox_multires with GpuVolume::upload_multires / stream_multires)"
     )]
     VolumeTooLarge { dims: [u32; 3], max: u32 },
     #[error("{0}")]
@@ -43,6 +44,8 @@ pub enum RenderError {
     },
     #[error("geometry layer: {0}")]
     Geometry(String),
+    #[error("streaming the volume's blocks: {0}")]
+    Stream(#[from] lumivox_multires::MultiresError),
     #[error("reading back the image failed: {0}")]
     Readback(String),
 }

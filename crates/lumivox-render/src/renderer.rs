@@ -825,6 +825,7 @@ impl Renderer {
         let inputs = CacheInputs {
             settings,
             volume_id: volume.sampled_id(sampling),
+            volume_base_id: volume.id,
             volume_dims: volume.geometry.dims,
             volume_format: volume.format,
             table_bake: self.tf_table.bake_id,

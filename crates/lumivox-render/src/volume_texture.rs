@@ -26,23 +26,22 @@ pub(crate) fn next_id() -> u64 {
     NEXT_ID.fetch_add(8, Ordering::Relaxed)
 }
 
-/// The volume's own id from one of its [`GpuVolume::sampled_id`]s.
-pub(crate) fn base_id(sampled_id: u64) -> u64 {
-    sampled_id & !7
-}
-
 const UPLOAD_SLAB_BYTES: usize = 64 << 20;
 
 /// A volume resident on the GPU.
 #[derive(Debug)]
 pub struct GpuVolume {
+    /// Names the volume's resources (bind groups stay valid while it lives).
     pub(crate) id: u64,
+    /// Names its values: a streamed volume takes a new one whenever blocks
+    /// arrive, so that what was computed from the old values is computed again.
+    pub(crate) content_id: u64,
     pub texture: wgpu::Texture,
     pub view: wgpu::TextureView,
     pub format: TexelFormat,
     pub geometry: VolumeGeometry,
     /// `data = texel · data_scale + data_offset`.
-    data_affine: [f64; 2],
+    pub(crate) data_affine: [f64; 2],
     /// Resolves value ranges (percentiles included) without the CPU volume.
     pub summary: ValueSummary,
     /// Brick min–max ranges and occupancy, for empty-space skipping.
@@ -50,6 +49,7 @@ pub struct GpuVolume {
     /// A multiresolution volume's block index (`Rgba16Uint`, one texel per block);
     /// one placeholder texel for a plain volume.
     pub(crate) block_index: wgpu::TextureView,
+    pub(crate) block_index_texture: wgpu::Texture,
     /// What a multiresolution volume keeps resident; `None` for a plain volume.
     pub multires: Option<MultiresResidency>,
 }
@@ -124,8 +124,10 @@ impl GpuVolume {
             8,
             &[0; 8],
         )?;
+        let id = next_id();
         Ok(Self {
-            id: next_id(),
+            id,
+            content_id: id,
             texture,
             view,
             format,
@@ -134,6 +136,7 @@ impl GpuVolume {
             summary: ValueSummary::of(volume),
             bricks,
             block_index: placeholder.create_view(&Default::default()),
+            block_index_texture: placeholder,
             multires: None,
         })
     }
@@ -191,8 +194,10 @@ impl GpuVolume {
             blocks_per_level[*l as usize] += 1;
         }
         let [lo, hi] = volume.value_range;
+        let id = next_id();
         Ok(Self {
-            id: next_id(),
+            id,
+            content_id: id,
             view: texture.create_view(&Default::default()),
             texture,
             format: texel_format,
@@ -201,6 +206,7 @@ impl GpuVolume {
             summary: volume.summary.clone(),
             bricks,
             block_index: index.create_view(&Default::default()),
+            block_index_texture: index,
             multires: Some(MultiresResidency {
                 atlas_dims: atlas.dims,
                 gpu_bytes: plan.gpu_bytes(),
@@ -216,7 +222,7 @@ impl GpuVolume {
     /// ([`GpuVolume::sampling`]): another interpolation of a multiresolution
     /// volume gives other values, so other caches.
     pub(crate) fn sampled_id(&self, sampling: u32) -> u64 {
-        self.id + u64::from(sampling)
+        self.content_id + u64::from(sampling)
     }
 
     /// How the kernels read this volume with `settings` (their `MULTIRES`
@@ -251,9 +257,34 @@ impl GpuVolume {
     }
 }
 
+/// An empty 3D texture of `dims` texels to sample and write into.
+pub(crate) fn create_texture_3d(
+    ctx: &GpuContext,
+    label: &'static str,
+    dims: [u32; 3],
+    format: wgpu::TextureFormat,
+) -> Result<wgpu::Texture, RenderError> {
+    ctx.scoped("creating a volume texture", |device| {
+        device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d {
+                width: dims[0],
+                height: dims[1],
+                depth_or_array_layers: dims[2],
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        })
+    })
+}
+
 /// A 3D texture of `dims` texels created and filled from `bytes` (x fastest,
 /// `bytes_per_texel` each) in z-slabs of at most 64 MiB.
-fn upload_texture_3d(
+pub(crate) fn upload_texture_3d(
     ctx: &GpuContext,
     label: &'static str,
     dims: [u32; 3],
@@ -266,18 +297,7 @@ fn upload_texture_3d(
         height: dims[1],
         depth_or_array_layers: dims[2],
     };
-    let texture = ctx.scoped("creating a volume texture", |device| {
-        device.create_texture(&wgpu::TextureDescriptor {
-            label: Some(label),
-            size,
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D3,
-            format,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        })
-    })?;
+    let texture = create_texture_3d(ctx, label, dims, format)?;
     let slice_bytes = dims[0] as usize * dims[1] as usize * bytes_per_texel;
     let slices_per_slab = (UPLOAD_SLAB_BYTES / slice_bytes.max(1)).max(1) as u32;
     let mut z = 0;

@@ -131,6 +131,8 @@ pub(crate) struct Texture {
 pub(crate) struct CacheInputs<'a> {
     pub settings: &'a RenderSettings,
     pub volume_id: u64,
+    /// The volume's own id (`GpuVolume::id`), whatever its sampling and content.
+    pub volume_base_id: u64,
     pub volume_dims: [u32; 3],
     pub volume_format: lumivox_scene::texels::TexelFormat,
     pub table_bake: u64,
@@ -561,13 +563,7 @@ impl LightingPass {
                 Some(tf) => {
                     self.occlusion
                         // The histograms belong to the volume, whichever way it is sampled.
-                        .update_dao(
-                            ctx,
-                            crate::volume_texture::base_id(inp.volume_id),
-                            inp.settings,
-                            tf,
-                            inp.table_bake,
-                        )
+                        .update_dao(ctx, inp.volume_base_id, inp.settings, tf, inp.table_bake)
                 }
                 None => Err(RenderError::Scene(lumivox_scene::SceneError::Settings(
                     "dynamic ambient occlusion needs a transfer function".into(),

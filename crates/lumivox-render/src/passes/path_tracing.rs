@@ -167,7 +167,7 @@ impl PathTracePass {
         value_map: [f32; 2],
     ) -> Result<(), RenderError> {
         let key = MajorantKey {
-            volume: volume.id,
+            volume: volume.content_id,
             table,
             value_map: value_map.map(f32::to_bits),
         };
