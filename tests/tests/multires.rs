@@ -579,3 +579,102 @@ fn a_streamed_volume_starts_at_block_means_and_ends_equal_to_the_packed_plan() {
         "the means alone look like the selection: {apart}"
     );
 }
+
+#[test]
+fn a_zarr_image_bricked_slab_by_slab_streams_like_the_volume_in_memory() {
+    use lumivox::multires::BlockSource;
+    use lumivox::multires::store::{BrickStore, Compression};
+    use lumivox::multires::stream::StreamConfig;
+    // The chest CT (a real scan) as OME-Zarr, bricked a slab at a time. OME-Zarr
+    // has scale and translation only: the scan's axes flips are left out.
+    let scan = lumivox::assets::default_volume().unwrap();
+    let w = scan.world_from_voxel();
+    let spacing = Vec3::new(
+        w.x_axis.truncate().length(),
+        w.y_axis.truncate().length(),
+        w.z_axis.truncate().length(),
+    );
+    let volume = scan
+        .with_world_from_voxel(lumivox::glam::Mat4::from_scale(spacing))
+        .unwrap();
+    let base = std::env::temp_dir().join(format!("lumivox-zarr-bricks-{}", std::process::id()));
+    let (zarr, bricks) = (base.join("chest.zarr"), base.join("chest.bricks"));
+    std::fs::create_dir_all(&base).unwrap();
+    lumivox::volume::save(&volume, &zarr).unwrap();
+    let written = lumivox::multires::zarr_to_store(
+        &zarr,
+        &Default::default(),
+        &bricks,
+        Compression::Zstd,
+        &|_, _| {},
+    )
+    .unwrap();
+    assert_eq!(written.dims, volume.dims());
+    let (stored, store) = BrickStore::open(&bricks).unwrap();
+    let m = build(&volume);
+    assert_eq!(stored.value_range, m.value_range);
+    assert_eq!(stored.world_from_voxel, m.world_from_voxel);
+    for (i, (a, b)) in stored.blocks.iter().zip(&m.blocks).enumerate() {
+        assert_eq!(
+            (a.mean, a.histogram, a.shown),
+            (b.mean, b.histogram, b.shown),
+            "block {i}"
+        );
+        if i % 97 == 0 {
+            assert_eq!(
+                store.level_values(i, 0).unwrap(),
+                m.level_values(i, 0).unwrap()
+            );
+        }
+    }
+    // Streamed from the store: the complete frame equals the packed plan's.
+    let scene = lumivox::assets::default_scene().unwrap();
+    let tf = scene.transfer_function().unwrap();
+    let settings = RenderSettings {
+        jitter: false,
+        ..scene.settings.clone()
+    };
+    let ctx = gpu();
+    let budget = 2 << 20;
+    let (mut gv, mut stream) = GpuVolume::stream_multires(
+        ctx,
+        &stored,
+        std::sync::Arc::new(store),
+        budget,
+        StreamConfig::default(),
+    )
+    .unwrap();
+    let selection = stream
+        .retarget_tf(&mut gv, &stored, &tf, settings.value_range())
+        .unwrap();
+    assert!(gv.multires.as_ref().unwrap().gpu_bytes <= budget);
+    while !stream.is_complete() {
+        stream.update(ctx, &mut gv).unwrap();
+        std::thread::yield_now();
+    }
+    let atlas = lumivox::multires::Atlas::pack(&m, &selection, 4096).unwrap();
+    let plan = lumivox::multires::Plan {
+        selection,
+        atlas,
+        select_time: Default::default(),
+        pack_time: Default::default(),
+    };
+    let size = 128;
+    let streamed = render(&gv, &scene, &tf, &settings, size);
+    let packed = render(
+        &GpuVolume::upload_multires(ctx, &m, &plan).unwrap(),
+        &scene,
+        &tf,
+        &settings,
+        size,
+    );
+    save(&streamed, "zarr_streamed_2MB.png");
+    let max = lumivox_tests::max_abs_diff(&streamed.linear, &packed.linear);
+    println!(
+        "chest via Zarr at 2 MB: {:?}, reduction {:.1}:1, max |streamed − packed| {max:.2e}",
+        stream.stats(),
+        plan.selection.reduction()
+    );
+    assert!(max < 1e-4, "{max}");
+    std::fs::remove_dir_all(&base).unwrap();
+}

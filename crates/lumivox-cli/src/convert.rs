@@ -22,7 +22,7 @@ pub struct ConvertArgs {
     /// Write a brick store (a directory) for multiresolution rendering.
     #[arg(long)]
     pub bricked: bool,
-    /// With --bricked: none (default) or lz4, per block.
+    /// With --bricked: none (default), lz4 or zstd, per block.
     #[arg(long, default_value = "none")]
     pub compression: Compression,
     #[command(flatten)]
@@ -39,6 +39,9 @@ fn progress_bar(what: &'static str) -> indicatif::ProgressBar {
 }
 
 pub fn run(args: ConvertArgs) -> Result<()> {
+    if args.bricked && lumivox::volume::load::zarr::is_zarr(&args.input) {
+        return zarr_to_store(&args);
+    }
     let volume = load_with(&args.input, &args.load.options())?;
     let [x, y, z] = volume.dims();
     if args.bricked {
@@ -55,7 +58,7 @@ pub fn run(args: ConvertArgs) -> Result<()> {
         bar.finish_and_clear();
         let bytes = lumivox::multires::store::write(&args.output, &m, args.compression)?;
         println!(
-            "wrote the brick store {} ({x}x{y}x{z}, {} blocks, {:.1} MB of levels, {:?}) in {:.1} s",
+            "wrote the brick store {} ({x}x{y}x{z}, {} blocks, {:.1} MB of levels, {}) in {:.1} s",
             args.output.display(),
             m.blocks.len(),
             bytes as f64 / 1048576.0,
@@ -82,7 +85,7 @@ pub struct GenerateArgs {
     /// Voxels per axis, e.g. 2048,2048,2048 or 4608,256,256.
     #[arg(long, value_delimiter = ',', default_value = "512,512,512")]
     pub dims: Vec<u32>,
-    /// none (default) or lz4, per block.
+    /// none (default), lz4 or zstd, per block.
     #[arg(long, default_value = "none")]
     pub compression: Compression,
 }
@@ -109,11 +112,44 @@ pub fn generate(args: GenerateArgs) -> Result<()> {
     let seconds = t.elapsed().as_secs_f64();
     let [x, y, z] = dims;
     println!(
-        "wrote the brick store {} ({x}x{y}x{z}, {:.1} MB of levels, {:?}) in {seconds:.1} s ({:.1} MB/s)",
+        "wrote the brick store {} ({x}x{y}x{z}, {:.1} MB of levels, {}) in {seconds:.1} s ({:.1} MB/s)",
         args.output.display(),
         bytes as f64 / 1048576.0,
         args.compression,
         bytes as f64 / 1048576.0 / seconds
+    );
+    Ok(())
+}
+
+/// `convert --bricked` of a Zarr image: read a slab of 16 z-slices at a time, so
+/// the image may be larger than memory.
+fn zarr_to_store(args: &ConvertArgs) -> Result<()> {
+    let t = Instant::now();
+    let bar = indicatif::ProgressBar::new(0).with_style(
+        indicatif::ProgressStyle::with_template("reading slabs {bar:30} {pos}/{len} {eta}")
+            .expect("a valid template"),
+    );
+    let options = lumivox::volume::load::zarr::ZarrOptions::from(&args.load.options());
+    let bricked = lumivox::multires::zarr_to_store(
+        &args.input,
+        &options,
+        &args.output,
+        args.compression,
+        &|done, total| {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        },
+    )?;
+    bar.finish_and_clear();
+    let [x, y, z] = bricked.dims;
+    let seconds = t.elapsed().as_secs_f64();
+    println!(
+        "wrote the brick store {} ({x}x{y}x{z} from Zarr slab by slab, values {:?}, {:.1} MB of \
+         levels, {}) in {seconds:.1} s",
+        args.output.display(),
+        bricked.value_range,
+        bricked.bytes as f64 / 1048576.0,
+        args.compression,
     );
     Ok(())
 }

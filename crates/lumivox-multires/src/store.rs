@@ -6,14 +6,15 @@
 //!
 //! - `store.json`: the header. It holds the format and version, the voxel dims, the
 //!   value range the blocks are normalised over, `world_from_voxel`, the
-//!   compression (`none` or `lz4`) and the value summary (data range and a
+//!   compression (`none`, `lz4` or `zstd`) and the value summary (data range and a
 //!   4096-bin histogram) that value ranges resolve against.
 //! - `summary.bin`: per block in index order (x fastest), its mean, voxel count,
 //!   value range, 32-bin histogram and per level the values shown per bin; 782
 //!   bytes per block, little-endian.
 //! - `level0.bin` … `level4.bin`: per level, every block's samples (16-bit,
 //!   x fastest) one after another in index order, so a row of blocks is one
-//!   contiguous read. Each block is lz4-compressed on its own when asked.
+//!   contiguous read. Each block is compressed on its own when asked: lz4 (fast
+//!   to decode) or zstd (level 3; smaller).
 //! - `level0.idx` … `level4.idx`: per level, the byte offset of every block in its
 //!   `.bin` and the file's end (u64 each).
 //!
@@ -38,6 +39,8 @@ use crate::blocks::{BINS, BLOCK_EDGE, Block, LEVELS, MultiresVolume, level_voxel
 
 pub const FORMAT: &str = "lumivox-bricks";
 pub const VERSION: u32 = 1;
+/// zstd's compression level: its default, a balance of speed and size.
+const ZSTD_LEVEL: i32 = 3;
 /// Bytes of one block's record in `summary.bin`.
 pub const SUMMARY_RECORD: usize = 2 + 4 + 4 + 4 + 4 * BINS + 4 * BINS * LEVELS;
 /// Bins of the stored value histogram.
@@ -97,6 +100,17 @@ pub enum Compression {
     #[default]
     None,
     Lz4,
+    Zstd,
+}
+
+impl std::fmt::Display for Compression {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::None => "none",
+            Self::Lz4 => "lz4",
+            Self::Zstd => "zstd",
+        })
+    }
 }
 
 impl std::str::FromStr for Compression {
@@ -105,7 +119,8 @@ impl std::str::FromStr for Compression {
         match s {
             "none" => Ok(Self::None),
             "lz4" => Ok(Self::Lz4),
-            _ => Err(format!("unknown compression {s:?} (none, lz4)")),
+            "zstd" => Ok(Self::Zstd),
+            _ => Err(format!("unknown compression {s:?} (none, lz4, zstd)")),
         }
     }
 }
@@ -227,11 +242,12 @@ impl StoreWriter {
             let start = crate::blocks::level_offset(l);
             let values = &block.values[start..start + level_voxels(l)];
             let raw: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+            let path = level_path(&self.dir, l, "bin");
             let bytes = match self.compression {
                 Compression::None => raw,
                 Compression::Lz4 => lz4_flex::block::compress(&raw),
+                Compression::Zstd => zstd::bulk::compress(&raw, ZSTD_LEVEL).map_err(io(&path))?,
             };
-            let path = level_path(&self.dir, l, "bin");
             self.levels[l].write_all(&bytes).map_err(io(&path))?;
             let end = self.offsets[l].last().copied().unwrap_or(0) + bytes.len() as u64;
             self.offsets[l].push(end);
@@ -253,6 +269,25 @@ impl StoreWriter {
         let path = self.dir.join("summary.bin");
         self.summary.write_all(&record).map_err(io(&path))?;
         self.next_block += 1;
+        Ok(())
+    }
+
+    /// Builds (in parallel) and appends the next z-slab of blocks, `bz`, of a
+    /// volume whose normalised value at voxel (x, y, z) is `value(x, y, z)`.
+    pub fn add_slab(
+        &mut self,
+        bz: u32,
+        value: &(dyn Fn(u32, u32, u32) -> f64 + Sync),
+    ) -> Result<(), StoreError> {
+        use rayon::prelude::*;
+        let grid = grid_of(self.dims);
+        let blocks: Vec<Block> = (0..grid[0] * grid[1])
+            .into_par_iter()
+            .map(|i| crate::blocks::build_block(self.dims, [i % grid[0], i / grid[0], bz], value))
+            .collect();
+        for block in &blocks {
+            self.add(block)?;
+        }
         Ok(())
     }
 
@@ -326,23 +361,57 @@ pub fn write_procedural(
     compression: Compression,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<u64, StoreError> {
-    use rayon::prelude::*;
     let mut w = StoreWriter::create(dir, dims, [0.0, 1.0], Mat4::IDENTITY, compression)?;
     let grid = grid_of(dims);
     let per_slab = (grid[0] * grid[1]) as usize;
-    let total = per_slab * grid[2] as usize;
     for z in 0..grid[2] {
-        let blocks: Vec<Block> = (0..per_slab)
-            .into_par_iter()
-            .map(|i| {
-                let i = i as u32;
-                crate::blocks::build_block(dims, [i % grid[0], i / grid[0], z], value)
-            })
-            .collect();
-        for block in &blocks {
-            w.add(block)?;
+        w.add_slab(z, value)?;
+        progress(per_slab * (z as usize + 1), per_slab * grid[2] as usize);
+    }
+    let bytes = w.bytes_written;
+    w.finish()?;
+    Ok(bytes)
+}
+
+/// Writes a store for a volume of `dims` voxels that is read one slab of blocks
+/// at a time and never held whole: `read_slab(z0, z1)` gives the voxels
+/// [0, nx) × [0, ny) × [z0, z1) (16 slices, fewer at the far face), which are
+/// normalised over `value_range` (data units). `world_from_voxel` places the whole
+/// volume. Returns the bytes of the level files.
+pub fn write_slabs<E: From<StoreError>>(
+    dir: &Path,
+    dims: [u32; 3],
+    value_range: [f64; 2],
+    world_from_voxel: Mat4,
+    compression: Compression,
+    read_slab: &mut dyn FnMut(u32, u32) -> Result<lumivox_volume::Volume, E>,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<u64, E> {
+    let mut w = StoreWriter::create(dir, dims, value_range, world_from_voxel, compression)?;
+    let grid = grid_of(dims);
+    let per_slab = (grid[0] * grid[1]) as usize;
+    let [lo, hi] = value_range;
+    let scale = if hi > lo { 1.0 / (hi - lo) } else { 0.0 };
+    for bz in 0..grid[2] {
+        let z0 = bz * BLOCK_EDGE;
+        let z1 = (z0 + BLOCK_EDGE).min(dims[2]);
+        let slab = read_slab(z0, z1)?;
+        if slab.dims() != [dims[0], dims[1], z1 - z0] || slab.components() != 1 {
+            return Err(format_error(
+                dir,
+                format!(
+                    "slab z {z0}..{z1} came with {:?} voxels of {} components, not {:?} of 1",
+                    slab.dims(),
+                    slab.components(),
+                    [dims[0], dims[1], z1 - z0]
+                ),
+            )
+            .into());
         }
-        progress(per_slab * (z as usize + 1), total);
+        w.add_slab(bz, &|x, y, z| {
+            ((slab.get(x, y, z - z0) - lo) * scale).clamp(0.0, 1.0)
+        })?;
+        progress(per_slab * (bz as usize + 1), per_slab * grid[2] as usize);
     }
     let bytes = w.bytes_written;
     w.finish()?;
@@ -571,6 +640,8 @@ impl BlockSource for BrickStore {
             Compression::None => bytes,
             Compression::Lz4 => lz4_flex::block::decompress(&bytes, raw_len)
                 .map_err(|e| format_error(&path, format!("block {block}: {e}")))?,
+            Compression::Zstd => zstd::bulk::decompress(&bytes, raw_len)
+                .map_err(|e| format_error(&path, format!("block {block}: {e}")))?,
         };
         if raw.len() != raw_len {
             return Err(format_error(
@@ -618,7 +689,7 @@ mod tests {
     #[test]
     fn a_store_round_trips_and_packs_like_memory() {
         let m = volume();
-        for compression in [Compression::None, Compression::Lz4] {
+        for compression in [Compression::None, Compression::Lz4, Compression::Zstd] {
             let dir = std::env::temp_dir().join(format!(
                 "lumivox-store-test-{compression:?}-{}",
                 std::process::id()
@@ -646,6 +717,65 @@ mod tests {
             ));
             std::fs::remove_dir_all(&dir).unwrap();
         }
+    }
+
+    #[test]
+    fn a_store_written_slab_by_slab_equals_one_written_from_memory() {
+        let dims = [40u32, 24, 37];
+        let data: Vec<u16> = (0..dims[0] * dims[1] * dims[2])
+            .map(|i| ((i * 7919) % 4001) as u16 + 300)
+            .collect();
+        let volume = Volume::new(dims, VoxelData::U16(data.clone())).unwrap();
+        let m = MultiresVolume::build(&volume, ValueRange::Data, &|_, _| {}).unwrap();
+        let base = std::env::temp_dir().join(format!("lumivox-slab-store-{}", std::process::id()));
+        let (whole, slabs) = (base.join("whole"), base.join("slabs"));
+        write(&whole, &m, Compression::Zstd).unwrap();
+        let slice = (dims[0] * dims[1]) as usize;
+        let mut reads = Vec::new();
+        write_slabs::<StoreError>(
+            &slabs,
+            dims,
+            m.value_range,
+            m.world_from_voxel,
+            Compression::Zstd,
+            &mut |z0, z1| {
+                reads.push((z0, z1));
+                let part = data[z0 as usize * slice..z1 as usize * slice].to_vec();
+                Ok(Volume::new([dims[0], dims[1], z1 - z0], VoxelData::U16(part)).unwrap())
+            },
+            &|_, _| {},
+        )
+        .unwrap();
+        assert_eq!(reads, [(0, 16), (16, 32), (32, 37)]);
+        for dir in [&whole, &slabs] {
+            let (opened, store) = BrickStore::open(dir).unwrap();
+            assert_eq!(opened.summary.data_range, m.summary.data_range);
+            for (i, (a, b)) in opened.blocks.iter().zip(&m.blocks).enumerate() {
+                assert_eq!(
+                    (a.mean, a.histogram, a.shown),
+                    (b.mean, b.histogram, b.shown)
+                );
+                for l in 0..LEVELS {
+                    assert_eq!(
+                        store.level_values(i, l).unwrap(),
+                        m.level_values(i, l).unwrap()
+                    );
+                }
+            }
+        }
+        // A reader that returns the wrong slab is an error, not a wrong store.
+        let e = write_slabs::<StoreError>(
+            &base.join("bad"),
+            dims,
+            m.value_range,
+            m.world_from_voxel,
+            Compression::None,
+            &mut |_, _| Ok(Volume::new([2, 2, 2], VoxelData::U8(vec![0; 8])).unwrap()),
+            &|_, _| {},
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("slab z 0..16"), "{e}");
+        std::fs::remove_dir_all(&base).unwrap();
     }
 
     #[test]
@@ -678,10 +808,18 @@ mod tests {
     /// opening and packing every block either works or is an error, never a panic.
     #[test]
     fn randomly_damaged_stores_never_panic() {
+        for compression in [Compression::Lz4, Compression::Zstd] {
+            damage_at_random(compression);
+        }
+    }
+
+    fn damage_at_random(compression: Compression) {
         let m = volume();
-        let pristine =
-            std::env::temp_dir().join(format!("lumivox-store-fuzz-{}", std::process::id()));
-        write(&pristine, &m, Compression::Lz4).unwrap();
+        let pristine = std::env::temp_dir().join(format!(
+            "lumivox-store-fuzz-{compression}-{}",
+            std::process::id()
+        ));
+        write(&pristine, &m, compression).unwrap();
         let mut names: Vec<String> = vec!["store.json".into(), "summary.bin".into()];
         for l in 0..LEVELS {
             names.push(format!("level{l}.bin"));

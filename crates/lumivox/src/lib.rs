@@ -26,6 +26,7 @@
 //! `lumivox-shaders` (the WGSL kernels) and `lumivox-render` (the wgpu renderer).
 
 pub mod assets;
+mod bricking;
 pub mod compare;
 pub mod environment;
 pub mod output;
@@ -54,6 +55,7 @@ pub use lumivox_scene::{
 /// (`lumivox-multires`), and how the renderer samples them
 /// (`lumivox_scene::multires`).
 pub mod multires {
+    pub use crate::bricking::{Bricked, BrickingError, zarr_to_store};
     pub use lumivox_multires::*;
     pub use lumivox_render::MultiresResidency;
     pub use lumivox_scene::multires::*;

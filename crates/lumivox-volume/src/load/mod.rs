@@ -188,14 +188,21 @@ fn load_url(url: &str, options: &LoadOptions) -> Result<Volume, VolumeError> {
     zarr_remote::load_url(url, &zarr_options(options))
 }
 
-/// The Zarr reader's share of the load options: the frame is the time index.
 #[cfg(feature = "zarr")]
 fn zarr_options(options: &LoadOptions) -> zarr::ZarrOptions {
-    zarr::ZarrOptions {
-        level: options.level,
-        region: options.region.clone(),
-        time: options.frame,
-        channel: 0,
+    options.into()
+}
+
+/// The Zarr reader's share of the load options: the frame is the time index.
+#[cfg(feature = "zarr")]
+impl From<&LoadOptions> for zarr::ZarrOptions {
+    fn from(options: &LoadOptions) -> Self {
+        Self {
+            level: options.level,
+            region: options.region.clone(),
+            time: options.frame,
+            channel: 0,
+        }
     }
 }
 

@@ -172,6 +172,24 @@ pub fn load(path: &Path, options: &ZarrOptions) -> Result<Volume, VolumeError> {
     load_from_store(path, store, options)
 }
 
+/// The voxels per axis (x, y, z) of the level `options.level` of a local Zarr
+/// hierarchy, from its metadata alone: what `region`s of [`load`] may cover, so
+/// that an array larger than memory is read a slab at a time.
+pub fn dims(path: &Path, options: &ZarrOptions) -> Result<[u32; 3], VolumeError> {
+    let store: ReadableStorage = Arc::new(FilesystemStore::new(path).map_err(|e| err(path, e))?);
+    let level = find_level(path, &store, options.level)?;
+    let array = Array::open(store, &level.array_path).map_err(|e| err(path, e))?;
+    let shape = array.shape();
+    if !(3..=5).contains(&shape.len()) {
+        return Err(VolumeError::Unsupported {
+            path: path.to_owned(),
+            what: format!("{}-dimensional Zarr array (3 to 5)", shape.len()),
+        });
+    }
+    let lead = shape.len() - 3;
+    check_dims([shape[lead + 2], shape[lead + 1], shape[lead]])
+}
+
 /// Reads a Zarr hierarchy rooted at `store`; `path` names it in errors.
 pub(crate) fn load_from_store(
     path: &Path,
