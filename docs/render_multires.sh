@@ -4,7 +4,7 @@
 # budgets of 2 MB, 512 KB and 128 KB (5.9:1, 31.6:1 and 1170:1 of the visible
 # blocks' 9.1 MB) with interblock interpolation (maximum distance) and with
 # intrablock sampling; at 512 KB also the minimum-distance and boundary-split
-# edge weights.
+# edge weights; and sample replication at 2 MB and 512 KB.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=docs/images/multires
@@ -19,4 +19,9 @@ for budget in 2MB 512KB 128KB; do
 done
 for mode in minimum-distance boundary-split; do
     $R --budget 512KB --block-interpolation $mode --out "$OUT/chest_512KB_${mode}.png" >/dev/null
+done
+# Sample replication at the same budgets: fewer fine blocks fit.
+for budget in 2MB 512KB; do
+    $R --budget $budget --sample-replication \
+        --out "$OUT/chest_${budget}_sample-replication.png" | grep "^multires:"
 done

@@ -18,7 +18,8 @@
 
 // 0: volume_tex is a plain volume; 1 intrablock; 2, 3, 4 interblock with the
 // minimum-distance, boundary-split, maximum-distance edge weight
-// (BlockInterpolation::shader_id); fixed per pipeline.
+// (BlockInterpolation::shader_id); 5 an atlas with replicated samples
+// (lumivox_multires::Atlas::replicated); fixed per pipeline.
 override MULTIRES: u32 = 0u;
 
 @group(0) @binding(10) var block_index: texture_3d<u32>;
@@ -76,9 +77,27 @@ fn block_inset(b: vec3<i32>) -> f32 {
     return 0.5 * BLOCK_EDGE / samples_per_axis(block_entry(b));
 }
 
+// Sample replication (the comparison for interblock interpolation): block b's
+// slot holds its e³ samples and a layer of its neighbours' on each side, (e + 2)³
+// texels from entry.xyz, so one trilinear fetch inside the slot crosses its faces.
+// Block-local position q ∈ [0, 1] is texel 1 + q·e of the slot.
+fn replicated_texel(v: vec3<f32>) -> f32 {
+    let b = clamp_block(vec3<i32>(floor(v / BLOCK_EDGE)));
+    let entry = block_entry(b);
+    if entry.w == EMPTY_LEVEL {
+        return f32(entry.x) / 65535.0;
+    }
+    let local = clamp((v - vec3<f32>(b) * BLOCK_EDGE) / BLOCK_EDGE, vec3<f32>(0.0), vec3<f32>(1.0));
+    let texel = vec3<f32>(entry.xyz) + 1.0 + local * samples_per_axis(entry);
+    return textureSampleLevel(volume_tex, linear_clamp, texel / vec3<f32>(textureDimensions(volume_tex)), 0.0).r;
+}
+
 // The raw atlas value at volume texture position p.
 fn multires_texel(p: vec3<f32>) -> f32 {
     let v = clamp(p, vec3<f32>(0.0), vec3<f32>(1.0)) * u.volume_dims;
+    if MULTIRES == 5u {
+        return replicated_texel(v);
+    }
     if MULTIRES == 1u {
         let b = clamp_block(vec3<i32>(floor(v / BLOCK_EDGE)));
         return block_sample(b, block_entry(b), v);

@@ -159,7 +159,8 @@ fn contrast(frame: &lumivox::Frame, pairs: &[(usize, usize)]) -> f32 {
 /// differ (ΔE) across a block face than inside blocks, less the same in the
 /// full-resolution render (what the data itself has there). Measured on
 /// llvmpipe (Mesa 22.3.6), default chest, 256² top view: intrablock +2.06,
-/// minimum distance +0.69, boundary split +0.30, maximum distance +0.06.
+/// minimum distance +0.69, boundary split +0.30, maximum distance +0.06; sample
+/// replication of the same blocks +1.23 with a 2.37× larger atlas.
 #[test]
 fn interblock_interpolation_removes_the_seams_of_intrablock_sampling() {
     let volume = lumivox::assets::default_volume().unwrap();
@@ -205,10 +206,34 @@ fn interblock_interpolation_removes_the_seams_of_intrablock_sampling() {
         );
         seams.push(seam);
     }
+    // Sample replication of the same blocks: one fetch, a larger atlas.
+    let mut replicated = plan.clone();
+    replicated.atlas = plan.atlas.replicated(4096).unwrap();
+    let frame = render(
+        &GpuVolume::upload_multires(ctx, &m, &replicated).unwrap(),
+        &scene,
+        &tf,
+        &base,
+        size,
+    );
+    save(&frame, "top_16to1_sample-replication.png");
+    let replicated_seam = face_contrast(&frame) - data_contrast;
+    println!(
+        "sample replication: atlas {:.2}× the packed one's bytes, mean ΔE {:.2}, seams {replicated_seam:+.2}",
+        replicated.atlas.bytes() as f64 / plan.atlas.bytes() as f64,
+        mean_delta_e(&full, &frame),
+    );
     assert!(seams[0] > 1.0, "intrablock sampling shows seams: {seams:?}");
     for (mode, seam) in BlockInterpolation::ALL.iter().zip(&seams).skip(1) {
         assert!(*seam < 0.5 * seams[0], "{mode:?} leaves seams: {seams:?}");
     }
+    // Between levels the replicated layers of the two sides disagree: fewer seams
+    // than intrablock sampling, more than interblock interpolation.
+    assert!(
+        replicated_seam < 0.8 * seams[0] && replicated_seam > seams[3],
+        "replication: {replicated_seam} vs {seams:?}"
+    );
+    assert!(replicated.atlas.bytes() > plan.atlas.bytes());
 }
 
 /// The mean ΔE against the full-resolution render grows steadily as the budget
@@ -273,6 +298,10 @@ struct TwinCase {
 }
 
 fn twin_case() -> TwinCase {
+    twin_case_with(false)
+}
+
+fn twin_case_with(replicated: bool) -> TwinCase {
     let volume = lumivox::volume::synthetic::lobed_ball(64);
     let tf = TransferFunction::from_json(
         r#"{"points": [[0, 0,0,0,0], [0.2, 0.2,0.5,1,0], [0.5, 1,0.8,0.3,0.3], [1, 1,1,1,0.9]]}"#,
@@ -281,7 +310,10 @@ fn twin_case() -> TwinCase {
     let multires = build(&volume);
     let range = ValueRange::Default;
     let full = plan_for_tf(&multires, &tf, range, u64::MAX, 4096).unwrap();
-    let plan = plan_for_tf(&multires, &tf, range, full.selection.full_bytes / 6, 4096).unwrap();
+    let mut plan = plan_for_tf(&multires, &tf, range, full.selection.full_bytes / 6, 4096).unwrap();
+    if replicated {
+        plan.atlas = plan.atlas.replicated(4096).unwrap();
+    }
     let levels = &plan.selection.levels;
     assert!(
         (0..4).filter(|l| levels.contains(&Some(*l))).count() >= 2,
@@ -372,6 +404,30 @@ fn gpu_multires_dvr_equals_the_twin() {
             assert!(max < 2e-3, "{mode:?} adaptive {adaptive_steps}: {max}");
         }
     }
+}
+
+/// DVR of an atlas with replicated samples (one fetch, whatever the interpolation
+/// setting) against the twin (lumivox_multires::Atlas::sample of that atlas).
+#[test]
+fn gpu_replicated_multires_dvr_equals_the_twin() {
+    let case = twin_case_with(true);
+    assert!(case.gv.multires.as_ref().unwrap().replicated_samples);
+    let settings = RenderSettings {
+        jitter: false,
+        skip: false,
+        background: [0.0; 4],
+        ..Default::default()
+    };
+    let size = 40;
+    let gpu = case.gpu(&settings, size);
+    let cpu = case.with_twin(&settings, size, |inp| {
+        lumivox_reference::raycast::render(inp, lumivox::RenderMode::Dvr)
+    });
+    let max = lumivox_tests::max_abs_diff(&gpu.linear, &cpu);
+    let covered = cpu.iter().filter(|p| p[3] > 0.05).count();
+    println!("replicated samples: max |GPU − twin| {max:.2e}, {covered} pixels covered");
+    assert!((100..1500).contains(&covered), "{covered} of 1600");
+    assert!(max < 2e-3, "{max}");
 }
 
 /// The local-ambient-occlusion map built from a multiresolution volume against the

@@ -137,6 +137,11 @@ pub struct RenderArgs {
     /// (1: off; default 4).
     #[arg(long)]
     pub adaptive_steps: Option<u32>,
+    /// With --budget: keep a layer of replicated samples around every block (the
+    /// comparison for interblock interpolation: one fetch per sample, a larger
+    /// atlas, fitted to the same budget with fewer fine blocks). Not with --stream.
+    #[arg(long, conflicts_with = "stream")]
+    pub sample_replication: bool,
     /// A brick store with --budget: stream the selected blocks in the background
     /// while frames go on, coarse first (the first frame draws block means and
     /// reads nothing), until every selected level is shown; then the timed frames
@@ -425,7 +430,14 @@ pub fn run(args: RenderArgs) -> Result<()> {
                 volume.voxel_type().name()
             );
             match budget {
-                Some(budget) => upload_multires(&ctx, volume, &tf, &scene.settings, budget)?,
+                Some(budget) => upload_multires(
+                    &ctx,
+                    volume,
+                    &tf,
+                    &scene.settings,
+                    budget,
+                    args.sample_replication,
+                )?,
                 None => {
                     let t = Instant::now();
                     let gpu_volume = GpuVolume::upload(&ctx, volume)?;
@@ -452,6 +464,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
             stream = Some(s);
             gpu_volume
         }
+        (Source::Store(..), Some(_)) if args.sample_replication => anyhow::bail!(
+            "--sample-replication renders volumes in memory; a brick store streams or packs \
+             its blocks without replicated samples"
+        ),
         (Source::Store(stored), Some(budget)) => {
             let (m, store) = &**stored;
             let [nx, ny, nz] = m.dims;
@@ -786,8 +802,9 @@ fn upload_multires(
     tf: &lumivox::TransferFunction,
     settings: &lumivox::RenderSettings,
     budget: u64,
+    sample_replication: bool,
 ) -> anyhow::Result<GpuVolume> {
-    use lumivox::multires::{MultiresVolume, plan_for_tf};
+    use lumivox::multires::{MultiresVolume, plan_for_tf, plan_replicated_for_tf};
     let t = Instant::now();
     let bar = indicatif::ProgressBar::new(0).with_style(
         indicatif::ProgressStyle::with_template("blocking {bar:30} {pos}/{len} blocks")
@@ -805,7 +822,11 @@ fn upload_multires(
         multires.blocks.len()
     );
     let max_dim = ctx.device.limits().max_texture_dimension_3d;
-    let plan = plan_for_tf(&multires, tf, settings.value_range(), budget, max_dim)?;
+    let plan = if sample_replication {
+        plan_replicated_for_tf(&multires, tf, settings.value_range(), budget, max_dim)?
+    } else {
+        plan_for_tf(&multires, tf, settings.value_range(), budget, max_dim)?
+    };
     upload_plan(ctx, &multires, &plan, budget)
 }
 
@@ -832,13 +853,18 @@ fn upload_plan(
     );
     println!(
         "multires: {:.1} MB on the GPU of a {:.1} MB budget, atlas {ax}x{ay}x{az}, \
-         reduction {:.1}:1, estimated mean ΔE {:.2}; blocks per level 16³..1³ {:?}, empty {}",
+         reduction {:.1}:1, estimated mean ΔE {:.2}; blocks per level 16³..1³ {:?}, empty {}{}",
         r.gpu_bytes as f64 / 1048576.0,
         budget as f64 / 1048576.0,
         r.reduction,
         r.mean_error,
         r.blocks_per_level,
-        r.empty_blocks
+        r.empty_blocks,
+        if r.replicated_samples {
+            "; replicated samples"
+        } else {
+            ""
+        }
     );
     Ok(gpu_volume)
 }

@@ -60,6 +60,10 @@ pub struct Atlas {
     /// The volume's block grid and voxel dims.
     pub grid: [u32; 3],
     pub volume_dims: [u32; 3],
+    /// Each block's slot holds a layer of its neighbours' samples on every side
+    /// ([`Atlas::replicated`]); it is then sampled with one fetch, whatever the
+    /// interpolation asked for.
+    pub replicated: bool,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -209,6 +213,7 @@ impl Atlas {
             index,
             grid: volume.grid,
             volume_dims: volume.dims,
+            replicated: false,
         })
     }
 
@@ -217,7 +222,7 @@ impl Atlas {
         self.texels.len() as u64 * 2
     }
 
-    fn texel(&self, t: [u32; 3]) -> f32 {
+    pub(crate) fn texel(&self, t: [u32; 3]) -> f32 {
         let d = self.dims.map(|d| d as usize);
         let i = t[0] as usize + d[0] * (t[1] as usize + d[1] * t[2] as usize);
         f32::from(self.texels[i]) / 65535.0
@@ -272,6 +277,9 @@ impl Atlas {
     /// around the nearest block corner with the mode's edge weights
     /// (`lumivox_scene::multires` has the formulas).
     pub fn sample(&self, p: [f32; 3], mode: BlockInterpolation) -> f32 {
+        if self.replicated {
+            return self.sample_replicated(p);
+        }
         let v = [0, 1, 2].map(|a| p[a].clamp(0.0, 1.0) * self.volume_dims[a] as f32);
         let edge = BLOCK_EDGE as f32;
         let clamp_block = |a: usize, b: i64| b.clamp(0, i64::from(self.grid[a]) - 1) as u32;

@@ -27,6 +27,7 @@ mod blocks_source;
 pub mod color;
 pub mod lod;
 pub mod plan;
+mod replicated;
 pub mod store;
 pub mod stream;
 
@@ -35,7 +36,8 @@ pub use blocks::BlockSource;
 pub use blocks::{BLOCK_EDGE, Block, LEVELS, MultiresVolume};
 pub use lod::{BlockClass, LevelErrors, Selection};
 pub use plan::{
-    Plan, plan, plan_for_tf, plan_for_tf_from, plan_from, select_for_pages, table_in_block_units,
+    Plan, plan, plan_for_tf, plan_for_tf_from, plan_from, plan_replicated_for_tf, select_for_pages,
+    table_in_block_units,
 };
 
 #[derive(Debug, thiserror::Error)]

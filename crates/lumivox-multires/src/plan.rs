@@ -204,3 +204,38 @@ pub fn plan_for_tf_from(
     );
     plan_from(volume, source, &table, budget_bytes, max_dim)
 }
+
+/// [`plan_for_tf`] with replicated samples ([`Atlas::replicated`]): its larger
+/// atlas is fitted to the same `budget_bytes` by planning the packed selection
+/// under a smaller budget until the replicated atlas fits.
+pub fn plan_replicated_for_tf(
+    volume: &MultiresVolume,
+    tf: &lumivox_scene::TransferFunction,
+    range: lumivox_volume::ValueRange,
+    budget_bytes: u64,
+    max_dim: u32,
+) -> Result<Plan, MultiresError> {
+    let mut packed_budget = budget_bytes;
+    for _ in 0..16 {
+        let mut plan =
+            plan_for_tf(volume, tf, range, packed_budget, max_dim).map_err(|e| match e {
+                MultiresError::BudgetTooSmall { needed, .. } => MultiresError::BudgetTooSmall {
+                    needed,
+                    budget: budget_bytes,
+                },
+                e => e,
+            })?;
+        let packing = Instant::now();
+        plan.atlas = plan.atlas.replicated(max_dim)?;
+        plan.pack_time += packing.elapsed();
+        let bytes = plan.gpu_bytes();
+        if bytes <= budget_bytes {
+            return Ok(plan);
+        }
+        packed_budget = (packed_budget as f64 * budget_bytes as f64 / bytes as f64 * 0.98) as u64;
+    }
+    Err(MultiresError::BudgetTooSmall {
+        needed: budget_bytes.saturating_mul(2),
+        budget: budget_bytes,
+    })
+}

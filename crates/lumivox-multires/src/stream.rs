@@ -683,6 +683,7 @@ mod tests {
             index: stream.index().to_vec(),
             grid: m.grid,
             volume_dims: m.dims,
+            replicated: false,
         }
     }
 

@@ -118,6 +118,7 @@ impl GpuVolume {
                 mean_error: 0.0,
                 blocks_per_level: [0; LEVELS],
                 empty_blocks: volume.blocks.len(),
+                replicated_samples: false,
             }),
         };
         Ok((

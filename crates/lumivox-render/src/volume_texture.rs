@@ -67,7 +67,14 @@ pub struct MultiresResidency {
     /// Blocks per level (finest first) and empty blocks.
     pub blocks_per_level: [usize; lumivox_multires::LEVELS],
     pub empty_blocks: usize,
+    /// The atlas keeps replicated samples around each block
+    /// (`lumivox_multires::Atlas::replicated`): it is sampled with one fetch, and
+    /// the interblock interpolation setting does not apply.
+    pub replicated_samples: bool,
 }
+
+/// The `MULTIRES` constant of an atlas with replicated samples.
+pub const REPLICATED_SAMPLING: u32 = 5;
 
 pub(crate) fn wgpu_format(format: TexelFormat) -> wgpu::TextureFormat {
     match format {
@@ -214,6 +221,7 @@ impl GpuVolume {
                 mean_error: plan.selection.mean_error,
                 blocks_per_level,
                 empty_blocks: plan.selection.levels.iter().filter(|l| l.is_none()).count(),
+                replicated_samples: atlas.replicated,
             }),
         })
     }
@@ -228,10 +236,10 @@ impl GpuVolume {
     /// How the kernels read this volume with `settings` (their `MULTIRES`
     /// constant): 0 for a plain volume texture.
     pub fn sampling(&self, settings: &lumivox_scene::RenderSettings) -> u32 {
-        if self.multires.is_some() {
-            settings.multires.interpolation.shader_id()
-        } else {
-            0
+        match &self.multires {
+            Some(r) if r.replicated_samples => REPLICATED_SAMPLING,
+            Some(_) => settings.multires.interpolation.shader_id(),
+            None => 0,
         }
     }
 
