@@ -33,6 +33,9 @@
 //! Suite `multires`: see `bench_multires` (reduction vs error, frame time vs
 //! budget, adaptive steps, re-selection on a TF change at 512³).
 //!
+//! Suite `streaming`: see `bench_stream` (a brick store streamed into a fixed
+//! atlas: first frame, throughput, the LRU cache over a TF change).
+//!
 //! Suites `occlusion` and `global`: see `bench_occlusion` (LAO, DAO) and
 //! `bench_global` (global light propagation).
 //!
@@ -106,9 +109,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
         "global" => crate::bench_global::global(&args),
         "scattering" => crate::bench_scattering::scattering(&args),
         "multires" => crate::bench_multires::multires(&args),
+        "streaming" => crate::bench_stream::streaming(&args),
         other => bail!(
             "unknown suite {other:?} (available: basic, skipping, shading, shadows, occlusion, \
-             global, scattering, multires)"
+             global, scattering, multires, streaming)"
         ),
     }
 }

@@ -6,6 +6,7 @@ mod bench_light;
 mod bench_multires;
 mod bench_occlusion;
 mod bench_scattering;
+mod bench_stream;
 mod convert;
 mod info;
 mod light_args;

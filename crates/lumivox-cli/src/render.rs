@@ -743,6 +743,7 @@ fn stream_until_complete(
     );
     let mut unmet_total = None::<usize>;
     let mut frame_ms = Vec::new();
+    let mut upload_ms = Vec::new();
     loop {
         let t = Instant::now();
         renderer.render(ctx, gpu_volume, tf, camera, settings, target)?;
@@ -761,7 +762,10 @@ fn stream_until_complete(
         if stream.is_complete() {
             break;
         }
+        let t = Instant::now();
         let frame = stream.update(ctx, gpu_volume)?;
+        ctx.wait_idle()?;
+        upload_ms.push(ms(t));
         let total = *unmet_total.get_or_insert(frame.unmet + frame.blocks_uploaded);
         bar.set_length(total as u64);
         bar.set_position(total.saturating_sub(frame.unmet) as u64);
@@ -770,12 +774,19 @@ fn stream_until_complete(
     let seconds = started.elapsed().as_secs_f64().max(1e-9);
     let stats = stream.stats();
     let mb = |b: u64| b as f64 / 1048576.0;
-    let mut sorted = frame_ms.clone();
-    sorted.sort_by(f64::total_cmp);
+    let median_and_max = |v: &[f64]| {
+        let mut v = v.to_vec();
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2)
+            .map_or((0.0, 0.0), |m| (*m, v[v.len() - 1]))
+    };
+    let (frame_median, frame_max) = median_and_max(&frame_ms);
+    let (upload_median, upload_max) = median_and_max(&upload_ms);
     println!(
         "streamed {} levels in {:.2} s over {} frames: {:.1} MB read from disk ({:.0} MB/s), \
          {:.1} MB of texels uploaded, {:.0} blocks/s; frames while streaming: median {:.1} ms, \
-         longest {:.1} ms; evictions {}",
+         longest {:.1} ms; updates (upload included): median {:.1} ms, longest {:.1} ms; \
+         evictions {}",
         stats.blocks_uploaded,
         seconds,
         frame_ms.len(),
@@ -783,8 +794,10 @@ fn stream_until_complete(
         mb(store.bytes_read()) / seconds,
         mb(stats.bytes_loaded),
         stats.blocks_uploaded as f64 / seconds,
-        sorted[sorted.len() / 2],
-        sorted[sorted.len() - 1],
+        frame_median,
+        frame_max,
+        upload_median,
+        upload_max,
         stats.evictions
     );
     Ok(())

@@ -24,7 +24,7 @@
 
 use std::borrow::Cow;
 use std::cmp::Reverse;
-use std::collections::{BinaryHeap, HashMap, HashSet, VecDeque};
+use std::collections::{BTreeMap, BinaryHeap, HashMap, HashSet, VecDeque};
 use std::sync::Arc;
 
 use crossbeam_channel::{Receiver, Sender};
@@ -61,24 +61,34 @@ impl Default for StreamConfig {
     }
 }
 
-/// One level of one block to write into the atlas: `edge`³ values (normalised
-/// × 65535, x fastest) at texel `offset`.
+/// A box of atlas texels to write: `extent` texels per axis at `offset`, values
+/// normalised × 65535, x fastest.
 #[derive(Debug, Clone, PartialEq)]
-pub struct BlockWrite {
-    pub block: usize,
-    pub level: u8,
+pub struct AtlasWrite {
     pub offset: [u32; 3],
-    pub edge: u32,
+    pub extent: [u32; 3],
     pub values: Vec<u16>,
 }
 
 /// What one update hands the renderer.
 #[derive(Debug, Default)]
 pub struct StreamUpdate {
-    /// In order: a later write to the same slot replaces an earlier one.
-    pub writes: Vec<BlockWrite>,
+    /// The arrived blocks' texels. Pages whose every block arrived in this update
+    /// are written whole, and runs of them along x as one box, so that a large
+    /// update is a few large writes rather than one per block.
+    pub writes: Vec<AtlasWrite>,
+    /// Blocks placed.
+    pub blocks: usize,
     /// The z-slices of the block index whose texels changed, ascending.
     pub index_slices: Vec<u32>,
+}
+
+/// A block placed in this update.
+struct Placed {
+    page: u32,
+    slot: u32,
+    level: u8,
+    values: Vec<u16>,
 }
 
 /// Counters since the stream began.
@@ -404,6 +414,7 @@ impl BlockStream {
     /// in the atlas and sends more requests. Never waits for a reader.
     pub fn update(&mut self) -> Result<StreamUpdate, MultiresError> {
         let mut update = StreamUpdate::default();
+        let mut placed = Vec::new();
         let mut bytes = 0u64;
         let mut failed = None;
         while bytes < self.config.upload_bytes_per_update {
@@ -447,14 +458,15 @@ impl BlockStream {
             self.show(b, Some(level));
             bytes += values.len() as u64 * 2;
             self.stats.blocks_uploaded += 1;
-            update.writes.push(BlockWrite {
-                block: b,
+            placed.push(Placed {
+                page: slot.page,
+                slot: slot.slot,
                 level,
-                offset: self.offset_of(slot, level),
-                edge: level_edge(level as usize),
                 values,
             });
         }
+        update.blocks = placed.len();
+        update.writes = self.coalesce(placed);
         self.send_requests();
         update.index_slices = self
             .dirty_slices
@@ -466,6 +478,95 @@ impl BlockStream {
             Some(e) => Err(e),
             None => Ok(update),
         }
+    }
+
+    /// The writes for this update's placed blocks: whole pages where every
+    /// occupant is among them (runs of such pages along x as one box), single
+    /// blocks elsewhere. A slot placed twice keeps its last block.
+    fn coalesce(&self, placed: Vec<Placed>) -> Vec<AtlasWrite> {
+        let mut last: HashMap<(u32, u32), usize> = HashMap::new();
+        for (i, p) in placed.iter().enumerate() {
+            last.insert((p.page, p.slot), i);
+        }
+        let mut by_page: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
+        for (&(page, _), &i) in &last {
+            by_page.entry(page).or_default().push(i);
+        }
+        let occupied = |page: u32| {
+            let p = &self.pages[page as usize];
+            p.occupants.len() - p.free.len()
+        };
+        let g = self.page_grid;
+        let edge = BLOCK_EDGE as usize;
+        let mut writes = Vec::new();
+        let mut run: Vec<u32> = Vec::new();
+        let flush = |run: &mut Vec<u32>, writes: &mut Vec<AtlasWrite>| {
+            let Some(&first) = run.first() else {
+                return;
+            };
+            let width = run.len() * edge;
+            let mut values = vec![0u16; width * edge * edge];
+            for (k, page) in run.iter().enumerate() {
+                for &i in &by_page[page] {
+                    let p = &placed[i];
+                    let e = level_edge(p.level as usize) as usize;
+                    let o = self.offset_of(
+                        Slot {
+                            page: p.page,
+                            slot: p.slot,
+                            last_wanted: 0,
+                        },
+                        p.level,
+                    );
+                    let local = [
+                        k * edge + o[0] as usize % edge,
+                        o[1] as usize % edge,
+                        o[2] as usize % edge,
+                    ];
+                    for z in 0..e {
+                        for y in 0..e {
+                            let at = local[0] + width * (local[1] + y + edge * (local[2] + z));
+                            values[at..at + e].copy_from_slice(&p.values[e * (y + e * z)..][..e]);
+                        }
+                    }
+                }
+            }
+            let origin = [first % g[0], (first / g[0]) % g[1], first / (g[0] * g[1])];
+            writes.push(AtlasWrite {
+                offset: origin.map(|c| c * BLOCK_EDGE),
+                extent: [width as u32, BLOCK_EDGE, BLOCK_EDGE],
+                values,
+            });
+            run.clear();
+        };
+        for (&page, written) in &by_page {
+            if written.len() == occupied(page) {
+                let continues = run
+                    .last()
+                    .is_some_and(|&q| q + 1 == page && q / g[0] == page / g[0]);
+                if !continues {
+                    flush(&mut run, &mut writes);
+                }
+                run.push(page);
+                continue;
+            }
+            for &i in written {
+                let p = &placed[i];
+                let e = level_edge(p.level as usize);
+                let slot = Slot {
+                    page: p.page,
+                    slot: p.slot,
+                    last_wanted: 0,
+                };
+                writes.push(AtlasWrite {
+                    offset: self.offset_of(slot, p.level),
+                    extent: [e; 3],
+                    values: p.values.clone(),
+                });
+            }
+        }
+        flush(&mut run, &mut writes);
+        writes
     }
 
     fn send_requests(&mut self) {
@@ -650,18 +751,20 @@ mod tests {
         let mut updates = 0;
         while stream.unmet() > 0 {
             let update = stream.update().unwrap();
+            assert!(update.writes.len() <= update.blocks);
             for w in update.writes {
-                let e = w.edge as usize;
-                for z in 0..e {
-                    for y in 0..e {
-                        for x in 0..e {
+                let [ex, ey, ez] = w.extent.map(|e| e as usize);
+                assert_eq!(w.values.len(), ex * ey * ez);
+                for z in 0..ez {
+                    for y in 0..ey {
+                        for x in 0..ex {
                             let t = [
                                 w.offset[0] as usize + x,
                                 w.offset[1] as usize + y,
                                 w.offset[2] as usize + z,
                             ];
                             texels[t[0] + dims[0] * (t[1] + dims[1] * t[2])] =
-                                w.values[x + e * (y + e * z)];
+                                w.values[x + ex * (y + ey * z)];
                         }
                     }
                 }
@@ -730,6 +833,18 @@ mod tests {
         // Level 4 is never read: the index holds it.
         let reads = s.levels.iter().flatten().filter(|&&l| l < 4).count() as u64;
         assert_eq!(stream.stats().blocks_loaded, reads);
+        // Whole pages (runs of them) are written as one box: fewer writes than blocks.
+        let mut stream =
+            BlockStream::new(&m, Arc::new(m.clone()), [4, 4, 4], StreamConfig::default()).unwrap();
+        stream.retarget(&selection(vec![Some(1); m.blocks.len()]));
+        let (mut writes, mut blocks) = (0, 0);
+        while stream.unmet() > 0 {
+            let u = stream.update().unwrap();
+            writes += u.writes.len();
+            blocks += u.blocks;
+        }
+        assert_eq!(blocks, m.blocks.len());
+        assert!(writes * 4 <= blocks, "{writes} writes for {blocks} blocks");
     }
 
     #[test]

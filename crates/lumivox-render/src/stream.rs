@@ -185,12 +185,12 @@ impl VolumeStream {
     ) -> Result<StreamFrame, RenderError> {
         let update = self.blocks.update()?;
         let mut frame = StreamFrame {
-            blocks_uploaded: update.writes.len(),
+            blocks_uploaded: update.blocks,
             index_slices: update.index_slices.len(),
             ..Default::default()
         };
         for write in &update.writes {
-            let e = write.edge;
+            let [ex, ey, ez] = write.extent;
             let bytes: Vec<u8> = if self.half_floats {
                 write
                     .values
@@ -215,13 +215,13 @@ impl VolumeStream {
                 &bytes,
                 wgpu::TexelCopyBufferLayout {
                     offset: 0,
-                    bytes_per_row: Some(e * 2),
-                    rows_per_image: Some(e),
+                    bytes_per_row: Some(ex * 2),
+                    rows_per_image: Some(ey),
                 },
                 wgpu::Extent3d {
-                    width: e,
-                    height: e,
-                    depth_or_array_layers: e,
+                    width: ex,
+                    height: ey,
+                    depth_or_array_layers: ez,
                 },
             );
         }
@@ -250,10 +250,17 @@ impl VolumeStream {
         if !update.writes.is_empty() || !update.index_slices.is_empty() {
             // New values: light caches and path-traced accumulation start again.
             gpu.content_id = next_id();
+            // The writes go in a submission of their own, ahead of the next frame.
+            ctx.queue.submit([]);
         }
         frame.unmet = self.blocks.unmet();
         frame.in_flight = self.blocks.in_flight();
         Ok(frame)
+    }
+
+    /// Blocks whose wanted level is not shown yet.
+    pub fn unmet(&self) -> usize {
+        self.blocks.unmet()
     }
 
     /// Whether every wanted level is shown.
