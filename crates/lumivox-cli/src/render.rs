@@ -600,7 +600,11 @@ pub fn run(args: RenderArgs) -> Result<()> {
         ctx.wait_idle()?;
         let elapsed = ms(t);
         if i == 0 {
-            println!("first frame: {elapsed:.1} ms (includes pipeline build)");
+            if stream.is_some() {
+                println!("first timed frame: {elapsed:.1} ms");
+            } else {
+                println!("first frame: {elapsed:.1} ms (includes pipeline build)");
+            }
         } else {
             frame_ms.push(elapsed);
         }
