@@ -140,7 +140,7 @@ pub struct RenderArgs {
     /// With --budget: keep a layer of replicated samples around every block (the
     /// comparison for interblock interpolation: one fetch per sample, a larger
     /// atlas, fitted to the same budget with fewer fine blocks). Not with --stream.
-    #[arg(long, conflicts_with = "stream")]
+    #[arg(long, conflicts_with = "stream", requires = "budget")]
     pub sample_replication: bool,
     /// A brick store with --budget: stream the selected blocks in the background
     /// while frames go on, coarse first (the first frame draws block means and
@@ -554,22 +554,6 @@ pub fn run(args: RenderArgs) -> Result<()> {
         anyhow::bail!("lighting.environment is on: give its map with --env FILE.exr or --env sky");
     }
     let mut target = RenderTarget::new(&ctx, scene.size[0], scene.size[1])?;
-    if let Some(path_file) = &args.path {
-        let text = std::fs::read_to_string(path_file)
-            .with_context(|| format!("reading the camera path {}", path_file.display()))?;
-        let path = lumivox::CameraPath::from_json(&text)
-            .with_context(|| format!("{}", path_file.display()))?;
-        return fly_through(
-            &ctx,
-            &mut renderer,
-            &gpu_volume,
-            &tf,
-            &scene,
-            &path,
-            &mut target,
-            &args.out,
-        );
-    }
     if let (Some(stream), Source::Store(stored)) = (&mut stream, &source) {
         let (m, store) = &**stored;
         stream_until_complete(
@@ -585,6 +569,22 @@ pub fn run(args: RenderArgs) -> Result<()> {
             &mut target,
             args.stream_first.as_deref(),
         )?;
+    }
+    if let Some(path_file) = &args.path {
+        let text = std::fs::read_to_string(path_file)
+            .with_context(|| format!("reading the camera path {}", path_file.display()))?;
+        let path = lumivox::CameraPath::from_json(&text)
+            .with_context(|| format!("{}", path_file.display()))?;
+        return fly_through(
+            &ctx,
+            &mut renderer,
+            &gpu_volume,
+            &tf,
+            &scene,
+            &path,
+            &mut target,
+            &args.out,
+        );
     }
     let mut frame_ms = Vec::new();
     for i in 0..args.frames.max(1) {

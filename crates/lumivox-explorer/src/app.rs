@@ -45,8 +45,11 @@ impl std::fmt::Debug for Gpu {
 pub struct ExplorerApp {
     gpu: Result<Gpu, String>,
     pub dataset: Option<Dataset>,
-    /// Counts datasets opened, so that frames of two volumes never compare equal.
+    /// Counts datasets opened (and streamed updates of one), so that frames of two
+    /// volumes never compare equal.
     generation: usize,
+    /// The GPU budget brick stores are streamed under.
+    pub stream_budget: u64,
     /// DAO's local histograms given to the renderer, for which volume generation.
     local_histograms: Option<(usize, lumivox::LocalHistograms)>,
     /// Whether the renderer holds the generated sky (given once, when the
@@ -217,6 +220,7 @@ impl ExplorerApp {
             gpu,
             dataset: None,
             generation: 0,
+            stream_budget: crate::loader::DEFAULT_STREAM_BUDGET,
             local_histograms: None,
             environment_set: false,
             noise: None,
@@ -252,7 +256,13 @@ impl ExplorerApp {
             return;
         }
         match &self.gpu {
-            Ok(gpu) => self.job = Some(LoadJob::start(Arc::clone(&gpu.ctx), source)),
+            Ok(gpu) => {
+                self.job = Some(LoadJob::start_with_budget(
+                    Arc::clone(&gpu.ctx),
+                    source,
+                    self.stream_budget,
+                ))
+            }
             Err(e) => self.error = Some(e.clone()),
         }
     }
@@ -448,6 +458,39 @@ impl ExplorerApp {
             dataset.voxel_type.name(),
             dataset.load_ms
         ));
+        let mut reopen = false;
+        if let Some(streamed) = &dataset.streamed {
+            let r = dataset.gpu.multires.as_ref();
+            let waiting = streamed.stream.unmet();
+            ui.small(format!(
+                "brick store, streamed: {:.1} of {:.0} MB on the GPU, reduction {:.1}:1, {}",
+                r.map_or(0.0, |r| r.gpu_bytes as f64 / 1048576.0),
+                streamed.budget as f64 / 1048576.0,
+                r.map_or(0.0, |r| r.reduction),
+                if waiting == 0 {
+                    "every selected level shown".to_string()
+                } else {
+                    format!("{waiting} blocks waiting for their level")
+                }
+            ));
+            ui.horizontal(|ui| {
+                let mut mb = (self.stream_budget >> 20).max(1);
+                ui.label("GPU budget");
+                ui.add(egui::DragValue::new(&mut mb).range(1..=65536).suffix(" MB"));
+                self.stream_budget = mb << 20;
+                reopen = ui
+                    .add_enabled(
+                        self.stream_budget != streamed.budget,
+                        egui::Button::new("Reopen"),
+                    )
+                    .clicked();
+            });
+        }
+        if reopen {
+            let source = dataset.source.clone();
+            self.open(source);
+            return;
+        }
         let data_range = dataset.gpu.summary.data_range;
         let range = self.value_range();
         let geometry = dataset.gpu.geometry;
@@ -557,6 +600,51 @@ impl ExplorerApp {
     /// Dynamic ambient occlusion needs the volume's local histograms for its
     /// settings: computed here (on the CPU, once per volume and settings; a TF change
     /// needs none).
+    /// A streamed brick store: selects its levels once the TF and range rest
+    /// (a quarter second after the last change), and uploads what has arrived;
+    /// the view renders again whenever the volume changed.
+    fn stream_step(&mut self, ctx: &egui::Context) {
+        let (Ok(gpu), Some(dataset)) = (&self.gpu, &mut self.dataset) else {
+            return;
+        };
+        let Some(streamed) = &mut dataset.streamed else {
+            return;
+        };
+        let wanted = (self.tf.clone(), self.settings.value_range());
+        let now = std::time::Instant::now();
+        if streamed.last_seen.as_ref().map(|(w, _)| w) != Some(&wanted) {
+            streamed.last_seen = Some((wanted.clone(), now));
+        }
+        let resting = streamed.last_seen.as_ref().is_some_and(|(_, since)| {
+            now.duration_since(*since) >= std::time::Duration::from_millis(250)
+        });
+        if streamed.selected_for.as_ref() != Some(&wanted) {
+            if resting || streamed.selected_for.is_none() {
+                let (tf, range) = &wanted;
+                if let Err(e) =
+                    streamed
+                        .stream
+                        .retarget_tf(&mut dataset.gpu, &streamed.multires, tf, *range)
+                {
+                    self.error = Some(format!("selecting the levels: {e}"));
+                }
+                streamed.selected_for = Some(wanted);
+            } else {
+                ctx.request_repaint_after(std::time::Duration::from_millis(100));
+            }
+        }
+        match streamed.stream.update(&gpu.ctx, &mut dataset.gpu) {
+            Ok(frame) if frame.blocks_uploaded > 0 || frame.index_slices > 0 => {
+                self.generation += 1;
+            }
+            Ok(_) => {}
+            Err(e) => self.error = Some(format!("streaming the brick store: {e}")),
+        }
+        if !streamed.stream.is_complete() {
+            ctx.request_repaint();
+        }
+    }
+
     fn ensure_local_histograms(&mut self) {
         let l = &self.settings.lighting;
         if l.ambient_occlusion != lumivox::AmbientOcclusion::Dao {
@@ -576,7 +664,14 @@ impl ExplorerApp {
             return;
         }
         let started = std::time::Instant::now();
-        let result = lumivox::LocalHistograms::compute(&dataset.volume, range, &l.dao)
+        let Some(volume) = &dataset.volume else {
+            self.error = Some(
+                "dynamic ambient occlusion needs the volume in memory, not a brick store".into(),
+            );
+            self.settings.lighting.ambient_occlusion = lumivox::AmbientOcclusion::None;
+            return;
+        };
+        let result = lumivox::LocalHistograms::compute(volume, range, &l.dao)
             .map_err(|e| e.to_string())
             .and_then(|h| {
                 gpu.renderer
@@ -774,6 +869,7 @@ impl ExplorerApp {
 
         // Render what this frame needs.
         panels::keep_valid(&mut self.settings);
+        self.stream_step(ui.ctx());
         self.ensure_local_histograms();
         self.ensure_environment();
         if let (Ok(gpu), Some(dataset)) = (&mut self.gpu, &self.dataset) {

@@ -2,7 +2,9 @@
 //!
 //! A [`LoadJob`] reads and decodes a volume (or a scene file and its volume) on a
 //! thread of its own, summarises its values and uploads it to the shared device,
-//! reporting each stage; the UI polls it every frame and shows a progress bar. An
+//! reporting each stage. A brick store (or a scene naming one) is opened for
+//! streaming under the job's GPU budget: its summaries are read, and its blocks
+//! then arrive frame by frame ([`StreamedStore`]); the UI polls it every frame and shows a progress bar. An
 //! error, or even a panic in a loader, comes back as a message for the error
 //! dialog: the window keeps running and the volume shown before stays.
 
@@ -54,6 +56,25 @@ pub fn needs_raw_description(path: &Path) -> bool {
     Format::from_name(&name) == Some(Format::Raw) && find_sidecar(path).is_none()
 }
 
+/// The GPU budget a brick store is streamed under unless the user sets one.
+pub const DEFAULT_STREAM_BUDGET: u64 = 512 << 20;
+
+/// A brick store streamed into the GPU: its block summaries and the stream.
+#[derive(Debug)]
+pub struct StreamedStore {
+    pub multires: lumivox::multires::MultiresVolume,
+    pub stream: lumivox::VolumeStream,
+    pub budget: u64,
+    /// The TF and value range the levels were last selected for.
+    pub selected_for: Option<(lumivox::TransferFunction, lumivox::volume::ValueRange)>,
+    /// The TF and range of the last frame, and since when they are unchanged: a
+    /// TF being dragged is selected for once it rests.
+    pub last_seen: Option<(
+        (lumivox::TransferFunction, lumivox::volume::ValueRange),
+        std::time::Instant,
+    )>,
+}
+
 /// A volume on the GPU and what the UI shows of it.
 #[derive(Debug)]
 pub struct Dataset {
@@ -71,8 +92,11 @@ pub struct Dataset {
     /// for the embedded dataset).
     pub volume_path: Option<PathBuf>,
     pub load_ms: f64,
-    /// The voxels, for what is computed on the CPU (DAO's local histograms).
-    pub volume: Arc<lumivox::Volume>,
+    /// The voxels, for what is computed on the CPU (DAO's local histograms);
+    /// `None` for a brick store.
+    pub volume: Option<Arc<lumivox::Volume>>,
+    /// A brick store's stream.
+    pub streamed: Option<Box<StreamedStore>>,
 }
 
 #[derive(Debug, Clone)]
@@ -106,6 +130,11 @@ pub enum Poll {
 
 impl LoadJob {
     pub fn start(ctx: Arc<GpuContext>, source: Source) -> Self {
+        Self::start_with_budget(ctx, source, DEFAULT_STREAM_BUDGET)
+    }
+
+    /// [`LoadJob::start`], streaming a brick store under `budget` GPU bytes.
+    pub fn start_with_budget(ctx: Arc<GpuContext>, source: Source, budget: u64) -> Self {
         let progress = Arc::new(Mutex::new(Progress {
             fraction: 0.0,
             stage: "starting",
@@ -119,7 +148,7 @@ impl LoadJob {
             .spawn(move || {
                 let started = Instant::now();
                 let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    load(&ctx, &job_source, &report)
+                    load(&ctx, &job_source, &report, budget)
                 }))
                 .unwrap_or_else(|_| Err(anyhow::anyhow!("the loader failed unexpectedly")))
                 .map(|mut d| {
@@ -195,6 +224,7 @@ fn load(
     ctx: &GpuContext,
     source: &Source,
     progress: &Arc<Mutex<Progress>>,
+    budget: u64,
 ) -> anyhow::Result<Dataset> {
     let report = |fraction: f32, stage: &'static str| {
         if let Ok(mut p) = progress.lock() {
@@ -205,6 +235,10 @@ fn load(
             };
         }
     };
+    if let Some((store_path, scene)) = brick_store_of(source)? {
+        report(0.05, "reading the block summaries");
+        return open_store(ctx, source, &store_path, scene, budget);
+    }
     report(0.02, "reading and decoding");
     let file_progress = Arc::clone(progress);
     let (volume, name, scene) = lumivox::volume::progress::observe(
@@ -240,7 +274,67 @@ fn load(
         gpu,
         scene,
         load_ms: 0.0,
-        volume: Arc::new(volume),
+        volume: Some(Arc::new(volume)),
+        streamed: None,
+    })
+}
+
+/// The brick store `source` opens, directly or through a scene file, and the scene.
+fn brick_store_of(source: &Source) -> anyhow::Result<Option<(PathBuf, Option<Scene>)>> {
+    let is_store = lumivox::multires::store::is_store;
+    Ok(match source {
+        Source::Path(p) if is_store(p) => Some((p.clone(), None)),
+        Source::Path(p) if is_scene_file(p) => {
+            let scene = Scene::load(p)?;
+            match scene.volume.clone() {
+                Some(v) if is_store(&v) => Some((v, Some(scene))),
+                _ => None,
+            }
+        }
+        _ => None,
+    })
+}
+
+/// Opens a brick store for streaming under `budget` GPU bytes: every block shows
+/// its mean until the app selects levels for its TF.
+fn open_store(
+    ctx: &GpuContext,
+    source: &Source,
+    path: &Path,
+    scene: Option<Scene>,
+    budget: u64,
+) -> anyhow::Result<Dataset> {
+    let (multires, store) = lumivox::multires::store::BrickStore::open(path)?;
+    let (gpu, stream) = GpuVolume::stream_multires(
+        ctx,
+        &multires,
+        Arc::new(store),
+        budget,
+        lumivox::multires::stream::StreamConfig::default(),
+    )?;
+    let [lo, hi] = gpu.summary.data_range;
+    let w = multires.world_from_voxel;
+    let spacing = [w.x_axis, w.y_axis, w.z_axis].map(|a| a.truncate().length());
+    Ok(Dataset {
+        hounsfield: lo <= -900.0 && hi >= 300.0,
+        dims: multires.dims,
+        // Blocks hold 16-bit fractions of the value range.
+        voxel_type: VoxelType::U16,
+        spacing,
+        volume_path: Some(path.to_path_buf()),
+        source: source.clone(),
+        name: file_name(path),
+        gpu,
+        scene,
+        load_ms: 0.0,
+        volume: None,
+        streamed: Some(Box::new(StreamedStore {
+            multires,
+            stream,
+            budget,
+            selected_for: None,
+            last_seen: None,
+        })),
     })
 }
 

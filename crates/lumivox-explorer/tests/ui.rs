@@ -373,3 +373,67 @@ fn the_illumination_panel_offers_each_renderer_where_it_applies() {
     assert!(s.lighting.environment.enabled);
     assert!(s.validate().is_ok(), "{:?}", s.validate());
 }
+
+/// A brick store opens for streaming under the panel's GPU budget: its blocks
+/// arrive frame by frame until every selected level is shown, and the panel says
+/// what it holds.
+#[test]
+fn a_brick_store_streams_in_under_the_budget() {
+    let dir = out_dir();
+    let store = dir.join("chest.bricks");
+    let _ = std::fs::remove_dir_all(&store);
+    let volume = lumivox::assets::default_volume().unwrap();
+    let m = lumivox::multires::MultiresVolume::build(
+        &volume,
+        lumivox::volume::ValueRange::Data,
+        &|_, _| {},
+    )
+    .unwrap();
+    lumivox::multires::store::write(&store, &m, lumivox::multires::store::Compression::Lz4)
+        .unwrap();
+    let mut h = harness();
+    settle(&mut h, Duration::from_secs(240));
+    h.state_mut().stream_budget = 1 << 20;
+    h.state_mut().open(Source::Path(store.clone()));
+    let started = Instant::now();
+    loop {
+        h.step();
+        let app = h.state();
+        let complete = app
+            .dataset
+            .as_ref()
+            .and_then(|d| d.streamed.as_ref())
+            .is_some_and(|s| s.stream.is_complete() && s.selected_for.is_some());
+        if complete && app.view.showing == Showing::Full {
+            break;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(300),
+            "the store does not finish streaming"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    settle(&mut h, Duration::from_secs(240));
+    let app = h.state();
+    assert!(app.error.is_none(), "{:?}", app.error);
+    let dataset = app.dataset.as_ref().unwrap();
+    let residency = dataset.gpu.multires.as_ref().unwrap();
+    assert!(residency.gpu_bytes <= 1 << 20 && residency.reduction > 1.0);
+    assert!(dataset.volume.is_none());
+    h.get_by_label_contains("brick store, streamed");
+    h.get_by_label_contains("every selected level shown");
+    let image = h.render().expect("render the UI");
+    image.save(dir.join("brick_store_streamed.png")).unwrap();
+    let pixels = viewport_pixels(&image);
+    let background = pixels[0];
+    let lit = pixels
+        .iter()
+        .filter(|p| distance(**p, background) > 60)
+        .count();
+    assert!(
+        lit * 50 > pixels.len(),
+        "{lit} of {} pixels show the volume",
+        pixels.len()
+    );
+    std::fs::remove_dir_all(&store).unwrap();
+}

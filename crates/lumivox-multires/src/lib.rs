@@ -58,4 +58,6 @@ pub enum MultiresError {
     Store(#[from] crate::store::StoreError),
     #[error("could not start a block reader thread: {0}")]
     Reader(std::io::Error),
+    #[error("a block reader stopped unexpectedly; the blocks it read show their means")]
+    ReadersStopped,
 }

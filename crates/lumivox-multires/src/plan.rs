@@ -226,9 +226,16 @@ pub fn plan_replicated_for_tf(
                 e => e,
             })?;
         let packing = Instant::now();
-        plan.atlas = plan.atlas.replicated(max_dim)?;
+        let replicated = plan.atlas.replicated(max_dim);
         plan.pack_time += packing.elapsed();
-        let bytes = plan.gpu_bytes();
+        let bytes = match replicated {
+            Ok(atlas) => {
+                plan.atlas = atlas;
+                plan.gpu_bytes()
+            }
+            // Beyond the texture limit: fewer fine blocks, as over budget.
+            Err(crate::AtlasError::TooLarge { .. }) => budget_bytes.saturating_mul(2),
+        };
         if bytes <= budget_bytes {
             return Ok(plan);
         }

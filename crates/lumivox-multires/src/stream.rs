@@ -85,6 +85,7 @@ pub struct StreamUpdate {
 
 /// A block placed in this update.
 struct Placed {
+    block: u32,
     page: u32,
     slot: u32,
     level: u8,
@@ -187,6 +188,8 @@ pub struct BlockStream {
     requests: Sender<(u32, u8)>,
     arrivals: Receiver<Arrival>,
     dirty_slices: Vec<bool>,
+    /// A read that failed, reported by the next update.
+    failed: Option<MultiresError>,
     config: StreamConfig,
     stats: StreamStats,
 }
@@ -223,9 +226,13 @@ impl BlockStream {
                 .spawn(move || {
                     // Ends when the stream (the requests' sender) is dropped.
                     for (block, level) in rx.iter() {
-                        let values = source
-                            .level_values(block as usize, level as usize)
-                            .map(Cow::into_owned);
+                        // A reader that panics reports it as a failed read.
+                        let values = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                            source
+                                .level_values(block as usize, level as usize)
+                                .map(Cow::into_owned)
+                        }))
+                        .unwrap_or(Err(MultiresError::ReadersStopped));
                         if tx
                             .send(Arrival {
                                 block,
@@ -275,6 +282,7 @@ impl BlockStream {
             requests,
             arrivals,
             dirty_slices: vec![false; volume.grid[2] as usize],
+            failed: None,
             config,
             stats: StreamStats::default(),
         })
@@ -415,21 +423,34 @@ impl BlockStream {
     pub fn update(&mut self) -> Result<StreamUpdate, MultiresError> {
         let mut update = StreamUpdate::default();
         let mut placed = Vec::new();
+        if let Some(e) = self.failed.take() {
+            return Err(e);
+        }
         let mut bytes = 0u64;
-        let mut failed = None;
         while bytes < self.config.upload_bytes_per_update {
-            let Ok(arrival) = self.arrivals.try_recv() else {
-                break;
+            let arrival = match self.arrivals.try_recv() {
+                Ok(a) => a,
+                Err(crossbeam_channel::TryRecvError::Empty) => break,
+                Err(crossbeam_channel::TryRecvError::Disconnected) => {
+                    self.failed.get_or_insert(MultiresError::ReadersStopped);
+                    break;
+                }
             };
             let key = (arrival.block, arrival.level);
             if self.in_flight.remove(&key) {
                 self.in_flight_bytes -= level_bytes(key.1);
             }
             let values = match arrival.values {
-                Ok(v) => v,
-                Err(e) => {
-                    failed = Some(e);
-                    break;
+                Ok(v) if v.len() == level_voxels(key.1 as usize) => v,
+                other => {
+                    // Reported by the next update; this one delivers what it has.
+                    // The block shows its mean from now on, so the stream ends.
+                    self.give_up(key.0 as usize);
+                    self.failed.get_or_insert(match other {
+                        Err(e) => e,
+                        Ok(_) => MultiresError::NotInMemory,
+                    });
+                    continue;
                 }
             };
             self.stats.blocks_loaded += 1;
@@ -438,10 +459,6 @@ impl BlockStream {
             if self.wanted[b] != Some(level) || self.slots.contains_key(&key) {
                 self.stats.discarded += 1;
                 continue;
-            }
-            if values.len() != level_voxels(level as usize) {
-                failed = Some(MultiresError::NotInMemory);
-                break;
             }
             let Some((page, slot)) = self.allocate(level) else {
                 // No room even after eviction: the selection outgrew the atlas.
@@ -459,6 +476,7 @@ impl BlockStream {
             bytes += values.len() as u64 * 2;
             self.stats.blocks_uploaded += 1;
             placed.push(Placed {
+                block: arrival.block,
                 page: slot.page,
                 slot: slot.slot,
                 level,
@@ -474,19 +492,58 @@ impl BlockStream {
             .enumerate()
             .filter_map(|(z, dirty)| std::mem::take(dirty).then_some(z as u32))
             .collect();
-        match failed {
-            Some(e) => Err(e),
-            None => Ok(update),
+        if self.unwanted.len() > 4 * self.slots.len() + 1024 {
+            self.prune_unwanted();
         }
+        Ok(update)
+    }
+
+    /// Whether every wanted level is shown, the index has no change to upload and
+    /// no error waits to be reported.
+    pub fn is_complete(&self) -> bool {
+        self.unmet == 0 && self.failed.is_none() && !self.dirty_slices.contains(&true)
+    }
+
+    /// A block whose level could not be read: it shows its mean, wanted at 1³.
+    fn give_up(&mut self, b: usize) {
+        let was_met = self.is_met(b);
+        if self.wanted[b].is_some() {
+            self.wanted[b] = Some(MEAN_LEVEL);
+        }
+        self.adjust_unmet(was_met, self.is_met(b));
+        self.show(b, None);
+    }
+
+    /// Drops the LRU entries that no longer name a resident, unwanted level.
+    fn prune_unwanted(&mut self) {
+        let entries = std::mem::take(&mut self.unwanted).into_vec();
+        self.unwanted = entries
+            .into_iter()
+            .filter(|Reverse((last_wanted, block, level))| {
+                self.wanted[*block as usize] != Some(*level)
+                    && self
+                        .slots
+                        .get(&(*block, *level))
+                        .is_some_and(|s| s.last_wanted == *last_wanted)
+            })
+            .collect();
     }
 
     /// The writes for this update's placed blocks: whole pages where every
     /// occupant is among them (runs of such pages along x as one box), single
     /// blocks elsewhere. A slot placed twice keeps its last block.
     fn coalesce(&self, placed: Vec<Placed>) -> Vec<AtlasWrite> {
+        // Only blocks still where they were placed: defragmenting within this
+        // update may have dropped one and given its page to another level.
         let mut last: HashMap<(u32, u32), usize> = HashMap::new();
         for (i, p) in placed.iter().enumerate() {
-            last.insert((p.page, p.slot), i);
+            let resident = self
+                .slots
+                .get(&(p.block, p.level))
+                .is_some_and(|s| s.page == p.page && s.slot == p.slot);
+            if resident {
+                last.insert((p.page, p.slot), i);
+            }
         }
         let mut by_page: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
         for (&(page, _), &i) in &last {
@@ -837,14 +894,23 @@ mod tests {
         let mut stream =
             BlockStream::new(&m, Arc::new(m.clone()), [4, 4, 4], StreamConfig::default()).unwrap();
         stream.retarget(&selection(vec![Some(1); m.blocks.len()]));
-        let (mut writes, mut blocks) = (0, 0);
-        while stream.unmet() > 0 {
-            let u = stream.update().unwrap();
-            writes += u.writes.len();
-            blocks += u.blocks;
+        // Send the requests, then let every read arrive before the next update.
+        assert!(stream.update().unwrap().writes.is_empty());
+        let started = std::time::Instant::now();
+        while stream.arrivals.len() < stream.in_flight() {
+            assert!(started.elapsed().as_secs() < 30, "the reads do not arrive");
+            std::thread::sleep(std::time::Duration::from_millis(1));
         }
-        assert_eq!(blocks, m.blocks.len());
-        assert!(writes * 4 <= blocks, "{writes} writes for {blocks} blocks");
+        let u = stream.update().unwrap();
+        assert_eq!(u.blocks, m.blocks.len());
+        // 45 blocks at 8³ fill 6 pages: rows of pages along x, 2 boxes.
+        assert_eq!(
+            u.writes.len(),
+            2,
+            "{:?}",
+            u.writes.iter().map(|w| w.extent).collect::<Vec<_>>()
+        );
+        assert!(stream.is_complete());
     }
 
     #[test]
@@ -981,14 +1047,66 @@ mod tests {
         let mut stream =
             BlockStream::new(&m, Arc::new(Failing), [2, 2, 2], StreamConfig::default()).unwrap();
         stream.retarget(&selection(vec![Some(1); m.blocks.len()]));
-        let error = (0..100_000).find_map(|_| {
-            std::thread::yield_now();
-            stream.update().err()
-        });
+        let started = std::time::Instant::now();
+        let error = loop {
+            if let Err(e) = stream.update() {
+                break Some(e);
+            }
+            if started.elapsed().as_secs() > 60 {
+                break None;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        };
         assert!(
             matches!(error, Some(MultiresError::NotInMemory)),
             "{error:?}"
         );
+        // Blocks that cannot be read show their means, and the stream still ends.
+        finish_despite_errors(&mut stream);
+        assert!(stream.index().iter().all(|e| e.level.is_none()));
+    }
+
+    fn finish_despite_errors(stream: &mut BlockStream) {
+        let started = std::time::Instant::now();
+        while started.elapsed().as_secs() < 60 {
+            let _ = stream.update();
+            if stream.is_complete() {
+                return;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        panic!("the stream never ends: {stream:?}");
+    }
+
+    struct Panicking;
+    impl BlockSource for Panicking {
+        fn level_values(&self, _: usize, _: usize) -> Result<Cow<'_, [u16]>, MultiresError> {
+            panic!("a reader bug");
+        }
+    }
+
+    #[test]
+    fn a_panicking_reader_is_an_error_not_a_hang() {
+        let m = volume([32, 32, 16]);
+        let mut stream =
+            BlockStream::new(&m, Arc::new(Panicking), [2, 2, 2], StreamConfig::default()).unwrap();
+        stream.retarget(&selection(vec![Some(2); m.blocks.len()]));
+        // (A panic's backtrace may take a while to print.)
+        let started = std::time::Instant::now();
+        let error = loop {
+            if let Err(e) = stream.update() {
+                break Some(e);
+            }
+            if started.elapsed().as_secs() > 60 {
+                break None;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        };
+        assert!(
+            matches!(error, Some(MultiresError::ReadersStopped)),
+            "{error:?}"
+        );
+        finish_despite_errors(&mut stream);
     }
 
     #[test]

@@ -263,9 +263,10 @@ impl VolumeStream {
         self.blocks.unmet()
     }
 
-    /// Whether every wanted level is shown.
+    /// Whether every wanted level is shown and uploaded (and no read error waits
+    /// to be reported by the next update).
     pub fn is_complete(&self) -> bool {
-        self.blocks.unmet() == 0
+        self.blocks.is_complete()
     }
 
     pub fn stats(&self) -> StreamStats {
