@@ -29,13 +29,21 @@ pub struct ConvertArgs {
     pub load: crate::load_args::LoadArgs,
 }
 
-fn progress_bar(what: &'static str) -> indicatif::ProgressBar {
+fn progress_bar(what: &'static str, unit: &'static str) -> indicatif::ProgressBar {
     indicatif::ProgressBar::new(0).with_style(
         indicatif::ProgressStyle::with_template(&format!(
-            "{what} {{bar:30}} {{pos}}/{{len}} blocks {{eta}}"
+            "{what} {{bar:30}} {{pos}}/{{len}} {unit} {{eta}}"
         ))
         .expect("a valid template"),
     )
+}
+
+/// A `progress(done, total)` callback that moves `bar`.
+fn advance(bar: &indicatif::ProgressBar) -> impl Fn(usize, usize) + Sync + '_ {
+    move |done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    }
 }
 
 pub fn run(args: ConvertArgs) -> Result<()> {
@@ -46,14 +54,11 @@ pub fn run(args: ConvertArgs) -> Result<()> {
     let [x, y, z] = volume.dims();
     if args.bricked {
         let t = Instant::now();
-        let bar = progress_bar("blocking");
+        let bar = progress_bar("blocking", "blocks");
         let m = lumivox::multires::MultiresVolume::build(
             &volume,
             lumivox::volume::ValueRange::Data,
-            &|done, total| {
-                bar.set_length(total as u64);
-                bar.set_position(done as u64);
-            },
+            &advance(&bar),
         )?;
         bar.finish_and_clear();
         let bytes = lumivox::multires::store::write(&args.output, &m, args.compression)?;
@@ -97,16 +102,13 @@ pub fn generate(args: GenerateArgs) -> Result<()> {
         .try_into()
         .map_err(|_| anyhow::anyhow!("--dims takes three numbers"))?;
     let t = Instant::now();
-    let bar = progress_bar("generating");
+    let bar = progress_bar("generating", "blocks");
     let bytes = lumivox::multires::store::write_procedural(
         &args.output,
         dims,
         &|x, y, z| lumivox::volume::synthetic::fine_detail(dims, x, y, z),
         args.compression,
-        &|done, total| {
-            bar.set_length(total as u64);
-            bar.set_position(done as u64);
-        },
+        &advance(&bar),
     )?;
     bar.finish_and_clear();
     let seconds = t.elapsed().as_secs_f64();
@@ -125,20 +127,14 @@ pub fn generate(args: GenerateArgs) -> Result<()> {
 /// the image may be larger than memory.
 fn zarr_to_store(args: &ConvertArgs) -> Result<()> {
     let t = Instant::now();
-    let bar = indicatif::ProgressBar::new(0).with_style(
-        indicatif::ProgressStyle::with_template("reading slabs {bar:30} {pos}/{len} {eta}")
-            .expect("a valid template"),
-    );
+    let bar = progress_bar("reading", "slabs");
     let options = lumivox::volume::load::zarr::ZarrOptions::from(&args.load.options());
     let bricked = lumivox::multires::zarr_to_store(
         &args.input,
         &options,
         &args.output,
         args.compression,
-        &|done, total| {
-            bar.set_length(total as u64);
-            bar.set_position(done as u64);
-        },
+        &advance(&bar),
     )?;
     bar.finish_and_clear();
     let [x, y, z] = bricked.dims;

@@ -333,11 +333,12 @@ impl Atlas {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use lumivox_volume::{ValueRange, Volume, VoxelData};
 
-    fn ramp_volume(dims: [u32; 3]) -> Volume {
+    /// The ramp x + 2y + 3z.
+    pub(crate) fn ramp_volume(dims: [u32; 3]) -> Volume {
         let data = (0..dims[2])
             .flat_map(|z| {
                 (0..dims[1])

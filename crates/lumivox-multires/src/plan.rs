@@ -64,6 +64,20 @@ pub fn table_in_block_units(
         .collect()
 }
 
+/// Every visible block at 1³: the least any selection takes.
+fn coarsest_selection(errors: &[crate::LevelErrors]) -> Selection {
+    Selection {
+        levels: errors
+            .iter()
+            .map(|e| (e.class != BlockClass::Empty).then_some(LEVELS as u8 - 1))
+            .collect(),
+        bytes: 0,
+        total_error: 0.0,
+        mean_error: 0.0,
+        full_bytes: 0,
+    }
+}
+
 /// The levels with the least visible error for `table` (in block units) whose
 /// atlas, index and skipping grid fit `budget_bytes`, packed for a 3D texture limit
 /// of `max_dim` texels per axis.
@@ -93,16 +107,7 @@ pub fn plan_from(
     };
     // What the coarsest selection takes on the GPU, pages included: the least
     // budget that works.
-    let coarsest = Selection {
-        levels: errors
-            .iter()
-            .map(|e| (e.class != BlockClass::Empty).then_some(LEVELS as u8 - 1))
-            .collect(),
-        bytes: 0,
-        total_error: 0.0,
-        mean_error: 0.0,
-        full_bytes: 0,
-    };
+    let coarsest = coarsest_selection(&errors);
     let least = Atlas::bytes_for(&coarsest, max_dim)? + per_block;
     if least > budget_bytes {
         return Err(too_small(least));
@@ -145,16 +150,7 @@ pub fn select_for_pages(
 ) -> Result<Selection, MultiresError> {
     let errors = all_errors(volume, table);
     let page_bytes = PAGE_TEXELS * ATLAS_BYTES_PER_TEXEL;
-    let coarsest = Selection {
-        levels: errors
-            .iter()
-            .map(|e| (e.class != BlockClass::Empty).then_some(LEVELS as u8 - 1))
-            .collect(),
-        bytes: 0,
-        total_error: 0.0,
-        mean_error: 0.0,
-        full_bytes: 0,
-    };
+    let coarsest = coarsest_selection(&errors);
     let too_small = MultiresError::BudgetTooSmall {
         needed: Atlas::pages_for(&coarsest) * page_bytes,
         budget: pages * page_bytes,

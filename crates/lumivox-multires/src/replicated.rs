@@ -171,16 +171,10 @@ mod tests {
     use crate::atlas::Atlas;
     use crate::lod::Selection;
     use lumivox_scene::multires::BlockInterpolation;
-    use lumivox_volume::{ValueRange, Volume, VoxelData};
+    use lumivox_volume::ValueRange;
 
     fn ramp(dims: [u32; 3]) -> MultiresVolume {
-        let data = (0..dims[2])
-            .flat_map(|z| {
-                (0..dims[1])
-                    .flat_map(move |y| (0..dims[0]).map(move |x| (x + 2 * y + 3 * z) as f32))
-            })
-            .collect();
-        let v = Volume::new(dims, VoxelData::F32(data)).unwrap();
+        let v = crate::atlas::tests::ramp_volume(dims);
         MultiresVolume::build(&v, ValueRange::Data, &|_, _| {}).unwrap()
     }
 

@@ -1047,16 +1047,7 @@ mod tests {
         let mut stream =
             BlockStream::new(&m, Arc::new(Failing), [2, 2, 2], StreamConfig::default()).unwrap();
         stream.retarget(&selection(vec![Some(1); m.blocks.len()]));
-        let started = std::time::Instant::now();
-        let error = loop {
-            if let Err(e) = stream.update() {
-                break Some(e);
-            }
-            if started.elapsed().as_secs() > 60 {
-                break None;
-            }
-            std::thread::sleep(std::time::Duration::from_millis(1));
-        };
+        let error = first_error(&mut stream);
         assert!(
             matches!(error, Some(MultiresError::NotInMemory)),
             "{error:?}"
@@ -1064,6 +1055,18 @@ mod tests {
         // Blocks that cannot be read show their means, and the stream still ends.
         finish_despite_errors(&mut stream);
         assert!(stream.index().iter().all(|e| e.level.is_none()));
+    }
+
+    /// The first error updates report, within a minute.
+    fn first_error(stream: &mut BlockStream) -> Option<MultiresError> {
+        let started = std::time::Instant::now();
+        while started.elapsed().as_secs() < 60 {
+            if let Err(e) = stream.update() {
+                return Some(e);
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        None
     }
 
     fn finish_despite_errors(stream: &mut BlockStream) {
@@ -1092,16 +1095,7 @@ mod tests {
             BlockStream::new(&m, Arc::new(Panicking), [2, 2, 2], StreamConfig::default()).unwrap();
         stream.retarget(&selection(vec![Some(2); m.blocks.len()]));
         // (A panic's backtrace may take a while to print.)
-        let started = std::time::Instant::now();
-        let error = loop {
-            if let Err(e) = stream.update() {
-                break Some(e);
-            }
-            if started.elapsed().as_secs() > 60 {
-                break None;
-            }
-            std::thread::sleep(std::time::Duration::from_millis(1));
-        };
+        let error = first_error(&mut stream);
         assert!(
             matches!(error, Some(MultiresError::ReadersStopped)),
             "{error:?}"

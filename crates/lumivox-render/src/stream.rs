@@ -12,25 +12,21 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use crate::volume_texture::{AtlasFormat, create_texture_3d, next_id};
+use crate::{GpuContext, GpuVolume, MultiresResidency, RenderError};
 use lumivox_multires::stream::{
     BlockStream, StreamConfig, StreamStats, page_grid_within, pages_for_budget,
 };
 use lumivox_multires::{
-    BLOCK_EDGE, BlockSource, LEVELS, MultiresError, MultiresVolume, Selection, select_for_pages,
+    BlockSource, LEVELS, MultiresError, MultiresVolume, Selection, select_for_pages,
     table_in_block_units,
 };
-use lumivox_scene::bricks::BrickLayout;
-use lumivox_scene::texels::TexelFormat;
-
-use crate::bricks::BrickGrid;
-use crate::volume_texture::{create_texture_3d, next_id, upload_texture_3d};
-use crate::{GpuContext, GpuVolume, MultiresResidency, RenderError};
 
 /// The streaming side of a [`GpuVolume`] made by [`GpuVolume::stream_multires`].
 #[derive(Debug)]
 pub struct VolumeStream {
     blocks: BlockStream,
-    half_floats: bool,
+    format: AtlasFormat,
     per_block_bytes: u64,
     last_select_time: Duration,
 }
@@ -77,55 +73,27 @@ impl GpuVolume {
         })?;
         let stream = BlockStream::new(volume, source, page_grid, config)?;
         let atlas_dims = stream.atlas_dims();
-        let half_floats = !ctx.texel_caps().norm16;
-        let (format, texel_format) = if half_floats {
-            (wgpu::TextureFormat::R16Float, TexelFormat::R16Float)
-        } else {
-            (wgpu::TextureFormat::R16Unorm, TexelFormat::R16Unorm)
-        };
-        let texture = create_texture_3d(ctx, "lumivox streamed atlas", atlas_dims, format)?;
+        let format = AtlasFormat::of(ctx);
+        let texture = create_texture_3d(ctx, "lumivox streamed atlas", atlas_dims, format.wgpu())?;
         let index_texels: Vec<[u16; 4]> = (0..volume.grid[2])
             .flat_map(|z| stream.index_slice(z))
             .collect();
-        let index = upload_texture_3d(
-            ctx,
-            "lumivox block index",
-            volume.grid,
-            wgpu::TextureFormat::Rgba16Uint,
-            8,
-            bytemuck::cast_slice(&index_texels),
-        )?;
-        let layout = BrickLayout::new(volume.dims, BLOCK_EDGE);
-        let bricks = BrickGrid::from_ranges(ctx, layout, &volume.sample_ranges())?;
-        let [lo, hi] = volume.value_range;
-        let id = next_id();
-        let gpu = Self {
-            id,
-            content_id: id,
-            view: texture.create_view(&Default::default()),
-            texture,
-            format: texel_format,
-            geometry: volume.geometry,
-            data_affine: [hi - lo, lo],
-            summary: volume.summary.clone(),
-            bricks,
-            block_index: index.create_view(&Default::default()),
-            block_index_texture: index,
-            multires: Some(MultiresResidency {
-                atlas_dims,
-                gpu_bytes: stream.capacity_pages() * page_bytes() + per_block_bytes,
-                reduction: 0.0,
-                mean_error: 0.0,
-                blocks_per_level: [0; LEVELS],
-                empty_blocks: volume.blocks.len(),
-                replicated_samples: false,
-            }),
+        let residency = MultiresResidency {
+            atlas_dims,
+            gpu_bytes: stream.capacity_pages() * page_bytes() + per_block_bytes,
+            reduction: 0.0,
+            mean_error: 0.0,
+            blocks_per_level: [0; LEVELS],
+            empty_blocks: volume.blocks.len(),
+            replicated_samples: false,
         };
+        let gpu =
+            Self::from_multires_parts(ctx, volume, texture, format, &index_texels, residency)?;
         Ok((
             gpu,
             VolumeStream {
                 blocks: stream,
-                half_floats,
+                format,
                 per_block_bytes,
                 last_select_time: Duration::ZERO,
             },
@@ -164,15 +132,8 @@ impl VolumeStream {
     /// `lumivox_multires::Atlas::pages_for`).
     pub fn retarget(&mut self, gpu: &mut GpuVolume, selection: &Selection) {
         self.blocks.retarget(selection);
-        let mut blocks_per_level = [0; LEVELS];
-        for l in selection.levels.iter().flatten() {
-            blocks_per_level[*l as usize] += 1;
-        }
         if let Some(residency) = &mut gpu.multires {
-            residency.reduction = selection.reduction();
-            residency.mean_error = selection.mean_error;
-            residency.blocks_per_level = blocks_per_level;
-            residency.empty_blocks = selection.levels.iter().filter(|l| l.is_none()).count();
+            residency.select(selection);
         }
     }
 
@@ -191,15 +152,7 @@ impl VolumeStream {
         };
         for write in &update.writes {
             let [ex, ey, ez] = write.extent;
-            let bytes: Vec<u8> = if self.half_floats {
-                write
-                    .values
-                    .iter()
-                    .flat_map(|&v| half::f16::from_f32(f32::from(v) / 65535.0).to_le_bytes())
-                    .collect()
-            } else {
-                bytemuck::cast_slice(&write.values).to_vec()
-            };
+            let bytes = self.format.bytes(&write.values);
             frame.bytes_uploaded += bytes.len() as u64;
             ctx.queue.write_texture(
                 wgpu::TexelCopyTextureInfo {

@@ -73,6 +73,63 @@ pub struct MultiresResidency {
     pub replicated_samples: bool,
 }
 
+impl MultiresResidency {
+    /// Takes `selection`'s figures: reduction, estimated error, blocks per level.
+    pub(crate) fn select(&mut self, selection: &lumivox_multires::Selection) {
+        let mut blocks_per_level = [0; lumivox_multires::LEVELS];
+        for l in selection.levels.iter().flatten() {
+            blocks_per_level[*l as usize] += 1;
+        }
+        self.reduction = selection.reduction();
+        self.mean_error = selection.mean_error;
+        self.blocks_per_level = blocks_per_level;
+        self.empty_blocks = selection.levels.iter().filter(|l| l.is_none()).count();
+    }
+}
+
+/// How an atlas's 16-bit fractions are stored: normalised where the device has
+/// 16-bit norm formats, else half floats (the same bytes, 11 bits of precision).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum AtlasFormat {
+    Norm16,
+    Half,
+}
+
+impl AtlasFormat {
+    pub(crate) fn of(ctx: &GpuContext) -> Self {
+        if ctx.texel_caps().norm16 {
+            Self::Norm16
+        } else {
+            Self::Half
+        }
+    }
+
+    pub(crate) fn wgpu(self) -> wgpu::TextureFormat {
+        match self {
+            Self::Norm16 => wgpu::TextureFormat::R16Unorm,
+            Self::Half => wgpu::TextureFormat::R16Float,
+        }
+    }
+
+    fn texel_format(self) -> TexelFormat {
+        match self {
+            Self::Norm16 => TexelFormat::R16Unorm,
+            Self::Half => TexelFormat::R16Float,
+        }
+    }
+
+    /// Texel bytes of `values` (fractions × 65535).
+    pub(crate) fn bytes(self, values: &[u16]) -> Vec<u8> {
+        match self {
+            Self::Norm16 => bytemuck::cast_slice(values).to_vec(),
+            Self::Half => values
+                .iter()
+                .flat_map(|&v| half::f16::from_f32(f32::from(v) / 65535.0).to_le_bytes())
+                .collect(),
+        }
+    }
+}
+
 /// The `MULTIRES` constant of an atlas with replicated samples.
 pub const REPLICATED_SAMPLING: u32 = 5;
 
@@ -163,43 +220,49 @@ impl GpuVolume {
                 return Err(RenderError::VolumeTooLarge { dims, max });
             }
         }
-        // 16-bit normalised where the device has it, else half floats (the same
-        // bytes, 11 bits of precision).
-        let caps = ctx.texel_caps();
-        let (format, texel_format, bytes): (_, _, Vec<u8>) = if caps.norm16 {
-            (
-                wgpu::TextureFormat::R16Unorm,
-                TexelFormat::R16Unorm,
-                bytemuck::cast_slice(&atlas.texels).to_vec(),
-            )
-        } else {
-            let halves: Vec<half::f16> = atlas
-                .texels
-                .iter()
-                .map(|t| half::f16::from_f32(f32::from(*t) / 65535.0))
-                .collect();
-            (
-                wgpu::TextureFormat::R16Float,
-                TexelFormat::R16Float,
-                bytemuck::cast_slice(&halves).to_vec(),
-            )
+        let format = AtlasFormat::of(ctx);
+        let texture = upload_texture_3d(
+            ctx,
+            "lumivox multires atlas",
+            atlas.dims,
+            format.wgpu(),
+            2,
+            &format.bytes(&atlas.texels),
+        )?;
+        let mut residency = MultiresResidency {
+            atlas_dims: atlas.dims,
+            gpu_bytes: plan.gpu_bytes(),
+            reduction: 0.0,
+            mean_error: 0.0,
+            blocks_per_level: [0; lumivox_multires::LEVELS],
+            empty_blocks: 0,
+            replicated_samples: atlas.replicated,
         };
-        let texture =
-            upload_texture_3d(ctx, "lumivox multires atlas", atlas.dims, format, 2, &bytes)?;
+        residency.select(&plan.selection);
+        Self::from_multires_parts(ctx, volume, texture, format, &atlas.gpu_index(), residency)
+    }
+
+    /// A multiresolution volume from its atlas texture, the index texels and what
+    /// it keeps resident; skipping takes each block's sample range
+    /// (`MultiresVolume::sample_ranges`), one brick per block.
+    pub(crate) fn from_multires_parts(
+        ctx: &GpuContext,
+        volume: &MultiresVolume,
+        texture: wgpu::Texture,
+        format: AtlasFormat,
+        index_texels: &[[u16; 4]],
+        residency: MultiresResidency,
+    ) -> Result<Self, RenderError> {
         let index = upload_texture_3d(
             ctx,
             "lumivox block index",
             volume.grid,
             wgpu::TextureFormat::Rgba16Uint,
             8,
-            bytemuck::cast_slice(&atlas.gpu_index()),
+            bytemuck::cast_slice(index_texels),
         )?;
         let layout = BrickLayout::new(volume.dims, lumivox_multires::BLOCK_EDGE);
         let bricks = BrickGrid::from_ranges(ctx, layout, &volume.sample_ranges())?;
-        let mut blocks_per_level = [0; lumivox_multires::LEVELS];
-        for l in plan.selection.levels.iter().flatten() {
-            blocks_per_level[*l as usize] += 1;
-        }
         let [lo, hi] = volume.value_range;
         let id = next_id();
         Ok(Self {
@@ -207,22 +270,14 @@ impl GpuVolume {
             content_id: id,
             view: texture.create_view(&Default::default()),
             texture,
-            format: texel_format,
+            format: format.texel_format(),
             geometry: volume.geometry,
             data_affine: [hi - lo, lo],
             summary: volume.summary.clone(),
             bricks,
             block_index: index.create_view(&Default::default()),
             block_index_texture: index,
-            multires: Some(MultiresResidency {
-                atlas_dims: atlas.dims,
-                gpu_bytes: plan.gpu_bytes(),
-                reduction: plan.selection.reduction(),
-                mean_error: plan.selection.mean_error,
-                blocks_per_level,
-                empty_blocks: plan.selection.levels.iter().filter(|l| l.is_none()).count(),
-                replicated_samples: atlas.replicated,
-            }),
+            multires: Some(residency),
         })
     }
 
