@@ -610,25 +610,33 @@ impl ExplorerApp {
         let Some(streamed) = &mut dataset.streamed else {
             return;
         };
-        let wanted = (self.tf.clone(), self.settings.value_range());
+        // Compared in place: the TF is cloned only when it changed.
+        let range = self.settings.value_range();
+        let is_current = |w: &(lumivox::TransferFunction, lumivox::volume::ValueRange)| {
+            w.0 == self.tf && w.1 == range
+        };
         let now = std::time::Instant::now();
-        if streamed.last_seen.as_ref().map(|(w, _)| w) != Some(&wanted) {
-            streamed.last_seen = Some((wanted.clone(), now));
+        if !streamed
+            .last_seen
+            .as_ref()
+            .is_some_and(|(w, _)| is_current(w))
+        {
+            streamed.last_seen = Some(((self.tf.clone(), range), now));
         }
         let resting = streamed.last_seen.as_ref().is_some_and(|(_, since)| {
             now.duration_since(*since) >= std::time::Duration::from_millis(250)
         });
-        if streamed.selected_for.as_ref() != Some(&wanted) {
+        if !streamed.selected_for.as_ref().is_some_and(is_current) {
             if resting || streamed.selected_for.is_none() {
-                let (tf, range) = &wanted;
-                if let Err(e) =
-                    streamed
-                        .stream
-                        .retarget_tf(&mut dataset.gpu, &streamed.multires, tf, *range)
-                {
+                if let Err(e) = streamed.stream.retarget_tf(
+                    &mut dataset.gpu,
+                    &streamed.multires,
+                    &self.tf,
+                    range,
+                ) {
                     self.error = Some(format!("selecting the levels: {e}"));
                 }
-                streamed.selected_for = Some(wanted);
+                streamed.selected_for = Some((self.tf.clone(), range));
             } else {
                 ctx.request_repaint_after(std::time::Duration::from_millis(100));
             }

@@ -337,6 +337,21 @@ pub(crate) mod tests {
     use super::*;
     use lumivox_volume::{ValueRange, Volume, VoxelData};
 
+    /// The largest change between samples 1/64 voxel apart along x, over voxels
+    /// 2 … 62 of a volume 64 wide, at the middle of y and z.
+    pub(crate) fn largest_jump(atlas: &Atlas, mode: BlockInterpolation) -> f32 {
+        let (mut worst, mut last) = (0.0f32, None::<f32>);
+        for i in 0..(60 * 64) {
+            let x = (2.0 + i as f32 / 64.0) / 64.0;
+            let v = atlas.sample([x, 0.5, 0.5], mode);
+            if let Some(l) = last {
+                worst = worst.max((v - l).abs());
+            }
+            last = Some(v);
+        }
+        worst
+    }
+
     /// The ramp x + 2y + 3z.
     pub(crate) fn ramp_volume(dims: [u32; 3]) -> Volume {
         let data = (0..dims[2])
@@ -475,19 +490,7 @@ pub(crate) mod tests {
             *l = Some([0, 2, 4, 1][i % 4]);
         }
         let atlas = Atlas::pack(&m, &s, 2048).unwrap();
-        // The largest change between samples 1/64 voxel apart along x.
-        let largest_jump = |mode| {
-            let (mut worst, mut last) = (0.0f32, None::<f32>);
-            for i in 0..(60 * 64) {
-                let x = (2.0 + i as f32 / 64.0) / 64.0;
-                let v = atlas.sample([x, 0.5, 0.5], mode);
-                if let Some(l) = last {
-                    worst = worst.max((v - l).abs());
-                }
-                last = Some(v);
-            }
-            worst
-        };
+        let largest_jump = |mode| largest_jump(&atlas, mode);
         // The ramp rises 1/ (63 + 2·31 + 3·31) per voxel: 1/64 voxel changes it by
         // 7e-5; a seam jumps by about half a coarse block's slope.
         let ramp_per_step = 1.0 / 218.0 / 64.0;

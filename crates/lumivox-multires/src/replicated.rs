@@ -209,18 +209,7 @@ mod tests {
         let s = levels(&m, |i| Some([0, 2, 4, 1][i % 4]));
         let packed = Atlas::pack(&m, &s, 2048).unwrap();
         let replicated = packed.replicated(2048).unwrap();
-        let largest_jump = |atlas: &Atlas, mode| {
-            let (mut worst, mut last) = (0.0f32, None::<f32>);
-            for i in 0..(60 * 64) {
-                let x = (2.0 + i as f32 / 64.0) / 64.0;
-                let v = atlas.sample([x, 0.5, 0.5], mode);
-                if let Some(l) = last {
-                    worst = worst.max((v - l).abs());
-                }
-                last = Some(v);
-            }
-            worst
-        };
+        use crate::atlas::tests::largest_jump;
         let intrablock = largest_jump(&packed, BlockInterpolation::Intrablock);
         let with_replication = largest_jump(&replicated, BlockInterpolation::Intrablock);
         let interblock = largest_jump(&packed, BlockInterpolation::MaximumDistance);
