@@ -408,6 +408,8 @@ fn gpu_multires_dvr_equals_the_twin() {
 
 /// DVR of an atlas with replicated samples (one fetch, whatever the interpolation
 /// setting) against the twin (lumivox_multires::Atlas::sample of that atlas).
+/// Measured on llvmpipe (Mesa 22.3.6): 1.9e-6; the bound 2e-3 is the one of the
+/// packed atlas's twin test (16-bit texels, hardware filtering).
 #[test]
 fn gpu_replicated_multires_dvr_equals_the_twin() {
     let case = twin_case_with(true);
@@ -543,6 +545,11 @@ fn a_brick_store_wider_than_the_texture_limit_renders_within_its_budget() {
     assert!(max < 2e-3, "{max}");
 }
 
+/// Streamed in small updates, the lit chest's first frame is the all-means atlas's
+/// and its complete frame the packed plan's: the same samples at other atlas
+/// positions. Measured on llvmpipe (Mesa 22.3.6): 3.0e-7 and 4.5e-5 (bound 1e-4);
+/// first vs complete mean ΔE 3.48 (bound > 1); with light caches left stale the
+/// complete frame differs by 0.43.
 #[test]
 fn a_streamed_volume_starts_at_block_means_and_ends_equal_to_the_packed_plan() {
     use lumivox::multires::stream::StreamConfig;
@@ -636,6 +643,8 @@ fn a_streamed_volume_starts_at_block_means_and_ends_equal_to_the_packed_plan() {
     );
 }
 
+/// Measured on llvmpipe (Mesa 22.3.6): max |streamed − packed| 3.2e-5 at 2 MB
+/// (bound 1e-4, as for the in-memory stream).
 #[test]
 fn a_zarr_image_bricked_slab_by_slab_streams_like_the_volume_in_memory() {
     use lumivox::multires::BlockSource;

@@ -430,6 +430,9 @@ fn a_brick_store_streams_in_under_the_budget() {
         .iter()
         .filter(|p| distance(**p, background) > 60)
         .count();
+    // On lavapipe (Mesa 22.3.6) at 1280×800 the streamed chest covers roughly a
+    // quarter of the viewport (brick_store_streamed.png); 2 % only rules out an
+    // empty or all-means view of nothing.
     assert!(
         lit * 50 > pixels.len(),
         "{lit} of {} pixels show the volume",
