@@ -8,7 +8,11 @@
 //     ∂s/∂x ≈ Σ_{j,k} w_j w_k (s(x + 1, j, k) − s(x − 1, j, k)) / 32
 // A precomputed volume (gradient_volume*.wgsl, either filter at voxel centres) costs
 // one trilinear fetch, which also brings the sample's value (illumination.wgsl's
-// fetch_sample). All three give ∇s in voxel index space: normalised value per
+// fetch_sample). A multiresolution volume's precomputed gradients are its gradient
+// atlas (lumivox_multires::blocks: each level's the mean of the finer ones),
+// sampled as its values are (common/multires.wgsl); a lit sample then takes its
+// value from the value atlas (16 bits) and ∇ from the gradient atlas: two fetches
+// where on-the-fly differences take seven. All three give ∇s in voxel index space: normalised value per
 // voxel; scene_gradient_from_voxel turns it into scene space for the lighting. (The
 // on-the-fly filters differentiate the value clamped to the window, the precomputed
 // volume the unclamped one: where the window saturates, say in bone above it, the
@@ -30,10 +34,22 @@ struct Sample {
     gradient: vec3<f32>,
 }
 
+// The precomputed ∇s (xyz) at texture position p: the gradient volume's (with the
+// value in w) or the gradient atlas's.
+fn gradient_volume_sample(p: vec3<f32>) -> vec4<f32> {
+    if MULTIRES != 0u {
+        return multires_fetch(gradient_tex, p, GRADIENT_MEAN);
+    }
+    return textureSampleLevel(gradient_tex, linear_clamp, p, 0.0);
+}
+
 // One fetch for both where the gradient volume is read: it carries the value in w.
 fn fetch_sample(p: vec3<f32>) -> Sample {
+    if SHADING == 1u && GRADIENT == 2u && MULTIRES != 0u {
+        return Sample(normalised_scalar(p), gradient_volume_sample(p).xyz * u.value_scale);
+    }
     if SHADING == 1u && GRADIENT == 2u {
-        let t = textureSampleLevel(gradient_tex, linear_clamp, p, 0.0);
+        let t = gradient_volume_sample(p);
         return Sample(clamp(t.w * u.value_scale + u.value_offset, 0.0, 1.0), t.xyz * u.value_scale);
     }
     return Sample(normalised_scalar(p), vec3<f32>(0.0));
@@ -81,7 +97,7 @@ fn sobel_gradient(p: vec3<f32>) -> vec3<f32> {
 // with the value from fetch_sample).
 fn voxel_gradient(p: vec3<f32>) -> vec3<f32> {
     if GRADIENT == 2u {
-        return textureSampleLevel(gradient_tex, linear_clamp, p, 0.0).xyz * u.value_scale;
+        return gradient_volume_sample(p).xyz * u.value_scale;
     } else if GRADIENT == 1u {
         return sobel_gradient(p);
     }

@@ -13,6 +13,11 @@
 //     φ(p) = Σ_b ω_b φ_b(p) / Σ_b ω_b,   ω_b = Π_axes (e or 1 − e),
 // with e(ρ, δ_i, δ_j) the edge weight of the edge joining b to its neighbour
 // along that axis.
+//
+// The same sampling reads the gradient atlas (gradient_tex when a multiresolution
+// volume has precomputed gradients): per texel ∇s (xyz; w unused), in the value
+// atlas's layout. multires_fetch takes the atlas and what an empty block's mean
+// is scaled by: VALUE_MEAN for values, zero for gradients (a constant has none).
 
 #import "common/raycast_bindings.wgsl"
 
@@ -41,16 +46,20 @@ fn samples_per_axis(entry: vec4<u32>) -> f32 {
     return select(BLOCK_EDGE / f32(1u << entry.w), 1.0, entry.w == EMPTY_LEVEL);
 }
 
-// Block b's sample at voxel position v, clamped to its sample boundary.
-fn block_sample(b: vec3<i32>, entry: vec4<u32>, v: vec3<f32>) -> f32 {
+// An empty block's sample: its mean in the value atlas's r; ∇ = 0.
+const VALUE_MEAN: vec4<f32> = vec4<f32>(1.0, 0.0, 0.0, 0.0);
+const GRADIENT_MEAN: vec4<f32> = vec4<f32>(0.0);
+
+// Block b's sample of atlas at voxel position v, clamped to its sample boundary.
+fn block_sample(atlas: texture_3d<f32>, b: vec3<i32>, entry: vec4<u32>, v: vec3<f32>, mean_channel: vec4<f32>) -> vec4<f32> {
     if entry.w == EMPTY_LEVEL {
-        return f32(entry.x) / 65535.0;
+        return mean_channel * (f32(entry.x) / 65535.0);
     }
     let e = samples_per_axis(entry);
     let delta = 0.5 / e;
     let local = clamp((v - vec3<f32>(b) * BLOCK_EDGE) / BLOCK_EDGE, vec3<f32>(delta), vec3<f32>(1.0 - delta));
     let texel = vec3<f32>(entry.xyz) + local * e;
-    return textureSampleLevel(volume_tex, linear_clamp, texel / vec3<f32>(textureDimensions(volume_tex)), 0.0).r;
+    return textureSampleLevel(atlas, linear_clamp, texel / vec3<f32>(textureDimensions(atlas)), 0.0);
 }
 
 // Weight of the upper block j of an edge at signed distance rho (voxels) from the
@@ -81,6 +90,7 @@ fn block_inset(b: vec3<i32>) -> f32 {
 // slot holds its e³ samples and a layer of its neighbours' on each side, (e + 2)³
 // texels from entry.xyz, so one trilinear fetch inside the slot crosses its faces.
 // Block-local position q ∈ [0, 1] is texel 1 + q·e of the slot.
+// (Values only: a replicated atlas is lit with gradients taken on the fly.)
 fn replicated_texel(v: vec3<f32>) -> f32 {
     let b = clamp_block(vec3<i32>(floor(v / BLOCK_EDGE)));
     let entry = block_entry(b);
@@ -94,13 +104,19 @@ fn replicated_texel(v: vec3<f32>) -> f32 {
 
 // The raw atlas value at volume texture position p.
 fn multires_texel(p: vec3<f32>) -> f32 {
-    let v = clamp(p, vec3<f32>(0.0), vec3<f32>(1.0)) * u.volume_dims;
     if MULTIRES == 5u {
-        return replicated_texel(v);
+        return replicated_texel(clamp(p, vec3<f32>(0.0), vec3<f32>(1.0)) * u.volume_dims);
     }
+    return multires_fetch(volume_tex, p, VALUE_MEAN).r;
+}
+
+// atlas (volume_tex or the gradient atlas) sampled at volume texture position p,
+// intrablock or with interblock interpolation.
+fn multires_fetch(atlas: texture_3d<f32>, p: vec3<f32>, mean_channel: vec4<f32>) -> vec4<f32> {
+    let v = clamp(p, vec3<f32>(0.0), vec3<f32>(1.0)) * u.volume_dims;
     if MULTIRES == 1u {
         let b = clamp_block(vec3<i32>(floor(v / BLOCK_EDGE)));
-        return block_sample(b, block_entry(b), v);
+        return block_sample(atlas, b, block_entry(b), v, mean_channel);
     }
     // The nearest block corner c, between blocks c − 1 and c on each axis, and p's
     // signed distance from it in voxels.
@@ -119,7 +135,7 @@ fn multires_texel(p: vec3<f32>) -> f32 {
         block_inset(corner_block(c, 6u)),
         block_inset(corner_block(c, 7u)),
     );
-    var sum = 0.0;
+    var sum = vec4<f32>(0.0);
     var weights = 0.0;
     // 8, as a count the shader compiler cannot see (the index has one mip level):
     // unrolled, the eight fetches of every call multiply the kernel's code, and a
@@ -138,7 +154,7 @@ fn multires_texel(p: vec3<f32>) -> f32 {
         }
         if w > 0.0 {
             let b = corner_block(c, k);
-            sum += w * block_sample(b, block_entry(b), v);
+            sum += w * block_sample(atlas, b, block_entry(b), v, mean_channel);
         }
         weights += w;
     }

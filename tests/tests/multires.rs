@@ -15,6 +15,17 @@ fn build(volume: &lumivox::Volume) -> MultiresVolume {
     MultiresVolume::build(volume, ValueRange::Data, &|_, _| {}).unwrap()
 }
 
+/// With precomputed central-difference gradients in every block.
+fn build_with_gradients(volume: &lumivox::Volume) -> MultiresVolume {
+    MultiresVolume::build_with_gradients(
+        volume,
+        ValueRange::Data,
+        Some(lumivox::GradientFilter::Central),
+        &|_, _| {},
+    )
+    .unwrap()
+}
+
 fn render(
     gv: &GpuVolume,
     scene: &Scene,
@@ -74,6 +85,64 @@ fn an_unlimited_budget_renders_like_the_full_resolution_volume() {
         plan.selection.reduction()
     );
     assert!(de <= 0.5, "mean ΔE {de}");
+}
+
+/// Precomputed gradients in the blocks, lit from the gradient atlas: at an
+/// unlimited budget the frame is the full-resolution volume's with its gradient
+/// volume. Measured on llvmpipe (Mesa 22.3.6): mean ΔE 0.122 (on-the-fly
+/// gradients 0.140; stored vs on the fly 0.052).
+#[test]
+fn stored_gradients_at_an_unlimited_budget_light_like_the_full_resolution_volume() {
+    let volume = lumivox::assets::default_volume().unwrap();
+    let scene = lumivox::assets::default_scene().unwrap();
+    let tf = scene.transfer_function().unwrap();
+    let settings = RenderSettings {
+        jitter: false,
+        ..scene.settings.clone()
+    };
+    assert!(settings.lighting.precomputed_gradients);
+    assert_eq!(settings.lighting.shading, lumivox::Shading::Phong);
+    let m = build_with_gradients(&volume);
+    let plan = plan_for_tf(&m, &tf, settings.value_range(), u64::MAX, 4096).unwrap();
+    assert!(plan.atlas.gradients.is_some());
+    let ctx = gpu();
+    let full = render(
+        &GpuVolume::upload(ctx, &volume).unwrap(),
+        &scene,
+        &tf,
+        &settings,
+        256,
+    );
+    let gv = GpuVolume::upload_multires(ctx, &m, &plan).unwrap();
+    assert_eq!(
+        gv.multires_gradients(),
+        Some(lumivox::GradientFilter::Central)
+    );
+    let stored = render(&gv, &scene, &tf, &settings, 256);
+    // The same blocks lit with gradients taken on the fly, for comparison.
+    let on_the_fly = RenderSettings {
+        lighting: lumivox::Lighting {
+            precomputed_gradients: false,
+            ..settings.lighting.clone()
+        },
+        ..settings.clone()
+    };
+    let fly = render(&gv, &scene, &tf, &on_the_fly, 256);
+    save(&stored, "unlimited_stored_gradients.png");
+    let de = mean_delta_e(&full, &stored);
+    let de_fly = mean_delta_e(&full, &fly);
+    let apart = mean_delta_e(&stored, &fly);
+    println!(
+        "unlimited budget, stored gradients: mean ΔE {de:.3} vs full resolution \
+         (on the fly {de_fly:.3}; stored vs on the fly {apart:.3})"
+    );
+    assert!(de <= 0.5, "mean ΔE {de}");
+    // The atlas is what lit it: on-the-fly central differences of the clamped
+    // window differ from the precomputed ones of the raw values.
+    assert!(
+        apart > 0.0,
+        "stored and on-the-fly gradients gave the same frame"
+    );
 }
 
 /// The default scene seen straight down its z axis, orthographically, so that block
@@ -302,6 +371,10 @@ fn twin_case() -> TwinCase {
 }
 
 fn twin_case_with(replicated: bool) -> TwinCase {
+    twin_case_of(replicated, build)
+}
+
+fn twin_case_of(replicated: bool, build: fn(&lumivox::Volume) -> MultiresVolume) -> TwinCase {
     let volume = lumivox::volume::synthetic::lobed_ball(64);
     let tf = TransferFunction::from_json(
         r#"{"points": [[0, 0,0,0,0], [0.2, 0.2,0.5,1,0], [0.5, 1,0.8,0.3,0.3], [1, 1,1,1,0.9]]}"#,
@@ -349,13 +422,48 @@ impl TwinCase {
         let table = lumivox::Renderer::transfer_table(&self.tf, settings);
         let u =
             lumivox::Renderer::uniforms(&self.gv, &self.camera, settings, [size, size]).unwrap();
+        // Lit frames: Blinn–Phong with the frame's lights, no shadows or ambient
+        // caches, gradients as the settings say.
+        let variant = lumivox::passes::raycast::RaycastVariant::lighting(settings);
+        let l = lumivox::Renderer::lighting_uniforms(
+            &self.gv,
+            &self.tf,
+            &self.camera,
+            settings,
+            [size, size],
+        )
+        .unwrap();
+        let light = (variant.shading == 1).then(|| {
+            assert_eq!(
+                (variant.shadows, variant.ambient, variant.global),
+                (0, 0, 0)
+            );
+            lumivox_reference::lighting::LightInputs {
+                l: &l,
+                shading: variant.shading,
+                gradient: variant.gradient,
+                shadows: 0,
+                gradients: None,
+                shadow_volume: None,
+                shadow_map: None,
+                deep_shadow_map: None,
+                ambient: 0,
+                ambient_source: None,
+                global: 0,
+                global_map: None,
+                environment: variant.environment,
+                environment_maps: None,
+                light_map: 0,
+                light_map_data: None,
+            }
+        });
         f(&lumivox_reference::raycast::Inputs {
             texels: &texels,
             tf_table: &table,
             u: &u,
             brick_distance: &[],
             geometry: None,
-            light: None,
+            light,
             multires: Some(lumivox_reference::raycast::MultiresInputs {
                 atlas,
                 sampling: settings.multires,
@@ -403,6 +511,53 @@ fn gpu_multires_dvr_equals_the_twin() {
             assert!((100..1500).contains(&covered), "{covered} of 1600");
             assert!(max < 2e-3, "{mode:?} adaptive {adaptive_steps}: {max}");
         }
+    }
+}
+
+/// Lit DVR of a multiresolution volume whose blocks carry precomputed gradients:
+/// the GPU reads the gradient atlas (intrablock and interblock, as the values)
+/// against the twin's lumivox_multires::Atlas::sample_gradient. Measured on
+/// llvmpipe (Mesa 22.3.6): 1.0e-6 intrablock, 1.6e-6 maximum distance (the bound
+/// is the unlit twin test's); on-the-fly gradients differ by 0.18 and 0.084.
+#[test]
+fn gpu_lit_multires_with_stored_gradients_equals_the_twin() {
+    let case = twin_case_of(false, build_with_gradients);
+    assert!(case.plan.atlas.gradients.is_some());
+    assert!(case.gv.multires_gradients().is_some());
+    let size = 40;
+    for mode in [
+        BlockInterpolation::Intrablock,
+        BlockInterpolation::MaximumDistance,
+    ] {
+        let mut settings = RenderSettings {
+            jitter: false,
+            skip: false,
+            background: [0.0; 4],
+            multires: lumivox::multires::MultiresSampling {
+                interpolation: mode,
+                adaptive_steps: 1,
+            },
+            ..Default::default()
+        };
+        settings.lighting.shading = lumivox::Shading::Phong;
+        settings.lighting.precomputed_gradients = true;
+        let variant = lumivox::passes::raycast::RaycastVariant::lighting(&settings);
+        assert_eq!(variant.gradient, 2, "the precomputed-gradient kernel");
+        let gpu = case.gpu(&settings, size);
+        let cpu = case.with_twin(&settings, size, |inp| {
+            lumivox_reference::raycast::render(inp, lumivox::RenderMode::Dvr)
+        });
+        let max = lumivox_tests::max_abs_diff(&gpu.linear, &cpu);
+        // The same frame with on-the-fly gradients differs: the atlas lit it.
+        settings.lighting.precomputed_gradients = false;
+        let fly = case.gpu(&settings, size);
+        let apart = lumivox_tests::max_abs_diff(&gpu.linear, &fly.linear);
+        println!(
+            "{mode:?} with stored gradients: max |GPU − twin| {max:.2e}; \
+             stored vs on the fly {apart:.2e}"
+        );
+        assert!(max < 2e-3, "{mode:?}: {max}");
+        assert!(apart > 1e-2, "{mode:?}: {apart}");
     }
 }
 
@@ -552,9 +707,22 @@ fn a_brick_store_wider_than_the_texture_limit_renders_within_its_budget() {
 /// complete frame differs by 0.43.
 #[test]
 fn a_streamed_volume_starts_at_block_means_and_ends_equal_to_the_packed_plan() {
+    let volume = lumivox::assets::default_volume().unwrap();
+    stream_against_packed(build(&volume), "stream");
+}
+
+/// The same with precomputed gradients in the blocks: they stream with the
+/// values into the gradient atlas, which lights every frame. Measured on llvmpipe
+/// (Mesa 22.3.6): 3.0e-7 and 4.5e-5, as without gradients (same bounds).
+#[test]
+fn stored_gradients_stream_with_their_blocks() {
+    let volume = lumivox::assets::default_volume().unwrap();
+    stream_against_packed(build_with_gradients(&volume), "stream_gradients");
+}
+
+fn stream_against_packed(m: MultiresVolume, name: &str) {
     use lumivox::multires::stream::StreamConfig;
     use lumivox::multires::{Atlas, Plan, Selection};
-    let volume = lumivox::assets::default_volume().unwrap();
     let scene = lumivox::assets::default_scene().unwrap();
     let tf = scene.transfer_function().unwrap();
     // The lit default scene: its light caches must follow the arriving blocks.
@@ -562,7 +730,6 @@ fn a_streamed_volume_starts_at_block_means_and_ends_equal_to_the_packed_plan() {
         jitter: false,
         ..scene.settings.clone()
     };
-    let m = build(&volume);
     let full = plan_for_tf(&m, &tf, settings.value_range(), u64::MAX, 4096).unwrap();
     let plan = plan_for_tf(
         &m,
@@ -611,9 +778,10 @@ fn a_streamed_volume_starts_at_block_means_and_ends_equal_to_the_packed_plan() {
     )
     .unwrap();
     assert!(gv.multires.as_ref().unwrap().gpu_bytes <= plan.gpu_bytes() * 2);
+    assert_eq!(gv.multires_gradients(), m.gradients);
     stream.retarget(&mut gv, &plan.selection);
     let first = render(&gv, &scene, &tf, &settings, size);
-    save(&first, "stream_first.png");
+    save(&first, &format!("{name}_first.png"));
     let mut frames = 1;
     let mut last = first.clone();
     while !stream.is_complete() {
@@ -622,15 +790,15 @@ fn a_streamed_volume_starts_at_block_means_and_ends_equal_to_the_packed_plan() {
         frames += 1;
         assert!(frames < 10_000, "the stream does not finish");
         if frames == 3 {
-            save(&last, "stream_partial.png");
+            save(&last, &format!("{name}_partial.png"));
         }
     }
-    save(&last, "stream_complete.png");
+    save(&last, &format!("{name}_complete.png"));
     let coarse = lumivox_tests::max_abs_diff(&first.linear, &coarse_reference.linear);
     let fine = lumivox_tests::max_abs_diff(&last.linear, &fine_reference.linear);
     let apart = mean_delta_e(&first, &last);
     println!(
-        "streamed in {frames} frames ({:?}): first frame vs block means {coarse:.2e}, \
+        "{name}: streamed in {frames} frames ({:?}): first frame vs block means {coarse:.2e}, \
          complete vs packed {fine:.2e}; first vs complete mean ΔE {apart:.2}",
         stream.stats()
     );

@@ -14,6 +14,12 @@
 //! sample is replicated, and at block faces the value is that of the block's border
 //! samples, so neighbours at different levels meet with a seam that interblock
 //! interpolation (Ljung et al. 2006) removes.
+//!
+//! **Gradients.** When the blocks carry precomputed gradients, a second atlas of
+//! the same layout holds per texel ∇s as half floats; it is sampled exactly as
+//! the values are ([`Atlas::sample_gradient`]). A block shown by its mean, empty or
+//! at 1³, gives ∇ = 0: its field is constant, and a streamed block at 1³ is shown
+//! by the index alone ([`crate::stream`]), which has no room for a gradient.
 
 use crate::MultiresError;
 use crate::blocks::BlockSource;
@@ -55,6 +61,9 @@ pub struct Atlas {
     /// Texels per axis (a multiple of 16 on each).
     pub dims: [u32; 3],
     pub texels: Vec<u16>,
+    /// The gradient atlas, texel for texel (`Rgba16Float` bits: ∇s per voxel, 0),
+    /// when the volume's blocks carry gradients (`MultiresVolume::gradients`).
+    pub gradients: Option<Vec<[u16; 4]>>,
     /// One entry per block of the volume.
     pub index: Vec<IndexEntry>,
     /// The volume's block grid and voxel dims.
@@ -74,6 +83,19 @@ pub enum AtlasError {
          lower the memory budget"
     )]
     TooLarge { pages: u64, max: u32 },
+}
+
+/// What a block sample fetches: an atlas texel, or an empty block's mean.
+#[derive(Clone, Copy)]
+enum TexelOrMean {
+    Texel([u32; 3]),
+    Mean(u16),
+}
+
+fn add_scaled(sum: &mut [f32; 4], w: f32, x: [f32; 4]) {
+    for (s, x) in sum.iter_mut().zip(x) {
+        *s += w * x;
+    }
 }
 
 /// Blocks of level `l` one 16³ page holds.
@@ -123,14 +145,19 @@ impl Atlas {
         page_grid(Self::pages_for(selection), max_dim)
     }
 
-    /// The bytes of the atlas texture `selection` packs into (what
-    /// [`Atlas::bytes`] of its packing gives), without reading any block.
-    pub fn bytes_for(selection: &Selection, max_dim: u32) -> Result<u64, AtlasError> {
+    /// The bytes of the atlas textures `selection` packs into at `texel_bytes`
+    /// per texel (`MultiresVolume::atlas_texel_bytes`: what [`Atlas::bytes`] of
+    /// its packing gives), without reading any block.
+    pub fn bytes_for(
+        selection: &Selection,
+        max_dim: u32,
+        texel_bytes: u64,
+    ) -> Result<u64, AtlasError> {
         let g = Self::page_grid_of(selection, max_dim)?;
         Ok(g.iter()
             .map(|&p| u64::from(p * BLOCK_EDGE))
             .product::<u64>()
-            * 2)
+            * texel_bytes)
     }
 
     /// Packs `volume`'s blocks (in memory) at the `selection`'s levels; `max_dim`
@@ -166,7 +193,10 @@ impl Atlas {
         let texel_at = |t: [u32; 3]| {
             t[0] as usize + dims[0] as usize * (t[1] as usize + dims[1] as usize * t[2] as usize)
         };
-        let mut texels = vec![0u16; dims.iter().map(|&d| d as usize).product()];
+        let texel_count = dims.iter().map(|&d| d as usize).product();
+        let mut texels = vec![0u16; texel_count];
+        let with_gradients = volume.gradients.is_some();
+        let mut gradients = vec![[0u16; 4]; if with_gradients { texel_count } else { 0 }];
         let mut index = vec![
             IndexEntry {
                 offset: [0; 3],
@@ -194,12 +224,22 @@ impl Atlas {
                     let offset = [0, 1, 2].map(|a| p[a] * BLOCK_EDGE + cell[a] * e);
                     index[b].offset = offset;
                     index[b].level = Some(l as u8);
-                    let values = source.level_values(b, l)?;
+                    let mut samples = source.level_samples(b, l, with_gradients)?;
+                    if l == LEVELS - 1 {
+                        // Shown by its mean: ∇ = 0, as a streamed 1³ block.
+                        for g in &mut samples.gradients {
+                            g[..3].fill(0);
+                        }
+                    }
                     for z in 0..e {
                         for y in 0..e {
                             for x in 0..e {
                                 let t = [offset[0] + x, offset[1] + y, offset[2] + z];
-                                texels[texel_at(t)] = values[(x + e * (y + e * z)) as usize];
+                                let i = (x + e * (y + e * z)) as usize;
+                                texels[texel_at(t)] = samples.values[i];
+                                if with_gradients {
+                                    gradients[texel_at(t)] = samples.gradients[i];
+                                }
                             }
                         }
                     }
@@ -210,6 +250,7 @@ impl Atlas {
         Ok(Self {
             dims,
             texels,
+            gradients: with_gradients.then_some(gradients),
             index,
             grid: volume.grid,
             volume_dims: volume.dims,
@@ -217,15 +258,35 @@ impl Atlas {
         })
     }
 
-    /// Bytes of the atlas texture (2 per texel).
+    /// Bytes of the atlas textures (2 per texel, and 8 in the gradient atlas).
     pub fn bytes(&self) -> u64 {
-        self.texels.len() as u64 * 2
+        self.texels.len() as u64 * crate::plan::ATLAS_BYTES_PER_TEXEL
+            + self.gradients.as_ref().map_or(0, |g| {
+                g.len() as u64 * crate::plan::GRADIENT_BYTES_PER_TEXEL
+            })
+    }
+
+    fn texel_index(&self, t: [u32; 3]) -> usize {
+        let d = self.dims.map(|d| d as usize);
+        t[0] as usize + d[0] * (t[1] as usize + d[1] * t[2] as usize)
     }
 
     pub(crate) fn texel(&self, t: [u32; 3]) -> f32 {
-        let d = self.dims.map(|d| d as usize);
-        let i = t[0] as usize + d[0] * (t[1] as usize + d[1] * t[2] as usize);
-        f32::from(self.texels[i]) / 65535.0
+        f32::from(self.texels[self.texel_index(t)]) / 65535.0
+    }
+
+    /// The value atlas's texel in the first channel (what an empty block's mean
+    /// fills), or the gradient atlas's ∇ (an empty block: 0).
+    fn channels(&self, gradient: bool) -> impl Fn(TexelOrMean) -> [f32; 4] + '_ {
+        move |at| match (at, gradient) {
+            (TexelOrMean::Texel(t), false) => [self.texel(t), 0.0, 0.0, 0.0],
+            (TexelOrMean::Texel(t), true) => {
+                let g = self.gradients.as_ref().expect("the atlas holds gradients");
+                g[self.texel_index(t)].map(|h| half::f16::from_bits(h).to_f32())
+            }
+            (TexelOrMean::Mean(m), false) => [f32::from(m) / 65535.0, 0.0, 0.0, 0.0],
+            (TexelOrMean::Mean(_), true) => [0.0; 4],
+        }
     }
 
     /// The index texture's texels (`Rgba16Uint`, one per block, x fastest): the
@@ -242,10 +303,15 @@ impl Atlas {
 
     /// Block b's sample at voxel position v, clamped to its sample boundary (twin of
     /// `block_sample` in common/multires.wgsl): trilinear in the block's own samples.
-    fn block_sample(&self, b: [u32; 3], v: [f32; 3]) -> f32 {
+    fn block_sample(
+        &self,
+        b: [u32; 3],
+        v: [f32; 3],
+        fetch: &impl Fn(TexelOrMean) -> [f32; 4],
+    ) -> [f32; 4] {
         let entry = &self.index[(b[0] + self.grid[0] * (b[1] + self.grid[1] * b[2])) as usize];
         if entry.level.is_none() {
-            return f32::from(entry.mean) / 65535.0;
+            return fetch(TexelOrMean::Mean(entry.mean));
         }
         let e = Self::samples_per_axis(entry);
         let delta = 0.5 / e;
@@ -257,7 +323,7 @@ impl Atlas {
         let base = local.map(|q| q.floor());
         let f = [0, 1, 2].map(|a| local[a] - base[a]);
         let last = e as u32 - 1;
-        let mut value = 0.0;
+        let mut value = [0.0; 4];
         for k in 0..8u32 {
             let o = [k & 1, (k >> 1) & 1, k >> 2];
             let mut w = 1.0;
@@ -266,7 +332,7 @@ impl Atlas {
                 w *= if o[a] == 1 { f[a] } else { 1.0 - f[a] };
                 t[a] = entry.offset[a] + ((base[a] as u32) + o[a]).min(last);
             }
-            value += w * self.texel(t);
+            add_scaled(&mut value, w, fetch(TexelOrMean::Texel(t)));
         }
         value
     }
@@ -280,12 +346,28 @@ impl Atlas {
         if self.replicated {
             return self.sample_replicated(p);
         }
+        self.sample_channels(p, mode, &self.channels(false))[0]
+    }
+
+    /// The gradient atlas sampled as [`Atlas::sample`] samples the values (the
+    /// twin of `multires_fetch(gradient_tex, …)` in common/multires.wgsl): ∇s per
+    /// voxel of the raw, normalised texel value (xyz; w zero).
+    pub fn sample_gradient(&self, p: [f32; 3], mode: BlockInterpolation) -> [f32; 4] {
+        self.sample_channels(p, mode, &self.channels(true))
+    }
+
+    fn sample_channels(
+        &self,
+        p: [f32; 3],
+        mode: BlockInterpolation,
+        fetch: &impl Fn(TexelOrMean) -> [f32; 4],
+    ) -> [f32; 4] {
         let v = [0, 1, 2].map(|a| p[a].clamp(0.0, 1.0) * self.volume_dims[a] as f32);
         let edge = BLOCK_EDGE as f32;
         let clamp_block = |a: usize, b: i64| b.clamp(0, i64::from(self.grid[a]) - 1) as u32;
         if mode == BlockInterpolation::Intrablock {
             let b = [0, 1, 2].map(|a| clamp_block(a, (v[a] / edge).floor() as i64));
-            return self.block_sample(b, v);
+            return self.block_sample(b, v, fetch);
         }
         // The nearest block corner c (between blocks c − 1 and c on each axis) and
         // p's signed distance from it, in voxels.
@@ -299,7 +381,7 @@ impl Atlas {
             let entry = &self.index[(b[0] + self.grid[0] * (b[1] + self.grid[1] * b[2])) as usize];
             *d = 0.5 * edge / Self::samples_per_axis(entry);
         }
-        let (mut sum, mut weights) = (0.0, 0.0);
+        let (mut sum, mut weights) = ([0.0; 4], 0.0);
         for k in 0..8 {
             let mut w = 1.0;
             for (a, r) in rho.iter().enumerate() {
@@ -308,11 +390,11 @@ impl Atlas {
                 w *= if k & bit != 0 { e } else { 1.0 - e };
             }
             if w > 0.0 {
-                sum += w * self.block_sample(blocks[k], v);
+                add_scaled(&mut sum, w, self.block_sample(blocks[k], v, fetch));
             }
             weights += w;
         }
-        sum / weights.max(1e-6)
+        sum.map(|s| s / weights.max(1e-6))
     }
 
     /// The level of the block holding p (4 for an empty one), as adaptive sampling

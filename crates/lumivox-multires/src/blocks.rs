@@ -13,10 +13,19 @@
 //! voxel count h_b, the mean fine value, and per level the mean value of the level's
 //! voxels that cover the bin's voxels. A TF change then estimates each level's error
 //! from the BINS × LEVELS means, without the voxels ([`crate::lod`]).
+//!
+//! **Precomputed gradients** (optional; tutorial, "Light Interaction": a gradient
+//! volume saves the six or 26 fetches of on-the-fly differences per lit sample).
+//! At level 0 a voxel's gradient is that of the normalised value per voxel, by
+//! central differences or the Sobel operator with neighbours clamped at the volume's
+//! border, exactly as the plain gradient volume computes it
+//! (`common/gradient_filter.wgsl`); level l + 1 averages 2³ gradients of level l,
+//! which is the gradient of the averaged field (differentiation commutes with the
+//! box filter). They are kept as half floats (∇ per voxel is at most ½ per axis).
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use lumivox_scene::VolumeGeometry;
+use lumivox_scene::{GradientFilter, VolumeGeometry};
 
 pub use crate::blocks_source::BlockSource;
 use lumivox_volume::{ValueRange, ValueSummary, Volume};
@@ -62,6 +71,9 @@ pub struct Block {
     /// Normalised values × 65535, level after level (finest first), x fastest;
     /// empty for a block whose levels stay on disk (`crate::store`).
     pub values: Vec<u16>,
+    /// Per sample of `values`, the gradient ∇s per voxel (half-float bits, xyz),
+    /// when the blocks were built with gradients and are in memory; else empty.
+    pub gradients: Vec<[u16; 3]>,
     /// Its 1³ level: the mean.
     pub mean: u16,
     /// The range of the normalised values inside the volume.
@@ -106,6 +118,10 @@ pub struct MultiresVolume {
     pub geometry: VolumeGeometry,
     pub world_from_voxel: glam::Mat4,
     pub summary: ValueSummary,
+    /// The filter of the gradients its blocks carry (in memory, or in its brick
+    /// store), if they carry any. An atlas packed or streamed from it then holds
+    /// them too ([`crate::Atlas::gradients`]); set it to `None` to leave them out.
+    pub gradients: Option<GradientFilter>,
 }
 
 fn quantise(s: f64) -> u16 {
@@ -118,6 +134,17 @@ impl MultiresVolume {
     pub fn build(
         volume: &Volume,
         range: ValueRange,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<Self, MultiresError> {
+        Self::build_with_gradients(volume, range, None, progress)
+    }
+
+    /// [`MultiresVolume::build`], with every level's precomputed gradients by
+    /// `gradients` (if given).
+    pub fn build_with_gradients(
+        volume: &Volume,
+        range: ValueRange,
+        gradients: Option<GradientFilter>,
         progress: &(dyn Fn(usize, usize) + Sync),
     ) -> Result<Self, MultiresError> {
         if volume.components() != 1 {
@@ -137,7 +164,7 @@ impl MultiresVolume {
                     (i / grid[0]) % grid[1],
                     i / (grid[0] * grid[1]),
                 ];
-                let block = build_block(dims, b, &|x, y, z| {
+                let block = build_block(dims, b, gradients, &|x, y, z| {
                     let [lo, hi] = value_range;
                     let scale = if hi > lo { 1.0 / (hi - lo) } else { 0.0 };
                     ((volume.get(x, y, z) - lo) * scale).clamp(0.0, 1.0)
@@ -155,7 +182,19 @@ impl MultiresVolume {
             geometry: VolumeGeometry::of(volume),
             world_from_voxel: volume.world_from_voxel(),
             summary: ValueSummary::of(volume),
+            gradients,
         })
+    }
+
+    /// Atlas bytes per texel: the 16-bit value, and with gradients their
+    /// `Rgba16Float` texel (∇) in the gradient atlas.
+    pub fn atlas_texel_bytes(&self) -> u64 {
+        crate::plan::ATLAS_BYTES_PER_TEXEL
+            + if self.gradients.is_some() {
+                crate::plan::GRADIENT_BYTES_PER_TEXEL
+            } else {
+                0
+            }
     }
 
     /// Per block, the range of normalised values a sample inside it can take: the
@@ -191,11 +230,72 @@ impl MultiresVolume {
     }
 }
 
+/// Level l + 1 from level l: each sample the mean of the 2³ it covers.
+fn downsample<const N: usize>(fine: &[[f64; N]], l: usize) -> Vec<[f64; N]> {
+    let (edge, fe) = (level_edge(l + 1), level_edge(l));
+    let mut coarse = vec![[0f64; N]; level_voxels(l + 1)];
+    for z in 0..edge {
+        for y in 0..edge {
+            for x in 0..edge {
+                let out = &mut coarse[(x + edge * (y + edge * z)) as usize];
+                for k in 0..8u32 {
+                    let (dx, dy, dz) = (k & 1, (k >> 1) & 1, k >> 2);
+                    let f = fine[(2 * x + dx + fe * (2 * y + dy + fe * (2 * z + dz))) as usize];
+                    for (o, v) in out.iter_mut().zip(f) {
+                        *o += v / 8.0;
+                    }
+                }
+            }
+        }
+    }
+    coarse
+}
+
+/// The gradient of the normalised value per voxel at voxel c (inside the volume),
+/// neighbours clamped at the border: the twin of `gradient_texel` in
+/// common/gradient_filter.wgsl.
+pub fn voxel_gradient(
+    dims: [u32; 3],
+    c: [u32; 3],
+    filter: GradientFilter,
+    value: &(dyn Fn(u32, u32, u32) -> f64 + Sync),
+) -> [f64; 3] {
+    let at = |d: [i64; 3]| {
+        let v = [0, 1, 2].map(|a| (i64::from(c[a]) + d[a]).clamp(0, i64::from(dims[a]) - 1) as u32);
+        value(v[0], v[1], v[2])
+    };
+    match filter {
+        GradientFilter::Central => [
+            0.5 * (at([1, 0, 0]) - at([-1, 0, 0])),
+            0.5 * (at([0, 1, 0]) - at([0, -1, 0])),
+            0.5 * (at([0, 0, 1]) - at([0, 0, -1])),
+        ],
+        GradientFilter::Sobel => {
+            let w = |o: i64| if o == 0 { 2.0 } else { 1.0 };
+            let mut g = [0.0; 3];
+            for k in -1..=1i64 {
+                for j in -1..=1i64 {
+                    for i in -1..=1i64 {
+                        let s = at([i, j, k]);
+                        g[0] += s * i as f64 * w(j) * w(k);
+                        g[1] += s * j as f64 * w(i) * w(k);
+                        g[2] += s * k as f64 * w(i) * w(j);
+                    }
+                }
+            }
+            g.map(|v| v / 32.0)
+        }
+    }
+}
+
 /// Block `b` of a volume of `dims` voxels whose normalised value at voxel (x, y, z)
-/// is `value(x, y, z)` ∈ [0, 1]: its levels and summary.
+/// is `value(x, y, z)` ∈ [0, 1]: its levels and summary, and with a `gradients`
+/// filter every level's gradients (`value` is then also read one voxel, or for
+/// Sobel one voxel diagonally, around the block).
 pub fn build_block(
     dims: [u32; 3],
     b: [u32; 3],
+    gradients: Option<GradientFilter>,
     value: &(dyn Fn(u32, u32, u32) -> f64 + Sync),
 ) -> Block {
     let e = BLOCK_EDGE;
@@ -215,31 +315,38 @@ pub fn build_block(
             }
         }
     }
-    let mut levels = vec![level];
+    let mut levels = vec![level.iter().map(|&s| [s]).collect::<Vec<_>>()];
     for l in 1..LEVELS {
-        let (fine, edge) = (&levels[l - 1], level_edge(l));
-        let fe = level_edge(l - 1);
-        let mut coarse = vec![0f64; level_voxels(l)];
-        for z in 0..edge {
-            for y in 0..edge {
-                for x in 0..edge {
-                    let mut sum = 0.0;
-                    for k in 0..8u32 {
-                        let (dx, dy, dz) = (k & 1, (k >> 1) & 1, k >> 2);
-                        sum += fine[(2 * x + dx + fe * (2 * y + dy + fe * (2 * z + dz))) as usize];
-                    }
-                    coarse[(x + edge * (y + edge * z)) as usize] = sum / 8.0;
-                }
-            }
-        }
-        levels.push(coarse);
+        levels.push(downsample(&levels[l - 1], l - 1));
     }
     for (l, level) in levels.iter().enumerate() {
         let offset = level_offset(l);
         for (out, s) in values[offset..offset + level.len()].iter_mut().zip(level) {
-            *out = quantise(*s);
+            *out = quantise(s[0]);
         }
     }
+    let block_gradients = gradients.map(|filter| {
+        // Level 0: each voxel's gradient, padding voxels repeating the last one's.
+        let mut fine = vec![[0f64; 3]; level_voxels(0)];
+        for z in 0..e {
+            for y in 0..e {
+                for x in 0..e {
+                    let v = [b[0] * e + x, b[1] * e + y, b[2] * e + z];
+                    let c = [0, 1, 2].map(|a| v[a].min(dims[a] - 1));
+                    fine[(x + e * (y + e * z)) as usize] = voxel_gradient(dims, c, filter, value);
+                }
+            }
+        }
+        let mut levels = vec![fine];
+        for l in 1..LEVELS {
+            levels.push(downsample(&levels[l - 1], l - 1));
+        }
+        levels
+            .iter()
+            .flatten()
+            .map(|g| g.map(|v| half::f16::from_f64(v).to_bits()))
+            .collect::<Vec<_>>()
+    });
     // The summary, over the voxels inside the volume, from the stored (quantised)
     // values, the ones a renderer would show.
     let stored = |l: usize, i: usize| f64::from(values[level_offset(l) + i]) / 65535.0;
@@ -251,6 +358,7 @@ pub fn build_block(
     }
     let mut block = Block {
         values: Vec::new(),
+        gradients: block_gradients.unwrap_or_default(),
         mean: values[level_offset(LEVELS - 1)],
         min: min as f32,
         max: max as f32,
@@ -341,6 +449,77 @@ mod tests {
         // The first block's voxel (1, 2, 3) is the volume's, normalised over u8.
         let b = &m.blocks[0];
         assert!((b.value(0, 1, 2, 3) - volume.get(1, 2, 3) as f32 / 255.0).abs() < 1e-4);
+    }
+
+    fn gradient(block: &Block, l: usize, x: u32, y: u32, z: u32) -> [f32; 3] {
+        let e = level_edge(l);
+        block.gradients[level_offset(l) + (x + e * (y + e * z)) as usize]
+            .map(|h| half::f16::from_bits(h).to_f32())
+    }
+
+    #[test]
+    fn gradients_are_the_voxels_and_each_level_averages_the_finer() {
+        let volume = noise_volume([40, 33, 20]);
+        for filter in [GradientFilter::Central, GradientFilter::Sobel] {
+            let m = MultiresVolume::build_with_gradients(
+                &volume,
+                ValueRange::Data,
+                Some(filter),
+                &|_, _| {},
+            )
+            .unwrap();
+            assert_eq!(m.gradients, Some(filter));
+            assert_eq!(m.atlas_texel_bytes(), 10);
+            let [lo, hi] = m.value_range;
+            let normalised = |x: u32, y: u32, z: u32| (volume.get(x, y, z) - lo) / (hi - lo);
+            // Level 0 at voxels inside, at the border and in the padding of the
+            // far-face block (which repeats the last voxel's).
+            let b = m.block_index([2, 2, 1]);
+            for (x, y, z) in [(0, 0, 0), (5, 7, 3), (7, 0, 3), (15, 15, 15)] {
+                let v = [32 + x, 32 + y, 16 + z];
+                let c = [0, 1, 2].map(|a| v[a].min(volume.dims()[a] - 1));
+                let want = voxel_gradient(volume.dims(), c, filter, &normalised);
+                let got = gradient(&m.blocks[b], 0, x, y, z);
+                for a in 0..3 {
+                    // Half floats: 11 bits.
+                    assert!((f64::from(got[a]) - want[a]).abs() < 1e-3 * want[a].abs() + 1e-6);
+                }
+            }
+            for block in &m.blocks {
+                assert_eq!(block.gradients.len(), BLOCK_VALUES);
+                for l in 1..LEVELS {
+                    let edge = level_edge(l);
+                    for (x, y, z) in [(0, 0, 0), (edge - 1, edge / 2, 0)] {
+                        let mut mean = [0.0f32; 3];
+                        for k in 0..8u32 {
+                            let (dx, dy, dz) = (k & 1, (k >> 1) & 1, k >> 2);
+                            let g = gradient(block, l - 1, 2 * x + dx, 2 * y + dy, 2 * z + dz);
+                            for a in 0..3 {
+                                mean[a] += g[a] / 8.0;
+                            }
+                        }
+                        let got = gradient(block, l, x, y, z);
+                        for a in 0..3 {
+                            assert!((got[a] - mean[a]).abs() < 2e-3 * mean[a].abs() + 1e-4);
+                        }
+                    }
+                }
+            }
+        }
+        // The ramp x + 2y + 3z: inside, central differences give (1, 2, 3) per voxel.
+        let ramp = crate::atlas::tests::ramp_volume([40, 24, 20]);
+        let m = MultiresVolume::build_with_gradients(
+            &ramp,
+            ValueRange::Data,
+            Some(GradientFilter::Central),
+            &|_, _| {},
+        )
+        .unwrap();
+        let width = (m.value_range[1] - m.value_range[0]) as f32;
+        let g = gradient(&m.blocks[m.block_index([1, 0, 0])], 2, 1, 1, 1);
+        for (a, slope) in [1.0, 2.0, 3.0].into_iter().enumerate() {
+            assert!((g[a] * width - slope).abs() < 1e-2, "{g:?}");
+        }
     }
 
     #[test]

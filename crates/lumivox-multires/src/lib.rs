@@ -34,6 +34,7 @@ pub mod stream;
 pub use atlas::{Atlas, AtlasError};
 pub use blocks::BlockSource;
 pub use blocks::{BLOCK_EDGE, Block, LEVELS, MultiresVolume};
+pub use blocks_source::{LevelSamples, gradient_texels};
 pub use lod::{BlockClass, LevelErrors, Selection};
 pub use plan::{
     Plan, plan, plan_for_tf, plan_for_tf_from, plan_from, plan_replicated_for_tf, select_for_pages,
@@ -58,6 +59,11 @@ pub enum MultiresError {
     Store(#[from] crate::store::StoreError),
     #[error("could not start a block reader thread: {0}")]
     Reader(std::io::Error),
+    #[error(
+        "this multiresolution volume has no precomputed gradients: write its brick store \
+         with them (`lumivox convert --bricked --gradients central`)"
+    )]
+    NoGradients,
     #[error("a block reader stopped unexpectedly; the blocks it read show their means")]
     ReadersStopped,
 }

@@ -2,7 +2,8 @@
 //! selection ([`crate::lod::select`]) chooses and the atlas that packs them.
 //!
 //! The budget covers everything the multiresolution volume keeps on the GPU: the
-//! atlas (2 bytes per texel, pages included), the index (8 bytes per block) and the
+//! atlas (2 bytes per texel, pages included; 8 more in the gradient atlas when the
+//! blocks carry precomputed gradients), the index (8 bytes per block) and the
 //! renderer's per-block skipping grid (24 bytes per block). The selection is given
 //! the budget less the per-block parts; if page rounding then overshoots, it is run
 //! again with the excess taken off.
@@ -21,6 +22,8 @@ pub const INDEX_BYTES_PER_BLOCK: u64 = 8;
 pub const SKIPPING_BYTES_PER_BLOCK: u64 = 24;
 /// Atlas bytes per texel (`R16Unorm`).
 pub const ATLAS_BYTES_PER_TEXEL: u64 = 2;
+/// Gradient atlas bytes per texel (`Rgba16Float`: ∇, w unused).
+pub const GRADIENT_BYTES_PER_TEXEL: u64 = 8;
 
 /// A selection under a budget and its packed atlas.
 #[derive(Debug, Clone)]
@@ -108,7 +111,8 @@ pub fn plan_from(
     // What the coarsest selection takes on the GPU, pages included: the least
     // budget that works.
     let coarsest = coarsest_selection(&errors);
-    let least = Atlas::bytes_for(&coarsest, max_dim)? + per_block;
+    let texel_bytes = volume.atlas_texel_bytes();
+    let least = Atlas::bytes_for(&coarsest, max_dim, texel_bytes)? + per_block;
     if least > budget_bytes {
         return Err(too_small(least));
     }
@@ -116,11 +120,11 @@ pub fn plan_from(
     // Fit the pages first (no block is read), then pack once.
     let selection = loop {
         let selection =
-            select(volume, &errors, atlas_budget, ATLAS_BYTES_PER_TEXEL).map_err(|e| match e {
+            select(volume, &errors, atlas_budget, texel_bytes).map_err(|e| match e {
                 MultiresError::BudgetTooSmall { .. } => too_small(least),
                 e => e,
             })?;
-        let bytes = Atlas::bytes_for(&selection, max_dim)? + per_block;
+        let bytes = Atlas::bytes_for(&selection, max_dim, texel_bytes)? + per_block;
         let over = bytes.saturating_sub(budget_bytes);
         if over == 0 {
             break selection;
@@ -149,7 +153,8 @@ pub fn select_for_pages(
     pages: u64,
 ) -> Result<Selection, MultiresError> {
     let errors = all_errors(volume, table);
-    let page_bytes = PAGE_TEXELS * ATLAS_BYTES_PER_TEXEL;
+    let texel_bytes = volume.atlas_texel_bytes();
+    let page_bytes = PAGE_TEXELS * texel_bytes;
     let coarsest = coarsest_selection(&errors);
     let too_small = MultiresError::BudgetTooSmall {
         needed: Atlas::pages_for(&coarsest) * page_bytes,
@@ -157,7 +162,7 @@ pub fn select_for_pages(
     };
     let mut atlas_budget = pages * page_bytes;
     loop {
-        let selection = match select(volume, &errors, atlas_budget, ATLAS_BYTES_PER_TEXEL) {
+        let selection = match select(volume, &errors, atlas_budget, texel_bytes) {
             Err(MultiresError::BudgetTooSmall { .. }) => return Err(too_small),
             other => other?,
         };
@@ -203,7 +208,9 @@ pub fn plan_for_tf_from(
 
 /// [`plan_for_tf`] with replicated samples ([`Atlas::replicated`]): its larger
 /// atlas is fitted to the same `budget_bytes` by planning the packed selection
-/// under a smaller budget until the replicated atlas fits.
+/// under a smaller budget until the replicated atlas fits. It holds no gradients:
+/// plan from a volume whose `gradients` is `None`, or their bytes are counted
+/// and left unused.
 pub fn plan_replicated_for_tf(
     volume: &MultiresVolume,
     tf: &lumivox_scene::TransferFunction,

@@ -9,7 +9,8 @@
 //! one level this is the neighbour's border sample and the fetch is exactly
 //! trilinear; between levels each side still interpolates towards its own
 //! resampling of the other, so a smaller seam remains. The price is memory:
-//! (e + 2)³ / e³ per block, 1.42 at 16³ and 8 at 2³.
+//! (e + 2)³ / e³ per block, 1.42 at 16³ and 8 at 2³. Precomputed gradients are not
+//! replicated: a replicated atlas is lit with gradients taken on the fly.
 //!
 //! Slots are packed level by level (finest first) in rows, layers and shelves
 //! along z of a texture whose x and y are near the cube root of the texels.
@@ -97,6 +98,8 @@ impl Atlas {
         Ok(Self {
             dims,
             texels,
+            // Not replicated: a replicated atlas is lit with on-the-fly gradients.
+            gradients: None,
             index,
             grid: self.grid,
             volume_dims: self.volume_dims,

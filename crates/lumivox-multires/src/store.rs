@@ -17,6 +17,10 @@
 //!   to decode) or zstd (level 3; smaller).
 //! - `level0.idx` … `level4.idx`: per level, the byte offset of every block in its
 //!   `.bin` and the file's end (u64 each).
+//! - with precomputed gradients (the header's `gradients` names their filter,
+//!   `central` or `sobel`): `gradient0.bin` … `gradient4.bin` and their `.idx`,
+//!   per sample of the level files its gradient ∇s per voxel as three half floats
+//!   (`crate::blocks` has the definition), blocks compressed as the values are.
 //!
 //! Every size is checked against the header before anything is allocated. A store
 //! whose files disagree is an error that names the file, never a panic.
@@ -28,7 +32,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use glam::Mat4;
-use lumivox_scene::VolumeGeometry;
+use lumivox_scene::{GradientFilter, VolumeGeometry};
 use lumivox_volume::Histogram;
 use lumivox_volume::ValueSummary;
 use serde::{Deserialize, Serialize};
@@ -93,6 +97,23 @@ fn format_error(path: &Path, message: impl Into<String>) -> StoreError {
     }
 }
 
+/// How a store is written: its compression, and the filter of its precomputed
+/// gradients (none by default).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct StoreOptions {
+    pub compression: Compression,
+    pub gradients: Option<GradientFilter>,
+}
+
+impl From<Compression> for StoreOptions {
+    fn from(compression: Compression) -> Self {
+        Self {
+            compression,
+            gradients: None,
+        }
+    }
+}
+
 /// How each block's samples are stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -139,14 +160,101 @@ struct Header {
     data_range: [f64; 2],
     histogram_range: [f64; 2],
     histogram: Vec<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    gradients: Option<GradientFilter>,
 }
 
 fn grid_of(dims: [u32; 3]) -> [u32; 3] {
     dims.map(|n| n.div_ceil(BLOCK_EDGE))
 }
 
+#[cfg(test)]
 fn level_path(dir: &Path, l: usize, ext: &str) -> PathBuf {
-    dir.join(format!("level{l}.{ext}"))
+    Channel::Values.path(dir, l, ext)
+}
+
+/// The two kinds of per-level files: values and gradients.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Channel {
+    Values,
+    Gradients,
+}
+
+impl Channel {
+    fn path(self, dir: &Path, l: usize, ext: &str) -> PathBuf {
+        match self {
+            Self::Values => dir.join(format!("level{l}.{ext}")),
+            Self::Gradients => dir.join(format!("gradient{l}.{ext}")),
+        }
+    }
+
+    /// Bytes of one sample, uncompressed.
+    fn sample_bytes(self) -> usize {
+        match self {
+            Self::Values => 2,
+            Self::Gradients => 6,
+        }
+    }
+}
+
+/// One channel's level files while they are written.
+#[derive(Debug)]
+struct LevelWriters {
+    channel: Channel,
+    files: Vec<BufWriter<File>>,
+    offsets: [Vec<u64>; LEVELS],
+}
+
+impl LevelWriters {
+    fn create(dir: &Path, channel: Channel) -> Result<Self, StoreError> {
+        let files = (0..LEVELS)
+            .map(|l| {
+                let path = channel.path(dir, l, "bin");
+                File::create(&path)
+                    .map(BufWriter::new)
+                    .map_err(|e| StoreError::Io { path, source: e })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self {
+            channel,
+            files,
+            offsets: std::array::from_fn(|_| vec![0]),
+        })
+    }
+
+    /// Appends one block's level `l` (raw little-endian bytes); returns the bytes
+    /// written.
+    fn append(
+        &mut self,
+        dir: &Path,
+        l: usize,
+        raw: Vec<u8>,
+        compression: Compression,
+    ) -> Result<u64, StoreError> {
+        let path = self.channel.path(dir, l, "bin");
+        let bytes = match compression {
+            Compression::None => raw,
+            Compression::Lz4 => lz4_flex::block::compress(&raw),
+            Compression::Zstd => zstd::bulk::compress(&raw, ZSTD_LEVEL).map_err(io(&path))?,
+        };
+        self.files[l].write_all(&bytes).map_err(io(&path))?;
+        let end = self.offsets[l].last().copied().unwrap_or(0) + bytes.len() as u64;
+        self.offsets[l].push(end);
+        Ok(bytes.len() as u64)
+    }
+
+    /// Writes the offsets and flushes the level files.
+    fn finish(mut self, dir: &Path) -> Result<(), StoreError> {
+        for (l, offsets) in self.offsets.iter().enumerate() {
+            let path = self.channel.path(dir, l, "idx");
+            let bytes: Vec<u8> = offsets.iter().flat_map(|o| o.to_le_bytes()).collect();
+            std::fs::write(&path, bytes).map_err(io(&path))?;
+            self.files[l]
+                .flush()
+                .map_err(io(&self.channel.path(dir, l, "bin")))?;
+        }
+        Ok(())
+    }
 }
 
 /// Whether `path` is a brick store (a directory with a `store.json`).
@@ -162,8 +270,9 @@ pub struct StoreWriter {
     value_range: [f64; 2],
     world_from_voxel: Mat4,
     compression: Compression,
-    levels: Vec<BufWriter<File>>,
-    offsets: [Vec<u64>; LEVELS],
+    gradient_filter: Option<GradientFilter>,
+    values: LevelWriters,
+    gradients: Option<LevelWriters>,
     summary: BufWriter<File>,
     next_block: usize,
     histogram: Vec<u64>,
@@ -174,35 +283,37 @@ pub struct StoreWriter {
 
 impl StoreWriter {
     /// Creates `dir` (if needed) and the store's files for a volume of `dims` voxels
-    /// whose blocks hold values normalised over `value_range`.
+    /// whose blocks hold values normalised over `value_range`; with
+    /// `options.gradients`, every block added must carry its gradients.
     pub fn create(
         dir: &Path,
         dims: [u32; 3],
         value_range: [f64; 2],
         world_from_voxel: Mat4,
-        compression: Compression,
+        options: impl Into<StoreOptions>,
     ) -> Result<Self, StoreError> {
+        let options = options.into();
         if block_count(dims).is_none() {
             return Err(format_error(dir, bad_dims(dims)));
         }
         std::fs::create_dir_all(dir).map_err(io(dir))?;
-        let create = |path: PathBuf| {
-            File::create(&path)
-                .map(BufWriter::new)
-                .map_err(|e| StoreError::Io { path, source: e })
-        };
-        let levels = (0..LEVELS)
-            .map(|l| create(level_path(dir, l, "bin")))
-            .collect::<Result<Vec<_>, _>>()?;
+        let summary_path = dir.join("summary.bin");
+        let summary = File::create(&summary_path)
+            .map(BufWriter::new)
+            .map_err(io(&summary_path))?;
         Ok(Self {
             dir: dir.to_path_buf(),
             dims,
             value_range,
             world_from_voxel,
-            compression,
-            levels,
-            offsets: std::array::from_fn(|_| vec![0]),
-            summary: create(dir.join("summary.bin"))?,
+            compression: options.compression,
+            gradient_filter: options.gradients,
+            values: LevelWriters::create(dir, Channel::Values)?,
+            gradients: options
+                .gradients
+                .map(|_| LevelWriters::create(dir, Channel::Gradients))
+                .transpose()?,
+            summary,
             next_block: 0,
             histogram: vec![0; HISTOGRAM_BINS],
             data_range: [f64::INFINITY, f64::NEG_INFINITY],
@@ -238,20 +349,30 @@ impl StoreWriter {
             let data = lo + f64::from(s) * (hi - lo);
             self.data_range = [self.data_range[0].min(data), self.data_range[1].max(data)];
         }
+        if self.gradients.is_some() && block.gradients.len() != block.values.len() {
+            return Err(format_error(
+                &self.dir,
+                format!(
+                    "block {i} has no gradients, and the store is written with them \
+                     (build its blocks with gradients)"
+                ),
+            ));
+        }
         for l in 0..LEVELS {
-            let start = crate::blocks::level_offset(l);
-            let values = &block.values[start..start + level_voxels(l)];
-            let raw: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-            let path = level_path(&self.dir, l, "bin");
-            let bytes = match self.compression {
-                Compression::None => raw,
-                Compression::Lz4 => lz4_flex::block::compress(&raw),
-                Compression::Zstd => zstd::bulk::compress(&raw, ZSTD_LEVEL).map_err(io(&path))?,
-            };
-            self.levels[l].write_all(&bytes).map_err(io(&path))?;
-            let end = self.offsets[l].last().copied().unwrap_or(0) + bytes.len() as u64;
-            self.offsets[l].push(end);
-            self.bytes_written += bytes.len() as u64;
+            let range = crate::blocks::level_offset(l)..crate::blocks::level_offset(l + 1);
+            let raw = block.values[range.clone()]
+                .iter()
+                .flat_map(|v| v.to_le_bytes())
+                .collect();
+            self.bytes_written += self.values.append(&self.dir, l, raw, self.compression)?;
+            if let Some(gradients) = &mut self.gradients {
+                let raw = block.gradients[range]
+                    .iter()
+                    .flatten()
+                    .flat_map(|v| v.to_le_bytes())
+                    .collect();
+                self.bytes_written += gradients.append(&self.dir, l, raw, self.compression)?;
+            }
         }
         let mut record = Vec::with_capacity(SUMMARY_RECORD);
         record.extend(block.mean.to_le_bytes());
@@ -283,7 +404,10 @@ impl StoreWriter {
         let grid = grid_of(self.dims);
         let blocks: Vec<Block> = (0..grid[0] * grid[1])
             .into_par_iter()
-            .map(|i| crate::blocks::build_block(self.dims, [i % grid[0], i / grid[0], bz], value))
+            .map(|i| {
+                let b = [i % grid[0], i / grid[0], bz];
+                crate::blocks::build_block(self.dims, b, self.gradient_filter, value)
+            })
             .collect();
         for block in &blocks {
             self.add(block)?;
@@ -301,13 +425,9 @@ impl StoreWriter {
                 format!("{} of {count} blocks were written", self.next_block),
             ));
         }
-        for (l, offsets) in self.offsets.iter().enumerate() {
-            let path = level_path(&self.dir, l, "idx");
-            let bytes: Vec<u8> = offsets.iter().flat_map(|o| o.to_le_bytes()).collect();
-            std::fs::write(&path, bytes).map_err(io(&path))?;
-            self.levels[l]
-                .flush()
-                .map_err(io(&level_path(&self.dir, l, "bin")))?;
+        self.values.finish(&self.dir)?;
+        if let Some(gradients) = self.gradients {
+            gradients.finish(&self.dir)?;
         }
         let summary_path = self.dir.join("summary.bin");
         self.summary.flush().map_err(io(&summary_path))?;
@@ -322,6 +442,7 @@ impl StoreWriter {
             data_range: self.data_range,
             histogram_range: [0.0, 1.0],
             histogram: self.histogram,
+            gradients: self.gradient_filter,
         };
         let path = self.dir.join("store.json");
         let text = serde_json::to_string_pretty(&header).expect("a header serialises");
@@ -329,18 +450,23 @@ impl StoreWriter {
     }
 }
 
-/// Writes `volume` (with its levels in memory) as a store in `dir`.
+/// Writes `volume` (with its levels in memory, and its gradients if it has them)
+/// as a store in `dir`.
 pub fn write(
     dir: &Path,
     volume: &MultiresVolume,
     compression: Compression,
 ) -> Result<u64, StoreError> {
+    let options = StoreOptions {
+        compression,
+        gradients: volume.gradients,
+    };
     let mut w = StoreWriter::create(
         dir,
         volume.dims,
         volume.value_range,
         volume.world_from_voxel,
-        compression,
+        options,
     )?;
     for block in &volume.blocks {
         w.add(block)?;
@@ -358,10 +484,10 @@ pub fn write_procedural(
     dir: &Path,
     dims: [u32; 3],
     value: &(dyn Fn(u32, u32, u32) -> f64 + Sync),
-    compression: Compression,
+    options: impl Into<StoreOptions>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<u64, StoreError> {
-    let mut w = StoreWriter::create(dir, dims, [0.0, 1.0], Mat4::IDENTITY, compression)?;
+    let mut w = StoreWriter::create(dir, dims, [0.0, 1.0], Mat4::IDENTITY, options)?;
     let grid = grid_of(dims);
     let per_slab = (grid[0] * grid[1]) as usize;
     for z in 0..grid[2] {
@@ -375,26 +501,29 @@ pub fn write_procedural(
 
 /// Writes a store for a volume of `dims` voxels that is read one slab of blocks
 /// at a time and never held whole: `read_slab(z0, z1)` gives the voxels
-/// [0, nx) × [0, ny) × [z0, z1) (16 slices, fewer at the far face), which are
-/// normalised over `value_range` (data units). `world_from_voxel` places the whole
-/// volume. Returns the bytes of the level files.
+/// [0, nx) × [0, ny) × [z0, z1) (16 slices, fewer at the far face; with gradients
+/// one more slice on each side inside the volume, for their differences), which
+/// are normalised over `value_range` (data units). `world_from_voxel` places the
+/// whole volume. Returns the bytes of the level files.
 pub fn write_slabs<E: From<StoreError>>(
     dir: &Path,
     dims: [u32; 3],
     value_range: [f64; 2],
     world_from_voxel: Mat4,
-    compression: Compression,
+    options: impl Into<StoreOptions>,
     read_slab: &mut dyn FnMut(u32, u32) -> Result<lumivox_volume::Volume, E>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<u64, E> {
-    let mut w = StoreWriter::create(dir, dims, value_range, world_from_voxel, compression)?;
+    let options = options.into();
+    let mut w = StoreWriter::create(dir, dims, value_range, world_from_voxel, options)?;
     let grid = grid_of(dims);
     let per_slab = (grid[0] * grid[1]) as usize;
     let [lo, hi] = value_range;
     let scale = if hi > lo { 1.0 / (hi - lo) } else { 0.0 };
+    let apron = u32::from(options.gradients.is_some());
     for bz in 0..grid[2] {
-        let z0 = bz * BLOCK_EDGE;
-        let z1 = (z0 + BLOCK_EDGE).min(dims[2]);
+        let z0 = (bz * BLOCK_EDGE).saturating_sub(apron);
+        let z1 = ((bz + 1) * BLOCK_EDGE + apron).min(dims[2]);
         let slab = read_slab(z0, z1)?;
         if slab.dims() != [dims[0], dims[1], z1 - z0] || slab.components() != 1 {
             return Err(format_error(
@@ -423,9 +552,71 @@ pub fn write_slabs<E: From<StoreError>>(
 pub struct BrickStore {
     dir: PathBuf,
     compression: Compression,
+    values: LevelFiles,
+    gradients: Option<LevelFiles>,
+    bytes_read: std::sync::atomic::AtomicU64,
+}
+
+/// One channel's level files, open for reading, and every block's offsets.
+#[derive(Debug)]
+struct LevelFiles {
+    channel: Channel,
     files: Vec<Mutex<File>>,
     offsets: Vec<Vec<u64>>,
-    bytes_read: std::sync::atomic::AtomicU64,
+}
+
+impl LevelFiles {
+    /// Opens and checks the `.idx` and `.bin` files of every level.
+    fn open(
+        dir: &Path,
+        channel: Channel,
+        count: u64,
+        compression: Compression,
+    ) -> Result<Self, StoreError> {
+        let file_len = |path: &Path| std::fs::metadata(path).map(|m| m.len()).map_err(io(path));
+        let mut offsets = Vec::new();
+        let mut files = Vec::new();
+        for l in 0..LEVELS {
+            let idx_path = channel.path(dir, l, "idx");
+            let bin_path = channel.path(dir, l, "bin");
+            if file_len(&idx_path)? != (count + 1) * 8 {
+                return Err(format_error(
+                    &idx_path,
+                    format!("expected {} offsets", count + 1),
+                ));
+            }
+            let bytes = std::fs::read(&idx_path).map_err(io(&idx_path))?;
+            let o: Vec<u64> = bytes
+                .chunks_exact(8)
+                .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
+                .collect();
+            let raw = (level_voxels(l) * channel.sample_bytes()) as u64;
+            let bin_len = file_len(&bin_path)?;
+            let consistent = o[0] == 0
+                && o.windows(2).all(|w| {
+                    w[1] >= w[0]
+                        && (compression != Compression::None || w[1] - w[0] == raw)
+                        && w[1] - w[0] <= 2 * raw + 64
+                })
+                && *o.last().expect("count + 1 offsets") == bin_len;
+            if !consistent {
+                return Err(format_error(
+                    &idx_path,
+                    format!(
+                        "the offsets do not describe {} ({bin_len} bytes)",
+                        bin_path.display()
+                    ),
+                ));
+            }
+            offsets.push(o);
+            files.push(Mutex::new(File::open(&bin_path).map_err(io(&bin_path))?));
+        }
+        Ok(Self {
+            channel,
+            files,
+            offsets,
+        })
+    }
 }
 
 impl BrickStore {
@@ -490,43 +681,11 @@ impl BrickStore {
                 ),
             ));
         }
-        let mut offsets = Vec::new();
-        let mut files = Vec::new();
-        for l in 0..LEVELS {
-            let idx_path = level_path(dir, l, "idx");
-            let bin_path = level_path(dir, l, "bin");
-            if file_len(&idx_path)? != (count + 1) * 8 {
-                return Err(format_error(
-                    &idx_path,
-                    format!("expected {} offsets", count + 1),
-                ));
-            }
-            let bytes = std::fs::read(&idx_path).map_err(io(&idx_path))?;
-            let o: Vec<u64> = bytes
-                .chunks_exact(8)
-                .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
-                .collect();
-            let raw = level_voxels(l) as u64 * 2;
-            let bin_len = file_len(&bin_path)?;
-            let consistent = o[0] == 0
-                && o.windows(2).all(|w| {
-                    w[1] >= w[0]
-                        && (h.compression != Compression::None || w[1] - w[0] == raw)
-                        && w[1] - w[0] <= 2 * raw + 64
-                })
-                && *o.last().expect("count + 1 offsets") == bin_len;
-            if !consistent {
-                return Err(format_error(
-                    &idx_path,
-                    format!(
-                        "the offsets do not describe {} ({bin_len} bytes)",
-                        bin_path.display()
-                    ),
-                ));
-            }
-            offsets.push(o);
-            files.push(Mutex::new(File::open(&bin_path).map_err(io(&bin_path))?));
-        }
+        let values = LevelFiles::open(dir, Channel::Values, count, h.compression)?;
+        let gradients = h
+            .gradients
+            .map(|_| LevelFiles::open(dir, Channel::Gradients, count, h.compression))
+            .transpose()?;
         let mut summary = Vec::new();
         File::open(&summary_path)
             .and_then(|mut f| f.read_to_end(&mut summary))
@@ -569,14 +728,15 @@ impl BrickStore {
                     counts: h.histogram,
                 },
             },
+            gradients: h.gradients,
         };
         Ok((
             volume,
             Self {
                 dir: dir.to_path_buf(),
                 compression: h.compression,
-                files,
-                offsets,
+                values,
+                gradients,
                 bytes_read: Default::default(),
             },
         ))
@@ -593,6 +753,7 @@ fn parse_record(r: &[u8]) -> Option<Block> {
     let f32_at = |i: usize| f32::from_le_bytes(r[i..i + 4].try_into().expect("4 bytes"));
     let mut block = Block {
         values: Vec::new(),
+        gradients: Vec::new(),
         mean: u16::from_le_bytes([r[0], r[1]]),
         count: u32_at(2),
         min: f32_at(6),
@@ -622,20 +783,22 @@ fn parse_record(r: &[u8]) -> Option<Block> {
     ok.then_some(block)
 }
 
-impl BlockSource for BrickStore {
-    fn level_values(&self, block: usize, level: usize) -> Result<Cow<'_, [u16]>, MultiresError> {
-        let path = level_path(&self.dir, level, "bin");
-        let (start, end) = (self.offsets[level][block], self.offsets[level][block + 1]);
+impl BrickStore {
+    /// Block `block`'s level `level` of `files`, decompressed and its size checked.
+    fn read(&self, files: &LevelFiles, block: usize, level: usize) -> Result<Vec<u8>, StoreError> {
+        let path = files.channel.path(&self.dir, level, "bin");
+        let offsets = &files.offsets[level];
+        let (start, end) = (offsets[block], offsets[block + 1]);
         let mut bytes = vec![0u8; (end - start) as usize];
         {
-            let mut file = self.files[level].lock().unwrap_or_else(|e| e.into_inner());
+            let mut file = files.files[level].lock().unwrap_or_else(|e| e.into_inner());
             file.seek(SeekFrom::Start(start))
                 .and_then(|_| file.read_exact(&mut bytes))
                 .map_err(io(&path))?;
         }
         self.bytes_read
             .fetch_add(bytes.len() as u64, std::sync::atomic::Ordering::Relaxed);
-        let raw_len = level_voxels(level) * 2;
+        let raw_len = level_voxels(level) * files.channel.sample_bytes();
         let raw = match self.compression {
             Compression::None => bytes,
             Compression::Lz4 => lz4_flex::block::decompress(&bytes, raw_len)
@@ -647,13 +810,33 @@ impl BlockSource for BrickStore {
             return Err(format_error(
                 &path,
                 format!("block {block} holds {} bytes, not {raw_len}", raw.len()),
-            )
-            .into());
+            ));
         }
+        Ok(raw)
+    }
+}
+
+fn u16s(raw: &[u8]) -> impl Iterator<Item = u16> + '_ {
+    raw.chunks_exact(2)
+        .map(|c| u16::from_le_bytes([c[0], c[1]]))
+}
+
+impl BlockSource for BrickStore {
+    fn level_values(&self, block: usize, level: usize) -> Result<Cow<'_, [u16]>, MultiresError> {
+        let raw = self.read(&self.values, block, level)?;
+        Ok(Cow::Owned(u16s(&raw).collect()))
+    }
+
+    fn level_gradients(
+        &self,
+        block: usize,
+        level: usize,
+    ) -> Result<Cow<'_, [[u16; 3]]>, MultiresError> {
+        let files = self.gradients.as_ref().ok_or(MultiresError::NoGradients)?;
+        let raw = self.read(files, block, level)?;
+        let words: Vec<u16> = u16s(&raw).collect();
         Ok(Cow::Owned(
-            raw.chunks_exact(2)
-                .map(|c| u16::from_le_bytes([c[0], c[1]]))
-                .collect(),
+            words.chunks_exact(3).map(|g| [g[0], g[1], g[2]]).collect(),
         ))
     }
 }
@@ -666,12 +849,16 @@ mod tests {
     use lumivox_volume::{ValueRange, Volume, VoxelData};
 
     fn volume() -> MultiresVolume {
+        volume_with(None)
+    }
+
+    fn volume_with(gradients: Option<GradientFilter>) -> MultiresVolume {
         let dims = [40, 24, 20];
         let data = (0..dims[0] * dims[1] * dims[2])
             .map(|i| ((i * 37) % 251) as u8)
             .collect();
         let v = Volume::new(dims, VoxelData::U8(data)).unwrap();
-        MultiresVolume::build(&v, ValueRange::Data, &|_, _| {}).unwrap()
+        MultiresVolume::build_with_gradients(&v, ValueRange::Data, gradients, &|_, _| {}).unwrap()
     }
 
     fn mixed(m: &MultiresVolume) -> Selection {
@@ -779,6 +966,94 @@ mod tests {
     }
 
     #[test]
+    fn gradients_round_trip_slab_by_slab_and_pack_like_memory() {
+        let dims = [40u32, 24, 37];
+        let data: Vec<u16> = (0..dims[0] * dims[1] * dims[2])
+            .map(|i| ((i * 7919) % 4001) as u16 + 300)
+            .collect();
+        let volume = Volume::new(dims, VoxelData::U16(data.clone())).unwrap();
+        let base = std::env::temp_dir().join(format!("lumivox-grad-store-{}", std::process::id()));
+        for filter in [GradientFilter::Central, GradientFilter::Sobel] {
+            let m = MultiresVolume::build_with_gradients(
+                &volume,
+                ValueRange::Data,
+                Some(filter),
+                &|_, _| {},
+            )
+            .unwrap();
+            let (whole, slabs) = (base.join("whole"), base.join("slabs"));
+            write(&whole, &m, Compression::Lz4).unwrap();
+            let slice = (dims[0] * dims[1]) as usize;
+            let mut reads = Vec::new();
+            let options = StoreOptions {
+                compression: Compression::Zstd,
+                gradients: Some(filter),
+            };
+            write_slabs::<StoreError>(
+                &slabs,
+                dims,
+                m.value_range,
+                m.world_from_voxel,
+                options,
+                &mut |z0, z1| {
+                    reads.push((z0, z1));
+                    let part = data[z0 as usize * slice..z1 as usize * slice].to_vec();
+                    Ok(Volume::new([dims[0], dims[1], z1 - z0], VoxelData::U16(part)).unwrap())
+                },
+                &|_, _| {},
+            )
+            .unwrap();
+            // One slice more on each side, for the differences.
+            assert_eq!(reads, [(0, 17), (15, 33), (31, 37)]);
+            let s = mixed(&m);
+            let from_memory = Atlas::pack(&m, &s, 2048).unwrap();
+            for dir in [&whole, &slabs] {
+                let (opened, store) = BrickStore::open(dir).unwrap();
+                assert_eq!(opened.gradients, Some(filter));
+                for i in 0..m.blocks.len() {
+                    for l in 0..LEVELS {
+                        assert_eq!(
+                            store.level_gradients(i, l).unwrap(),
+                            m.level_gradients(i, l).unwrap()
+                        );
+                    }
+                }
+                let from_disk = Atlas::pack_from(&opened, &store, &s, 2048).unwrap();
+                assert_eq!(from_disk.gradients, from_memory.gradients);
+                assert_eq!(from_disk.bytes(), from_disk.texels.len() as u64 * 10);
+                // Left out, the atlas holds no gradients and reads none.
+                let mut values_only = opened.clone();
+                values_only.gradients = None;
+                let atlas = Atlas::pack_from(&values_only, &store, &s, 2048).unwrap();
+                assert!(atlas.gradients.is_none());
+                assert_eq!(atlas.texels, from_memory.texels);
+            }
+            std::fs::remove_dir_all(&base).unwrap();
+        }
+        // A store without gradients says how to get them.
+        let m = MultiresVolume::build(&volume, ValueRange::Data, &|_, _| {}).unwrap();
+        write(&base, &m, Compression::None).unwrap();
+        let (_, store) = BrickStore::open(&base).unwrap();
+        let e = store.level_gradients(0, 0).unwrap_err().to_string();
+        assert!(e.contains("--gradients"), "{e}");
+        // A store written with gradients needs blocks that carry them.
+        let mut w = StoreWriter::create(
+            &base,
+            dims,
+            m.value_range,
+            m.world_from_voxel,
+            StoreOptions {
+                compression: Compression::None,
+                gradients: Some(GradientFilter::Central),
+            },
+        )
+        .unwrap();
+        let e = w.add(&m.blocks[0]).unwrap_err().to_string();
+        assert!(e.contains("no gradients"), "{e}");
+        std::fs::remove_dir_all(&base).unwrap();
+    }
+
+    #[test]
     fn a_damaged_store_is_a_clear_error() {
         let m = volume();
         let dir =
@@ -814,7 +1089,8 @@ mod tests {
     }
 
     fn damage_at_random(compression: Compression) {
-        let m = volume();
+        // With gradients, so that their files are damaged too.
+        let m = volume_with(Some(GradientFilter::Central));
         let pristine = std::env::temp_dir().join(format!(
             "lumivox-store-fuzz-{compression}-{}",
             std::process::id()
@@ -824,6 +1100,8 @@ mod tests {
         for l in 0..LEVELS {
             names.push(format!("level{l}.bin"));
             names.push(format!("level{l}.idx"));
+            names.push(format!("gradient{l}.bin"));
+            names.push(format!("gradient{l}.idx"));
         }
         let originals: Vec<Vec<u8>> = names
             .iter()

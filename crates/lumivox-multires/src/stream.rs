@@ -19,10 +19,12 @@
 //! - a TF change ([`BlockStream::retarget`]) shows at once every wanted level that
 //!   is still resident, and requests the rest while the old levels stay shown.
 //!
+//! When the volume's blocks carry precomputed gradients, every level read brings
+//! them too and the writes fill the gradient atlas (same layout) with the values.
+//!
 //! The renderer owns the GPU side (`lumivox_render::VolumeStream`); this module
 //! holds the bookkeeping, so it is tested without a GPU.
 
-use std::borrow::Cow;
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BinaryHeap, HashMap, HashSet, VecDeque};
 use std::sync::Arc;
@@ -32,8 +34,8 @@ use crossbeam_channel::{Receiver, Sender};
 use crate::atlas::{IndexEntry, PAGE_TEXELS, blocks_per_page};
 use crate::blocks::{BLOCK_EDGE, LEVELS, MultiresVolume, level_edge, level_voxels};
 use crate::lod::Selection;
-use crate::plan::{ATLAS_BYTES_PER_TEXEL, INDEX_BYTES_PER_BLOCK, SKIPPING_BYTES_PER_BLOCK};
-use crate::{BlockSource, MultiresError};
+use crate::plan::{INDEX_BYTES_PER_BLOCK, SKIPPING_BYTES_PER_BLOCK};
+use crate::{BlockSource, LevelSamples, MultiresError};
 
 /// The coarsest level: its one value is the block's mean, which the index holds,
 /// so it never takes a slot.
@@ -62,12 +64,14 @@ impl Default for StreamConfig {
 }
 
 /// A box of atlas texels to write: `extent` texels per axis at `offset`, values
-/// normalised × 65535, x fastest.
+/// normalised × 65535, x fastest; and the same box of the gradient atlas
+/// (`crate::Atlas::gradients`), empty when the stream carries no gradients.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AtlasWrite {
     pub offset: [u32; 3],
     pub extent: [u32; 3],
     pub values: Vec<u16>,
+    pub gradients: Vec<[u16; 4]>,
 }
 
 /// What one update hands the renderer.
@@ -89,7 +93,7 @@ struct Placed {
     page: u32,
     slot: u32,
     level: u8,
-    values: Vec<u16>,
+    samples: LevelSamples,
 }
 
 /// Counters since the stream began.
@@ -129,12 +133,7 @@ struct Slot {
 struct Arrival {
     block: u32,
     level: u8,
-    values: Result<Vec<u16>, MultiresError>,
-}
-
-/// Texel bytes of one block's level.
-fn level_bytes(level: u8) -> u64 {
-    level_voxels(level as usize) as u64 * ATLAS_BYTES_PER_TEXEL
+    samples: Result<LevelSamples, MultiresError>,
 }
 
 /// The largest near-cubic grid of at most `pages` pages inside a texture of
@@ -158,10 +157,11 @@ pub fn page_grid_within(pages: u64, max_dim: u32) -> Option<[u32; 3]> {
 }
 
 /// The atlas pages a GPU budget of `budget_bytes` leaves for a volume of
-/// `blocks` blocks once its index and skipping grid are paid for.
-pub fn pages_for_budget(budget_bytes: u64, blocks: u64) -> u64 {
+/// `blocks` blocks once its index and skipping grid are paid for, at
+/// `texel_bytes` per atlas texel (`MultiresVolume::atlas_texel_bytes`).
+pub fn pages_for_budget(budget_bytes: u64, blocks: u64, texel_bytes: u64) -> u64 {
     let per_block = blocks * (INDEX_BYTES_PER_BLOCK + SKIPPING_BYTES_PER_BLOCK);
-    budget_bytes.saturating_sub(per_block) / (PAGE_TEXELS * ATLAS_BYTES_PER_TEXEL)
+    budget_bytes.saturating_sub(per_block) / (PAGE_TEXELS * texel_bytes)
 }
 
 /// The streaming state of one multiresolution volume.
@@ -192,6 +192,8 @@ pub struct BlockStream {
     failed: Option<MultiresError>,
     config: StreamConfig,
     stats: StreamStats,
+    /// Levels come with their gradients.
+    gradients: bool,
 }
 
 impl std::fmt::Debug for BlockStream {
@@ -219,6 +221,7 @@ impl BlockStream {
         let page_count = page_grid.iter().map(|&p| p as usize).product::<usize>();
         let (requests, request_rx) = crossbeam_channel::unbounded::<(u32, u8)>();
         let (arrival_tx, arrivals) = crossbeam_channel::unbounded();
+        let gradients = volume.gradients.is_some();
         for _ in 0..config.readers.max(1) {
             let (rx, tx, source) = (request_rx.clone(), arrival_tx.clone(), source.clone());
             std::thread::Builder::new()
@@ -227,17 +230,16 @@ impl BlockStream {
                     // Ends when the stream (the requests' sender) is dropped.
                     for (block, level) in rx.iter() {
                         // A reader that panics reports it as a failed read.
-                        let values = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                            source
-                                .level_values(block as usize, level as usize)
-                                .map(Cow::into_owned)
-                        }))
-                        .unwrap_or(Err(MultiresError::ReadersStopped));
+                        let samples =
+                            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                                source.level_samples(block as usize, level as usize, gradients)
+                            }))
+                            .unwrap_or(Err(MultiresError::ReadersStopped));
                         if tx
                             .send(Arrival {
                                 block,
                                 level,
-                                values,
+                                samples,
                             })
                             .is_err()
                         {
@@ -285,7 +287,20 @@ impl BlockStream {
             failed: None,
             config,
             stats: StreamStats::default(),
+            gradients,
         })
+    }
+
+    /// Host bytes of one block's level: its values, and gradients if carried (the
+    /// texel bytes it takes in the atlases).
+    fn level_bytes(&self, level: u8) -> u64 {
+        let texel_bytes = crate::plan::ATLAS_BYTES_PER_TEXEL
+            + if self.gradients {
+                crate::plan::GRADIENT_BYTES_PER_TEXEL
+            } else {
+                0
+            };
+        level_voxels(level as usize) as u64 * texel_bytes
     }
 
     /// Atlas texels per axis.
@@ -438,10 +453,16 @@ impl BlockStream {
             };
             let key = (arrival.block, arrival.level);
             if self.in_flight.remove(&key) {
-                self.in_flight_bytes -= level_bytes(key.1);
+                self.in_flight_bytes -= self.level_bytes(key.1);
             }
-            let values = match arrival.values {
-                Ok(v) if v.len() == level_voxels(key.1 as usize) => v,
+            let voxels = level_voxels(key.1 as usize);
+            let samples = match arrival.samples {
+                Ok(v)
+                    if v.values.len() == voxels
+                        && v.gradients.len() == if self.gradients { voxels } else { 0 } =>
+                {
+                    v
+                }
                 other => {
                     // Reported by the next update; this one delivers what it has.
                     // The block shows its mean from now on, so the stream ends.
@@ -454,7 +475,7 @@ impl BlockStream {
                 }
             };
             self.stats.blocks_loaded += 1;
-            self.stats.bytes_loaded += values.len() as u64 * 2;
+            self.stats.bytes_loaded += self.level_bytes(key.1);
             let (b, level) = (arrival.block as usize, arrival.level);
             if self.wanted[b] != Some(level) || self.slots.contains_key(&key) {
                 self.stats.discarded += 1;
@@ -473,14 +494,14 @@ impl BlockStream {
             };
             self.slots.insert(key, slot);
             self.show(b, Some(level));
-            bytes += values.len() as u64 * 2;
+            bytes += self.level_bytes(level);
             self.stats.blocks_uploaded += 1;
             placed.push(Placed {
                 block: arrival.block,
                 page: slot.page,
                 slot: slot.slot,
                 level,
-                values,
+                samples,
             });
         }
         update.blocks = placed.len();
@@ -563,6 +584,7 @@ impl BlockStream {
             };
             let width = run.len() * edge;
             let mut values = vec![0u16; width * edge * edge];
+            let mut gradients = vec![[0u16; 4]; if self.gradients { values.len() } else { 0 }];
             for (k, page) in run.iter().enumerate() {
                 for &i in &by_page[page] {
                     let p = &placed[i];
@@ -583,7 +605,12 @@ impl BlockStream {
                     for z in 0..e {
                         for y in 0..e {
                             let at = local[0] + width * (local[1] + y + edge * (local[2] + z));
-                            values[at..at + e].copy_from_slice(&p.values[e * (y + e * z)..][..e]);
+                            let from = e * (y + e * z);
+                            values[at..at + e].copy_from_slice(&p.samples.values[from..][..e]);
+                            if self.gradients {
+                                gradients[at..at + e]
+                                    .copy_from_slice(&p.samples.gradients[from..][..e]);
+                            }
                         }
                     }
                 }
@@ -593,6 +620,7 @@ impl BlockStream {
                 offset: origin.map(|c| c * BLOCK_EDGE),
                 extent: [width as u32, BLOCK_EDGE, BLOCK_EDGE],
                 values,
+                gradients,
             });
             run.clear();
         };
@@ -618,7 +646,8 @@ impl BlockStream {
                 writes.push(AtlasWrite {
                     offset: self.offset_of(slot, p.level),
                     extent: [e; 3],
-                    values: p.values.clone(),
+                    values: p.samples.values.clone(),
+                    gradients: p.samples.gradients.clone(),
                 });
             }
         }
@@ -643,7 +672,7 @@ impl BlockStream {
                 break;
             }
             self.in_flight.insert(key);
-            self.in_flight_bytes += level_bytes(key.1);
+            self.in_flight_bytes += self.level_bytes(key.1);
         }
     }
 
@@ -776,9 +805,17 @@ mod tests {
     use crate::lod::Selection;
     use lumivox_scene::multires::BlockInterpolation;
     use lumivox_volume::{ValueRange, Volume, VoxelData};
+    use std::borrow::Cow;
     use std::sync::{Condvar, Mutex};
 
     fn volume(dims: [u32; 3]) -> MultiresVolume {
+        volume_with(dims, None)
+    }
+
+    fn volume_with(
+        dims: [u32; 3],
+        gradients: Option<lumivox_scene::GradientFilter>,
+    ) -> MultiresVolume {
         let data = (0..dims[2])
             .flat_map(|z| {
                 (0..dims[1]).flat_map(move |y| {
@@ -787,7 +824,7 @@ mod tests {
             })
             .collect();
         let v = Volume::new(dims, VoxelData::F32(data)).unwrap();
-        MultiresVolume::build(&v, ValueRange::Data, &|_, _| {}).unwrap()
+        MultiresVolume::build_with_gradients(&v, ValueRange::Data, gradients, &|_, _| {}).unwrap()
     }
 
     fn selection(levels: Vec<Option<u8>>) -> Selection {
@@ -800,11 +837,21 @@ mod tests {
         }
     }
 
+    /// The atlas textures the GPU would hold: values and gradients.
+    #[derive(Default)]
+    struct Host {
+        texels: Vec<u16>,
+        gradients: Vec<[u16; 4]>,
+    }
+
     /// Runs updates until the stream is done, applying the writes to host texels:
     /// the atlas the GPU would hold.
-    fn converge(stream: &mut BlockStream, texels: &mut Vec<u16>) -> usize {
+    fn converge(stream: &mut BlockStream, host: &mut Host) -> usize {
         let dims = stream.atlas_dims().map(|d| d as usize);
-        texels.resize(dims.iter().product(), 0);
+        host.texels.resize(dims.iter().product(), 0);
+        if stream.gradients {
+            host.gradients.resize(dims.iter().product(), [0; 4]);
+        }
         let mut updates = 0;
         while stream.unmet() > 0 {
             let update = stream.update().unwrap();
@@ -812,6 +859,8 @@ mod tests {
             for w in update.writes {
                 let [ex, ey, ez] = w.extent.map(|e| e as usize);
                 assert_eq!(w.values.len(), ex * ey * ez);
+                let gradients = if stream.gradients { w.values.len() } else { 0 };
+                assert_eq!(w.gradients.len(), gradients);
                 for z in 0..ez {
                     for y in 0..ey {
                         for x in 0..ex {
@@ -820,8 +869,14 @@ mod tests {
                                 w.offset[1] as usize + y,
                                 w.offset[2] as usize + z,
                             ];
-                            texels[t[0] + dims[0] * (t[1] + dims[1] * t[2])] =
-                                w.values[x + ex * (y + ey * z)];
+                            let (at, from) = (
+                                t[0] + dims[0] * (t[1] + dims[1] * t[2]),
+                                x + ex * (y + ey * z),
+                            );
+                            host.texels[at] = w.values[from];
+                            if stream.gradients {
+                                host.gradients[at] = w.gradients[from];
+                            }
                         }
                     }
                 }
@@ -836,10 +891,11 @@ mod tests {
         updates
     }
 
-    fn streamed_atlas(m: &MultiresVolume, stream: &BlockStream, texels: &[u16]) -> Atlas {
+    fn streamed_atlas(m: &MultiresVolume, stream: &BlockStream, host: &Host) -> Atlas {
         Atlas {
             dims: stream.atlas_dims(),
-            texels: texels.to_vec(),
+            texels: host.texels.clone(),
+            gradients: stream.gradients.then(|| host.gradients.clone()),
             index: stream.index().to_vec(),
             grid: m.grid,
             volume_dims: m.dims,
@@ -855,6 +911,17 @@ mod tests {
             for mode in BlockInterpolation::ALL {
                 let (a, b) = (streamed.sample(p, mode), packed.sample(p, mode));
                 assert!((a - b).abs() < 1e-6, "{mode:?} at {p:?}: {a} vs {b}");
+                assert_eq!(streamed.gradients.is_some(), packed.gradients.is_some());
+                if packed.gradients.is_some() {
+                    let (a, b) = (
+                        streamed.sample_gradient(p, mode),
+                        packed.sample_gradient(p, mode),
+                    );
+                    assert!(
+                        (0..4).all(|c| (a[c] - b[c]).abs() < 1e-6),
+                        "{mode:?} at {p:?}: {a:?} vs {b:?}"
+                    );
+                }
             }
         }
     }
@@ -879,9 +946,19 @@ mod tests {
         stream.retarget(&s);
         // Before any read: every block shows its mean, as an all-level-4 atlas does.
         let coarse = Atlas::pack(&m, &selection(vec![Some(4); m.blocks.len()]), 2048).unwrap();
-        assert_samples_equal(&streamed_atlas(&m, &stream, &[0; 64 * 64 * 64]), &coarse);
+        assert_samples_equal(
+            &streamed_atlas(
+                &m,
+                &stream,
+                &Host {
+                    texels: vec![0; 64 * 64 * 64],
+                    gradients: Vec::new(),
+                },
+            ),
+            &coarse,
+        );
         assert!(stream.unmet() > 0);
-        let mut texels = Vec::new();
+        let mut texels = Host::default();
         converge(&mut stream, &mut texels);
         assert_samples_equal(
             &streamed_atlas(&m, &stream, &texels),
@@ -919,7 +996,7 @@ mod tests {
         let source: Arc<dyn BlockSource + Send + Sync> = Arc::new(m.clone());
         let mut stream = BlockStream::new(&m, source, [6, 6, 6], StreamConfig::default()).unwrap();
         let (a, b) = (mixed_levels(&m, 0), mixed_levels(&m, 1));
-        let mut texels = Vec::new();
+        let mut texels = Host::default();
         stream.retarget(&a);
         converge(&mut stream, &mut texels);
         stream.retarget(&b);
@@ -937,14 +1014,25 @@ mod tests {
 
     #[test]
     fn a_tight_atlas_evicts_and_defragments_and_still_converges_after_every_tf_change() {
-        let m = volume([80, 64, 48]);
+        tight_atlas_converges(volume([80, 64, 48]));
+    }
+
+    #[test]
+    fn gradients_stream_with_their_values() {
+        let m = volume_with([80, 64, 48], Some(lumivox_scene::GradientFilter::Central));
+        // Their bytes count: fewer pages for the same budget.
+        assert_eq!(m.atlas_texel_bytes(), 10);
+        tight_atlas_converges(m);
+    }
+
+    fn tight_atlas_converges(m: MultiresVolume) {
         let source: Arc<dyn BlockSource + Send + Sync> = Arc::new(m.clone());
         let selections: Vec<Selection> = (0..8).map(|k| mixed_levels(&m, k)).collect();
         let pages = selections.iter().map(Atlas::pages_for).max().unwrap();
         let grid = page_grid_within(pages + 2, 2048).unwrap();
         assert!(grid.iter().map(|&g| u64::from(g)).product::<u64>() >= pages);
         let mut stream = BlockStream::new(&m, source, grid, StreamConfig::default()).unwrap();
-        let mut texels = Vec::new();
+        let mut texels = Host::default();
         for s in selections.iter().chain(selections.iter().rev()) {
             stream.retarget(s);
             converge(&mut stream, &mut texels);
@@ -972,7 +1060,7 @@ mod tests {
         assert_eq!(Atlas::pages_for(&b), 72);
         let source: Arc<dyn BlockSource + Send + Sync> = Arc::new(m.clone());
         let mut stream = BlockStream::new(&m, source, [72, 1, 1], StreamConfig::default()).unwrap();
-        let mut texels = Vec::new();
+        let mut texels = Host::default();
         stream.retarget(&a);
         converge(&mut stream, &mut texels);
         // Dropping the odd level-1 blocks leaves every level-1 page half full: only
@@ -1031,7 +1119,7 @@ mod tests {
         assert!(stream.in_flight() > 0);
         *gated.open.lock().unwrap() = true;
         gated.opened.notify_all();
-        converge(&mut stream, &mut Vec::new());
+        converge(&mut stream, &mut Host::default());
     }
 
     struct Failing;
@@ -1115,6 +1203,7 @@ mod tests {
             assert!(g.iter().all(|&x| x <= 128));
         }
         assert!(page_grid_within(0, 2048).is_none());
-        assert_eq!(pages_for_budget(1 << 20, 0), 128);
+        assert_eq!(pages_for_budget(1 << 20, 0, 2), 128);
+        assert_eq!(pages_for_budget(10 << 20, 0, 10), 256);
     }
 }

@@ -167,12 +167,22 @@ pub fn sobel_gradient(inp: &Inputs<'_>, p: Vec3) -> Vec3 {
     g / 32.0
 }
 
+/// `gradient_volume_sample`: the precomputed ∇s (xyz) at p, from the gradient
+/// volume (the value in w) or a multiresolution volume's gradient atlas.
+pub fn gradient_volume_sample(inp: &Inputs<'_>, li: &LightInputs<'_>, p: Vec3) -> Vec4 {
+    if let Some(m) = inp.multires {
+        return Vec4::from(
+            m.atlas
+                .sample_gradient(p.to_array(), m.sampling.interpolation),
+        );
+    }
+    let data = li.gradients.expect("GRADIENT 2 reads the gradient volume");
+    sample4(data, inp.texels.dims, p)
+}
+
 pub fn voxel_gradient(inp: &Inputs<'_>, li: &LightInputs<'_>, p: Vec3) -> Vec3 {
     match li.gradient {
-        2 => {
-            let data = li.gradients.expect("GRADIENT 2 reads the gradient volume");
-            sample4(data, inp.texels.dims, p).truncate() * inp.u.value_scale
-        }
+        2 => gradient_volume_sample(inp, li, p).truncate() * inp.u.value_scale,
         1 => sobel_gradient(inp, p),
         _ => central_gradient(inp, p),
     }
@@ -186,8 +196,13 @@ pub struct Sample {
 
 pub fn fetch_sample(inp: &Inputs<'_>, p: Vec3) -> Sample {
     if let Some(li) = inp.light.filter(|li| li.shading == 1 && li.gradient == 2) {
-        let data = li.gradients.expect("GRADIENT 2 reads the gradient volume");
-        let t = sample4(data, inp.texels.dims, p);
+        if inp.multires.is_some() {
+            return Sample {
+                s: normalised_scalar(inp, p),
+                gradient: gradient_volume_sample(inp, &li, p).truncate() * inp.u.value_scale,
+            };
+        }
+        let t = gradient_volume_sample(inp, &li, p);
         return Sample {
             s: (t.w * inp.u.value_scale + inp.u.value_offset).clamp(0.0, 1.0),
             gradient: t.truncate() * inp.u.value_scale,

@@ -597,27 +597,30 @@ impl Renderer {
     ) -> Result<wgpu::SubmissionIndex, RenderError> {
         let displays =
             kernel != RaycastKernel::FetchCeiling && passes != FramePasses::SurfaceHitsOnly;
-        // A multiresolution volume takes its gradients on the fly: a precomputed
-        // gradient volume would hold every voxel at full resolution.
+        // A multiresolution volume reads precomputed gradients from its gradient
+        // atlas, if its blocks carry them with the asked filter; else it takes them
+        // on the fly: a gradient volume would hold every voxel at full resolution.
         let on_the_fly;
-        let (settings, kernel) =
-            if volume.multires.is_some() && settings.lighting.precomputed_gradients {
-                let mut s = settings.clone();
-                s.lighting.precomputed_gradients = false;
-                on_the_fly = s;
-                let kernel = match kernel {
-                    RaycastKernel::Render(v) if v.gradient == 2 => {
-                        RaycastKernel::Render(RaycastVariant {
-                            gradient: RaycastVariant::lighting(&on_the_fly).gradient,
-                            ..v
-                        })
-                    }
-                    k => k,
-                };
-                (&on_the_fly, kernel)
-            } else {
-                (settings, kernel)
+        let (settings, kernel) = if volume.multires.is_some()
+            && settings.lighting.precomputed_gradients
+            && volume.gradient_atlas_for(settings).is_none()
+        {
+            let mut s = settings.clone();
+            s.lighting.precomputed_gradients = false;
+            on_the_fly = s;
+            let kernel = match kernel {
+                RaycastKernel::Render(v) if v.gradient == 2 => {
+                    RaycastKernel::Render(RaycastVariant {
+                        gradient: RaycastVariant::lighting(&on_the_fly).gradient,
+                        ..v
+                    })
+                }
+                k => k,
             };
+            (&on_the_fly, kernel)
+        } else {
+            (settings, kernel)
+        };
         let ran = self.run_passes(
             ctx, volume, tf, camera, settings, target, kernel, passes, geometry,
         );
@@ -828,6 +831,7 @@ impl Renderer {
             volume_base_id: volume.id,
             volume_dims: volume.geometry.dims,
             volume_format: volume.format,
+            volume_gradients: volume.gradient_atlas_for(settings),
             table_bake: self.tf_table.bake_id,
             raycast_uniforms: &uniforms,
             lighting_uniforms: &lighting_uniforms,

@@ -12,7 +12,9 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use crate::volume_texture::{AtlasFormat, create_texture_3d, next_id};
+use crate::volume_texture::{
+    AtlasFormat, GRADIENT_ATLAS_FORMAT, MultiresParts, create_texture_3d, next_id,
+};
 use crate::{GpuContext, GpuVolume, MultiresResidency, RenderError};
 use lumivox_multires::stream::{
     BlockStream, StreamConfig, StreamStats, page_grid_within, pages_for_budget,
@@ -63,32 +65,49 @@ impl GpuVolume {
             });
         }
         let blocks = volume.blocks.len() as u64;
-        let pages = pages_for_budget(budget_bytes, blocks);
+        let texel_bytes = volume.atlas_texel_bytes();
+        let pages = pages_for_budget(budget_bytes, blocks, texel_bytes);
         let per_block_bytes = blocks
             * (lumivox_multires::plan::INDEX_BYTES_PER_BLOCK
                 + lumivox_multires::plan::SKIPPING_BYTES_PER_BLOCK);
         let page_grid = page_grid_within(pages, max).ok_or(MultiresError::BudgetTooSmall {
-            needed: per_block_bytes + page_bytes(),
+            needed: per_block_bytes + page_bytes(texel_bytes),
             budget: budget_bytes,
         })?;
         let stream = BlockStream::new(volume, source, page_grid, config)?;
         let atlas_dims = stream.atlas_dims();
         let format = AtlasFormat::of(ctx);
         let texture = create_texture_3d(ctx, "lumivox streamed atlas", atlas_dims, format.wgpu())?;
+        let gradients = match volume.gradients {
+            Some(filter) => Some((
+                create_texture_3d(
+                    ctx,
+                    "lumivox streamed gradient atlas",
+                    atlas_dims,
+                    GRADIENT_ATLAS_FORMAT,
+                )?,
+                filter,
+            )),
+            None => None,
+        };
         let index_texels: Vec<[u16; 4]> = (0..volume.grid[2])
             .flat_map(|z| stream.index_slice(z))
             .collect();
         let residency = MultiresResidency {
             atlas_dims,
-            gpu_bytes: stream.capacity_pages() * page_bytes() + per_block_bytes,
+            gpu_bytes: stream.capacity_pages() * page_bytes(texel_bytes) + per_block_bytes,
             reduction: 0.0,
             mean_error: 0.0,
             blocks_per_level: [0; LEVELS],
             empty_blocks: volume.blocks.len(),
             replicated_samples: false,
         };
-        let gpu =
-            Self::from_multires_parts(ctx, volume, texture, format, &index_texels, residency)?;
+        let parts = MultiresParts {
+            texture,
+            format,
+            gradients,
+        };
+        let gpu = Self::from_multires_parts(ctx, volume, parts, &index_texels, residency)?;
         Ok((
             gpu,
             VolumeStream {
@@ -101,8 +120,43 @@ impl GpuVolume {
     }
 }
 
-fn page_bytes() -> u64 {
-    lumivox_multires::atlas::PAGE_TEXELS * lumivox_multires::plan::ATLAS_BYTES_PER_TEXEL
+/// Bytes of one atlas page at `texel_bytes` per texel (both atlases).
+fn page_bytes(texel_bytes: u64) -> u64 {
+    lumivox_multires::atlas::PAGE_TEXELS * texel_bytes
+}
+
+/// Writes `bytes` into the box `write` names of `texture`, `texel_bytes` a texel.
+fn write_box(
+    ctx: &GpuContext,
+    texture: &wgpu::Texture,
+    write: &lumivox_multires::stream::AtlasWrite,
+    bytes: &[u8],
+    texel_bytes: u32,
+) {
+    let [ex, ey, ez] = write.extent;
+    ctx.queue.write_texture(
+        wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d {
+                x: write.offset[0],
+                y: write.offset[1],
+                z: write.offset[2],
+            },
+            aspect: wgpu::TextureAspect::All,
+        },
+        bytes,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(ex * texel_bytes),
+            rows_per_image: Some(ey),
+        },
+        wgpu::Extent3d {
+            width: ex,
+            height: ey,
+            depth_or_array_layers: ez,
+        },
+    );
 }
 
 impl VolumeStream {
@@ -151,32 +205,14 @@ impl VolumeStream {
             ..Default::default()
         };
         for write in &update.writes {
-            let [ex, ey, ez] = write.extent;
             let bytes = self.format.bytes(&write.values);
             frame.bytes_uploaded += bytes.len() as u64;
-            ctx.queue.write_texture(
-                wgpu::TexelCopyTextureInfo {
-                    texture: &gpu.texture,
-                    mip_level: 0,
-                    origin: wgpu::Origin3d {
-                        x: write.offset[0],
-                        y: write.offset[1],
-                        z: write.offset[2],
-                    },
-                    aspect: wgpu::TextureAspect::All,
-                },
-                &bytes,
-                wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(ex * 2),
-                    rows_per_image: Some(ey),
-                },
-                wgpu::Extent3d {
-                    width: ex,
-                    height: ey,
-                    depth_or_array_layers: ez,
-                },
-            );
+            write_box(ctx, &gpu.texture, write, &bytes, 2);
+            if let Some(atlas) = &gpu.gradient_atlas {
+                let bytes: &[u8] = bytemuck::cast_slice(&write.gradients);
+                frame.bytes_uploaded += bytes.len() as u64;
+                write_box(ctx, &atlas.texture, write, bytes, 8);
+            }
         }
         let grid = gpu.block_index_texture.size();
         for &z in &update.index_slices {

@@ -52,7 +52,21 @@ pub struct GpuVolume {
     pub(crate) block_index_texture: wgpu::Texture,
     /// What a multiresolution volume keeps resident; `None` for a plain volume.
     pub multires: Option<MultiresResidency>,
+    /// A multiresolution volume's precomputed gradients, when its blocks carry
+    /// them: lit with these when precomputed gradients of their filter are asked.
+    pub(crate) gradient_atlas: Option<GradientAtlas>,
 }
+
+/// The gradient atlas: ∇s per texel of the value atlas (`Rgba16Float`, w unused).
+#[derive(Debug, Clone)]
+pub(crate) struct GradientAtlas {
+    pub(crate) texture: wgpu::Texture,
+    pub(crate) view: wgpu::TextureView,
+    pub(crate) filter: lumivox_scene::GradientFilter,
+}
+
+/// The gradient atlas's format and texel bytes.
+pub(crate) const GRADIENT_ATLAS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
 /// The resident part of a multiresolution volume.
 #[derive(Debug, Clone, PartialEq)]
@@ -130,6 +144,14 @@ impl AtlasFormat {
     }
 }
 
+/// A multiresolution volume's atlas textures: values (in `format`), and the
+/// gradient atlas with its filter if the blocks carry gradients.
+pub(crate) struct MultiresParts {
+    pub(crate) texture: wgpu::Texture,
+    pub(crate) format: AtlasFormat,
+    pub(crate) gradients: Option<(wgpu::Texture, lumivox_scene::GradientFilter)>,
+}
+
 /// The `MULTIRES` constant of an atlas with replicated samples.
 pub const REPLICATED_SAMPLING: u32 = 5;
 
@@ -202,6 +224,7 @@ impl GpuVolume {
             block_index: placeholder.create_view(&Default::default()),
             block_index_texture: placeholder,
             multires: None,
+            gradient_atlas: None,
         })
     }
 
@@ -229,6 +252,20 @@ impl GpuVolume {
             2,
             &format.bytes(&atlas.texels),
         )?;
+        let gradients = match (&atlas.gradients, volume.gradients) {
+            (Some(texels), Some(filter)) => Some((
+                upload_texture_3d(
+                    ctx,
+                    "lumivox multires gradient atlas",
+                    atlas.dims,
+                    GRADIENT_ATLAS_FORMAT,
+                    8,
+                    bytemuck::cast_slice(texels),
+                )?,
+                filter,
+            )),
+            _ => None,
+        };
         let mut residency = MultiresResidency {
             atlas_dims: atlas.dims,
             gpu_bytes: plan.gpu_bytes(),
@@ -239,7 +276,12 @@ impl GpuVolume {
             replicated_samples: atlas.replicated,
         };
         residency.select(&plan.selection);
-        Self::from_multires_parts(ctx, volume, texture, format, &atlas.gpu_index(), residency)
+        let parts = MultiresParts {
+            texture,
+            format,
+            gradients,
+        };
+        Self::from_multires_parts(ctx, volume, parts, &atlas.gpu_index(), residency)
     }
 
     /// A multiresolution volume from its atlas texture, the index texels and what
@@ -248,11 +290,15 @@ impl GpuVolume {
     pub(crate) fn from_multires_parts(
         ctx: &GpuContext,
         volume: &MultiresVolume,
-        texture: wgpu::Texture,
-        format: AtlasFormat,
+        parts: MultiresParts,
         index_texels: &[[u16; 4]],
         residency: MultiresResidency,
     ) -> Result<Self, RenderError> {
+        let MultiresParts {
+            texture,
+            format,
+            gradients,
+        } = parts;
         let index = upload_texture_3d(
             ctx,
             "lumivox block index",
@@ -278,7 +324,29 @@ impl GpuVolume {
             block_index: index.create_view(&Default::default()),
             block_index_texture: index,
             multires: Some(residency),
+            gradient_atlas: gradients.map(|(texture, filter)| GradientAtlas {
+                view: texture.create_view(&Default::default()),
+                texture,
+                filter,
+            }),
         })
+    }
+
+    /// The gradient atlas the frame lights with: precomputed gradients asked,
+    /// of the filter the blocks carry.
+    pub(crate) fn gradient_atlas_for(
+        &self,
+        settings: &lumivox_scene::RenderSettings,
+    ) -> Option<&GradientAtlas> {
+        let l = &settings.lighting;
+        self.gradient_atlas
+            .as_ref()
+            .filter(|g| l.precomputed_gradients && g.filter == l.gradient)
+    }
+
+    /// The filter of the precomputed gradients a multiresolution volume carries.
+    pub fn multires_gradients(&self) -> Option<lumivox_scene::GradientFilter> {
+        self.gradient_atlas.as_ref().map(|g| g.filter)
     }
 
     /// What the light caches of this volume read with `sampling`

@@ -135,6 +135,9 @@ pub(crate) struct CacheInputs<'a> {
     pub volume_base_id: u64,
     pub volume_dims: [u32; 3],
     pub volume_format: lumivox_scene::texels::TexelFormat,
+    /// A multiresolution volume's gradient atlas of the frame's filter: bound in
+    /// place of a gradient volume, which is then never built.
+    pub volume_gradients: Option<&'a crate::volume_texture::GradientAtlas>,
     pub table_bake: u64,
     pub raycast_uniforms: &'a RaycastUniforms,
     pub lighting_uniforms: &'a LightingUniforms,
@@ -737,6 +740,22 @@ impl LightingPass {
         inp: &CacheInputs<'_>,
     ) -> Result<(), RenderError> {
         let filter = inp.settings.lighting.gradient;
+        if let Some(atlas) = inp.volume_gradients {
+            // Precomputed with the blocks: bound as it is (the same texture while
+            // a stream fills it).
+            let key = (inp.volume_base_id, filter);
+            if !self.gradients.as_ref().is_some_and(|c| c.key == key) {
+                self.gradients = Some(Cached {
+                    key,
+                    resource: Texture {
+                        _texture: atlas.texture.clone(),
+                        view: atlas.view.clone(),
+                    },
+                });
+                self.group = None;
+            }
+            return Ok(());
+        }
         let key = (inp.volume_id, filter);
         if self.gradients.as_ref().is_some_and(|c| c.key == key) {
             return Ok(());
