@@ -25,3 +25,9 @@ for budget in 2MB 512KB; do
     $R --budget $budget --sample-replication \
         --out "$OUT/chest_${budget}_sample-replication.png" | grep "^multires:"
 done
+# Precomputed gradients in the blocks (their gradient atlas in the same budget):
+# at 2 MB, and at 10 MB, where the reduction is about that of 2 MB without them.
+for budget in 2MB 10MB; do
+    $R --budget $budget --multires-gradients \
+        --out "$OUT/chest_${budget}_stored-gradients.png" | grep "^multires:"
+done

@@ -10,6 +10,10 @@
 //!   each configuration is timed over consecutive frames after one warm-up frame,
 //!   since switching volume or interpolation rebuilds the light caches;
 //! - `adaptive`: at 16:1, frame time and ΔE with adaptive steps 1 and 4;
+//! - `gradients`: per budget (1, 1/4, 1/16 of the full bytes), lit from gradients
+//!   taken on the fly against precomputed gradients in the blocks (their gradient
+//!   atlas counted in the same budget): reduction, frame time and image ΔE against
+//!   the full-resolution frame with its gradient volume; `blocking_ms` with them;
 //! - `reselect`: a TF change on a 512³ volume: the error estimate and selection
 //!   (what a TF change reruns), median over alternating TFs.
 
@@ -148,7 +152,104 @@ pub fn multires(args: &BenchArgs) -> Result<()> {
             );
         }
     }
+    gradients(GradientCase {
+        ctx: &ctx,
+        renderer: &mut renderer,
+        target: &mut target,
+        volume: &volume,
+        m: &m,
+        tf: &tf,
+        camera: &camera,
+        settings: &inter,
+        full_gv: &full_gv,
+        full_bytes,
+        frames,
+    })?;
     reselect()
+}
+
+struct GradientCase<'a> {
+    ctx: &'a GpuContext,
+    renderer: &'a mut Renderer,
+    target: &'a mut RenderTarget,
+    volume: &'a lumivox::Volume,
+    m: &'a MultiresVolume,
+    tf: &'a TransferFunction,
+    camera: &'a lumivox::Camera,
+    settings: &'a RenderSettings,
+    full_gv: &'a GpuVolume,
+    full_bytes: u64,
+    frames: usize,
+}
+
+/// On-the-fly gradients against the blocks' precomputed ones, at equal budgets.
+fn gradients(c: GradientCase<'_>) -> Result<()> {
+    let GradientCase {
+        ctx,
+        renderer,
+        target,
+        ..
+    } = c;
+    // Median over consecutive frames after a warm-up; the warm-up's image.
+    let mut timed = |gv: &GpuVolume, s: &RenderSettings| -> Result<(lumivox::Frame, f64)> {
+        let image = renderer.render_frame(ctx, gv, c.tf, c.camera, s, target)?;
+        let mut times = Vec::new();
+        for _ in 0..c.frames {
+            let t = Instant::now();
+            renderer.render_frame(ctx, gv, c.tf, c.camera, s, target)?;
+            times.push(t.elapsed().as_secs_f64());
+        }
+        Ok((image, ms(median(&mut times))))
+    };
+    let precomputed = {
+        let mut s = c.settings.clone();
+        s.lighting.precomputed_gradients = true;
+        s
+    };
+    let on_the_fly = {
+        let mut s = c.settings.clone();
+        s.lighting.precomputed_gradients = false;
+        s
+    };
+    let t = Instant::now();
+    let with_gradients = MultiresVolume::build_with_gradients(
+        c.volume,
+        lumivox::volume::ValueRange::Data,
+        Some(precomputed.lighting.gradient),
+        &|_, _| {},
+    )?;
+    let blocking = t.elapsed().as_secs_f64();
+    let (full, _) = timed(c.full_gv, &precomputed)?;
+    let max_dim = ctx.device.limits().max_texture_dimension_3d;
+    let range = c.settings.value_range();
+    for ratio in [1u64, 4, 16] {
+        let budget = if ratio == 1 {
+            u64::MAX
+        } else {
+            c.full_bytes / ratio
+        };
+        let fly_plan = plan_for_tf(c.m, c.tf, range, budget, max_dim)?;
+        let fly_gv = GpuVolume::upload_multires(ctx, c.m, &fly_plan)?;
+        let (fly_frame, fly_ms) = timed(&fly_gv, &on_the_fly)?;
+        let stored_plan = plan_for_tf(&with_gradients, c.tf, range, budget, max_dim)?;
+        let stored_gv = GpuVolume::upload_multires(ctx, &with_gradients, &stored_plan)?;
+        let (stored_frame, stored_ms) = timed(&stored_gv, &precomputed)?;
+        let round = |x: f64| (x * 100.0).round() / 100.0;
+        println!(
+            "{}",
+            json!({"suite": "multires", "case": "gradients", "budget_ratio": ratio,
+                   "blocking_ms": ms(blocking),
+                   "reduction_on_the_fly": round(fly_plan.selection.reduction()),
+                   "reduction_stored": round(stored_plan.selection.reduction()),
+                   "gpu_bytes_on_the_fly": fly_plan.gpu_bytes(),
+                   "gpu_bytes_stored": stored_plan.gpu_bytes(),
+                   "delta_e_on_the_fly": round(mean_delta_e(&full, &fly_frame)),
+                   "delta_e_stored": round(mean_delta_e(&full, &stored_frame)),
+                   "on_the_fly_ms": fly_ms, "stored_ms": stored_ms,
+                   "speedup": round(fly_ms / stored_ms)})
+        );
+    }
+    Ok(())
 }
 
 fn rayon_threads() -> usize {

@@ -2,7 +2,8 @@
 //! `.raw`, `.raw.gz`), NRRD (`.nrrd`) or NIfTI (`.nii`, `.nii.gz`), keeping the voxel
 //! type, the values and the geometry; with `--bricked`, as a brick store (a
 //! directory of 16³ blocks at five levels, see `lumivox_multires::store`) that
-//! `lumivox render OUT --budget SIZE` reads block by block.
+//! `lumivox render OUT --budget SIZE` reads block by block, optionally with every
+//! level's precomputed gradients (`--gradients central|sobel`).
 //!
 //! `lumivox generate OUT --dims X,Y,Z` writes the procedural test volume
 //! (`lumivox::volume::synthetic::fine_detail`) straight into a brick store, one slab
@@ -12,7 +13,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Result;
-use lumivox::multires::store::Compression;
+use lumivox::GradientFilter;
+use lumivox::multires::store::{Compression, StoreOptions};
 use lumivox::volume::{load_with, save};
 
 #[derive(Debug, clap::Args)]
@@ -25,8 +27,31 @@ pub struct ConvertArgs {
     /// With --bricked: none (default), lz4 or zstd, per block.
     #[arg(long, default_value = "none")]
     pub compression: Compression,
+    /// With --bricked: also store every level's precomputed gradients, by central
+    /// differences or Sobel (6 bytes a sample on disk, 8 in the GPU's gradient
+    /// atlas); `render` lights from them when precomputed gradients of that filter
+    /// are on (the default is central).
+    #[arg(long, requires = "bricked", value_parser = crate::light_args::parse_gradient)]
+    pub gradients: Option<GradientFilter>,
     #[command(flatten)]
     pub load: crate::load_args::LoadArgs,
+}
+
+impl ConvertArgs {
+    fn store_options(&self) -> StoreOptions {
+        StoreOptions {
+            compression: self.compression,
+            gradients: self.gradients,
+        }
+    }
+}
+
+/// How a store was written, for the summary line.
+fn describe(options: StoreOptions) -> String {
+    match options.gradients {
+        Some(g) => format!("{}, {g:?} gradients", options.compression).to_lowercase(),
+        None => options.compression.to_string(),
+    }
 }
 
 fn progress_bar(what: &'static str, unit: &'static str) -> indicatif::ProgressBar {
@@ -55,9 +80,10 @@ pub fn run(args: ConvertArgs) -> Result<()> {
     if args.bricked {
         let t = Instant::now();
         let bar = progress_bar("blocking", "blocks");
-        let m = lumivox::multires::MultiresVolume::build(
+        let m = lumivox::multires::MultiresVolume::build_with_gradients(
             &volume,
             lumivox::volume::ValueRange::Data,
+            args.gradients,
             &advance(&bar),
         )?;
         bar.finish_and_clear();
@@ -67,7 +93,7 @@ pub fn run(args: ConvertArgs) -> Result<()> {
             args.output.display(),
             m.blocks.len(),
             bytes as f64 / 1048576.0,
-            args.compression,
+            describe(args.store_options()),
             t.elapsed().as_secs_f64()
         );
         return Ok(());
@@ -93,6 +119,9 @@ pub struct GenerateArgs {
     /// none (default), lz4 or zstd, per block.
     #[arg(long, default_value = "none")]
     pub compression: Compression,
+    /// Also store every level's precomputed gradients: central or sobel.
+    #[arg(long, value_parser = crate::light_args::parse_gradient)]
+    pub gradients: Option<GradientFilter>,
 }
 
 pub fn generate(args: GenerateArgs) -> Result<()> {
@@ -107,7 +136,10 @@ pub fn generate(args: GenerateArgs) -> Result<()> {
         &args.output,
         dims,
         &|x, y, z| lumivox::volume::synthetic::fine_detail(dims, x, y, z),
-        args.compression,
+        StoreOptions {
+            compression: args.compression,
+            gradients: args.gradients,
+        },
         &advance(&bar),
     )?;
     bar.finish_and_clear();
@@ -117,7 +149,10 @@ pub fn generate(args: GenerateArgs) -> Result<()> {
         "wrote the brick store {} ({x}x{y}x{z}, {:.1} MB of levels, {}) in {seconds:.1} s ({:.1} MB/s)",
         args.output.display(),
         bytes as f64 / 1048576.0,
-        args.compression,
+        describe(StoreOptions {
+            compression: args.compression,
+            gradients: args.gradients,
+        }),
         bytes as f64 / 1048576.0 / seconds
     );
     Ok(())
@@ -133,7 +168,7 @@ fn zarr_to_store(args: &ConvertArgs) -> Result<()> {
         &args.input,
         &options,
         &args.output,
-        args.compression,
+        args.store_options(),
         &advance(&bar),
     )?;
     bar.finish_and_clear();
@@ -145,7 +180,7 @@ fn zarr_to_store(args: &ConvertArgs) -> Result<()> {
         args.output.display(),
         bricked.value_range,
         bricked.bytes as f64 / 1048576.0,
-        args.compression,
+        describe(args.store_options()),
     );
     Ok(())
 }

@@ -164,7 +164,7 @@ fn parse_shading(s: &str) -> Result<Shading, String> {
     }
 }
 
-fn parse_gradient(s: &str) -> Result<GradientFilter, String> {
+pub fn parse_gradient(s: &str) -> Result<GradientFilter, String> {
     match s {
         "central" => Ok(GradientFilter::Central),
         "sobel" => Ok(GradientFilter::Sobel),

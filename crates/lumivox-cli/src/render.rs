@@ -9,8 +9,8 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use lumivox::volume::LoadOptions;
 use lumivox::{
-    GpuContext, GpuVolume, RenderMode, RenderTarget, Renderer, Scene, TransferFunctionSource,
-    Volume,
+    GpuContext, GpuVolume, GradientFilter, RenderMode, RenderTarget, Renderer, Scene,
+    TransferFunctionSource, Volume,
 };
 
 #[derive(Debug, clap::Args)]
@@ -142,6 +142,13 @@ pub struct RenderArgs {
     /// atlas, fitted to the same budget with fewer fine blocks). Not with --stream.
     #[arg(long, conflicts_with = "stream", requires = "budget")]
     pub sample_replication: bool,
+    /// With --budget, a volume in memory: precompute every block level's
+    /// gradients (of --gradient's filter) and light from them, one fetch of the
+    /// gradient atlas instead of six differences per lit sample; they take 8 of
+    /// every 10 atlas bytes. (A brick store carries them if `convert --bricked
+    /// --gradients` wrote them.)
+    #[arg(long, requires = "budget", conflicts_with = "sample_replication")]
+    pub multires_gradients: bool,
     /// A brick store with --budget: stream the selected blocks in the background
     /// while frames go on, coarse first (the first frame draws block means and
     /// reads nothing), until every selected level is shown; then the timed frames
@@ -413,6 +420,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
     s.validate()?;
     let tf = scene.transfer_function()?;
     let camera = scene.camera();
+    let mut source = source;
+    if let Source::Store(stored) = &mut source {
+        use_store_gradients(&mut stored.0, &scene.settings);
+    }
 
     let ctx = GpuContext::new()?;
     println!("adapter: {}", ctx.adapter_summary());
@@ -437,6 +448,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
                     &scene.settings,
                     budget,
                     args.sample_replication,
+                    args.multires_gradients,
                 )?,
                 None => {
                     let t = Instant::now();
@@ -811,8 +823,36 @@ fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
-/// Blocks `volume` (with a progress bar), selects its levels for `tf` under
-/// `budget` bytes and uploads the atlas.
+/// Whether the frame lights from precomputed gradients of `filter`.
+fn lights_from_precomputed(settings: &lumivox::RenderSettings, filter: GradientFilter) -> bool {
+    let variant = lumivox::passes::raycast::RaycastVariant::lighting(settings);
+    variant.shading == 1 && variant.gradient == 2 && settings.lighting.gradient == filter
+}
+
+/// A brick store's precomputed gradients light the frame when it asks for
+/// precomputed gradients of their filter; else they stay on disk, and the budget
+/// they would take goes to finer blocks.
+fn use_store_gradients(
+    m: &mut lumivox::multires::MultiresVolume,
+    settings: &lumivox::RenderSettings,
+) {
+    let Some(filter) = m.gradients else {
+        return;
+    };
+    if lights_from_precomputed(settings, filter) {
+        println!("gradients: the store's precomputed {filter:?} gradients (gradient atlas)");
+    } else {
+        println!(
+            "gradients: the store's precomputed {filter:?} gradients are not used by this \
+             frame (unlit, another filter, or --precomputed-gradients off); left on disk"
+        );
+        m.gradients = None;
+    }
+}
+
+/// Blocks `volume` (with a progress bar, and every level's gradients if
+/// `gradients`), selects its levels for `tf` under `budget` bytes and uploads the
+/// atlas.
 fn upload_multires(
     ctx: &GpuContext,
     volume: &lumivox::Volume,
@@ -820,6 +860,7 @@ fn upload_multires(
     settings: &lumivox::RenderSettings,
     budget: u64,
     sample_replication: bool,
+    gradients: bool,
 ) -> anyhow::Result<GpuVolume> {
     use lumivox::multires::{MultiresVolume, plan_for_tf, plan_replicated_for_tf};
     let t = Instant::now();
@@ -827,16 +868,32 @@ fn upload_multires(
         indicatif::ProgressStyle::with_template("blocking {bar:30} {pos}/{len} blocks")
             .expect("a valid template"),
     );
-    let multires =
-        MultiresVolume::build(volume, lumivox::volume::ValueRange::Data, &|done, total| {
+    let filter = settings.lighting.gradient;
+    if gradients && !lights_from_precomputed(settings, filter) {
+        anyhow::bail!(
+            "--multires-gradients lights from precomputed gradients: the frame must be shaded \
+             (--shading phong) with --precomputed-gradients on"
+        );
+    }
+    let multires = MultiresVolume::build_with_gradients(
+        volume,
+        lumivox::volume::ValueRange::Data,
+        gradients.then_some(filter),
+        &|done, total| {
             bar.set_length(total as u64);
             bar.set_position(done as u64);
-        })?;
+        },
+    )?;
     bar.finish_and_clear();
     println!(
-        "multires blocking: {:.1} ms ({} blocks of 16³ at 5 levels)",
+        "multires blocking: {:.1} ms ({} blocks of 16³ at 5 levels{})",
         ms(t),
-        multires.blocks.len()
+        multires.blocks.len(),
+        if gradients {
+            format!(", with {filter:?} gradients")
+        } else {
+            String::new()
+        }
     );
     let max_dim = ctx.device.limits().max_texture_dimension_3d;
     let plan = if sample_replication {
@@ -877,10 +934,10 @@ fn upload_plan(
         r.mean_error,
         r.blocks_per_level,
         r.empty_blocks,
-        if r.replicated_samples {
-            "; replicated samples"
-        } else {
-            ""
+        match (r.replicated_samples, gpu_volume.multires_gradients()) {
+            (true, _) => "; replicated samples".to_string(),
+            (false, Some(g)) => format!("; {g:?} gradient atlas"),
+            (false, None) => String::new(),
         }
     );
     Ok(gpu_volume)

@@ -7,7 +7,7 @@
 use std::ops::Range;
 use std::path::Path;
 
-use lumivox_multires::store::{Compression, StoreError, write_slabs};
+use lumivox_multires::store::{StoreError, StoreOptions, write_slabs};
 use lumivox_volume::load::zarr::{self, ZarrOptions};
 use lumivox_volume::{ValueRange, VolumeError};
 
@@ -31,13 +31,14 @@ pub struct Bricked {
 }
 
 /// Writes the Zarr (or OME-Zarr) image at `input` (its level and region as
-/// `options` say) as a brick store in `output`, a slab at a time.
+/// `options` say) as a brick store in `output`, a slab at a time, compressed and
+/// with precomputed gradients as `store` says.
 /// `progress(done, total)` counts slabs read over both passes.
 pub fn zarr_to_store(
     input: &Path,
     options: &ZarrOptions,
     output: &Path,
-    compression: Compression,
+    store: impl Into<StoreOptions>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Bricked, BrickingError> {
     let full = zarr::dims(input, options)?;
@@ -81,7 +82,7 @@ pub fn zarr_to_store(
         dims,
         value_range,
         world_from_voxel,
-        compression,
+        store,
         &mut |z0, z1| {
             done += 1;
             progress(done, 2 * slabs);
