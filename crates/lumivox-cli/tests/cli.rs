@@ -334,3 +334,107 @@ fn a_camera_path_renders_numbered_frames() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("at least 2"));
 }
+
+/// A brick store with precomputed gradients: `generate --gradients` writes them,
+/// a lit render under a budget lights from their atlas (and leaves them on disk
+/// when it does not), `--stream` brings them in too, and misused flags are
+/// refused with a message.
+#[test]
+fn a_brick_store_with_gradients_lights_from_its_gradient_atlas() {
+    let dir = temp_dir("gradients");
+    let run = |args: &[&str]| {
+        let out = lumivox(args, &dir);
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(
+            out.status.success(),
+            "{args:?}: {stdout}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        stdout
+    };
+    let wrote = run(&[
+        "generate",
+        "g.bricks",
+        "--dims",
+        "48,32,40",
+        "--compression",
+        "lz4",
+        "--gradients",
+        "central",
+    ]);
+    assert!(wrote.contains("central gradients"), "{wrote}");
+    assert!(dir.join("g.bricks/gradient0.bin").is_file());
+    let lit = [
+        "render",
+        "g.bricks",
+        "--budget",
+        "1MB",
+        "--shading",
+        "phong",
+        "--size",
+        "32x32",
+        "--frames",
+        "1",
+    ];
+    let stdout = run(&[&lit[..], &["--out", "lit.png"]].concat());
+    assert!(
+        stdout.contains("the store's precomputed Central gradients (gradient atlas)"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("Central gradient atlas"), "{stdout}");
+    let stdout = run(&[&lit[..], &["--stream", "--out", "streamed.png"]].concat());
+    assert!(stdout.contains("(gradient atlas)"), "{stdout}");
+    for (extra, out) in [
+        (&["--precomputed-gradients", "off"][..], "fly.png"),
+        (&["--gradient", "sobel"][..], "sobel.png"),
+    ] {
+        let stdout = run(&[&lit[..], extra, &["--out", out]].concat());
+        assert!(stdout.contains("left on disk"), "{extra:?}: {stdout}");
+        assert!(!stdout.contains("gradient atlas\n"), "{stdout}");
+    }
+    for bad in [
+        // --gradients belongs to --bricked.
+        &["convert", "a.nrrd", "b.nrrd", "--gradients", "central"][..],
+        &[
+            "convert",
+            "a.nrrd",
+            "b.bricks",
+            "--bricked",
+            "--gradients",
+            "laplace",
+        ][..],
+        // --multires-gradients needs a budget, and a frame lit from them.
+        &["render", "--multires-gradients", "--size", "8x8"][..],
+        &[
+            "render",
+            "--budget",
+            "1MB",
+            "--multires-gradients",
+            "--shading",
+            "none",
+            "--size",
+            "8x8",
+        ][..],
+    ] {
+        let out = lumivox(bad, &dir);
+        assert!(!out.status.success(), "{bad:?} should fail");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "{bad:?}: {err}");
+    }
+    let out = lumivox(
+        &[
+            "render",
+            "--budget",
+            "1MB",
+            "--multires-gradients",
+            "--shading",
+            "none",
+            "--size",
+            "8x8",
+        ],
+        &dir,
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--shading phong"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
