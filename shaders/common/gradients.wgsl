@@ -10,9 +10,9 @@
 // one trilinear fetch, which also brings the sample's value (illumination.wgsl's
 // fetch_sample). A multiresolution volume's precomputed gradients are its gradient
 // atlas (lumivox_multires::blocks: each level's the mean of the finer ones),
-// sampled as its values are (common/multires.wgsl); a lit sample then takes its
-// value from the value atlas (16 bits) and ∇ from the gradient atlas: two fetches
-// where on-the-fly differences take seven. All three give ∇s in voxel index space: normalised value per
+// sampled as its values are (common/multires.wgsl); a sample then takes its value
+// from the value atlas (16 bits) and, only if it is lit, ∇ from the gradient atlas:
+// two fetches where on-the-fly differences take seven. All three give ∇s in voxel index space: normalised value per
 // voxel; scene_gradient_from_voxel turns it into scene space for the lighting. (The
 // on-the-fly filters differentiate the value clamped to the window, the precomputed
 // volume the unclamped one: where the window saturates, say in bone above it, the
@@ -44,11 +44,9 @@ fn gradient_volume_sample(p: vec3<f32>) -> vec4<f32> {
 }
 
 // One fetch for both where the gradient volume is read: it carries the value in w.
+// (A multiresolution volume's gradient atlas does not: sample_color fetches ∇.)
 fn fetch_sample(p: vec3<f32>) -> Sample {
-    if SHADING == 1u && GRADIENT == 2u && MULTIRES != 0u {
-        return Sample(normalised_scalar(p), gradient_volume_sample(p).xyz * u.value_scale);
-    }
-    if SHADING == 1u && GRADIENT == 2u {
+    if SHADING == 1u && GRADIENT == 2u && MULTIRES == 0u {
         let t = gradient_volume_sample(p);
         return Sample(clamp(t.w * u.value_scale + u.value_offset, 0.0, 1.0), t.xyz * u.value_scale);
     }

@@ -151,5 +151,11 @@ fn sample_color(p: vec3<f32>, smp: Sample, src: vec4<f32>, m: RayMarch) -> vec3<
     if SHADING == 0u {
         return ambient_light(p, false) * src.rgb;
     }
-    return illuminate(p, smp.gradient, src.rgb, m.view_dir, m.rotation, false);
+    // A multiresolution volume's gradient atlas did not come with the value: fetch
+    // it now, for lit samples only.
+    var g = smp.gradient;
+    if GRADIENT == 2u && MULTIRES != 0u {
+        g = voxel_gradient(p);
+    }
+    return illuminate(p, g, src.rgb, m.view_dir, m.rotation, false);
 }

@@ -4,8 +4,8 @@
 #import "common/lighting_uniforms.wgsl"
 
 @group(1) @binding(0) var<uniform> light: LightingUniforms;
-// ∇ of the raw texel value per voxel (xyz) and the value (w), when precomputed: the
-// gradient volume, or a multiresolution volume's gradient atlas.
+// ∇ of the raw texel value per voxel (xyz), when precomputed: the gradient volume
+// (the value in w), or a multiresolution volume's gradient atlas (w unused).
 @group(1) @binding(1) var gradient_tex: texture_3d<f32>;
 // The key light's RGB transmittance at shadow-volume voxels (shadow_volume_*.wgsl).
 @group(1) @binding(2) var shadow_volume: texture_3d<f32>;

@@ -422,6 +422,12 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let camera = scene.camera();
     let mut source = source;
     if let Source::Store(stored) = &mut source {
+        if args.multires_gradients {
+            anyhow::bail!(
+                "--multires-gradients builds the gradients of a volume in memory; a brick \
+                 store carries them if `lumivox convert --bricked --gradients central` wrote it"
+            );
+        }
         use_store_gradients(&mut stored.0, &scene.settings);
     }
 

@@ -392,6 +392,11 @@ fn a_brick_store_with_gradients_lights_from_its_gradient_atlas() {
         assert!(stdout.contains("left on disk"), "{extra:?}: {stdout}");
         assert!(!stdout.contains("gradient atlas\n"), "{stdout}");
     }
+    // A store brings its own gradients.
+    let out = lumivox(&[&lit[..], &["--multires-gradients"]].concat(), &dir);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--bricked --gradients"), "{err}");
     for bad in [
         // --gradients belongs to --bricked.
         &["convert", "a.nrrd", "b.nrrd", "--gradients", "central"][..],

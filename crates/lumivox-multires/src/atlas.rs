@@ -174,12 +174,30 @@ impl Atlas {
     }
 
     /// [`Atlas::pack`] reading the selected levels from `source` (memory, or a
-    /// brick store on disk).
+    /// brick store on disk), with their gradients if the volume's blocks carry
+    /// them.
     pub fn pack_from(
         volume: &MultiresVolume,
         source: &dyn BlockSource,
         selection: &Selection,
         max_dim: u32,
+    ) -> Result<Self, MultiresError> {
+        Self::pack_with(
+            volume,
+            source,
+            selection,
+            max_dim,
+            volume.gradients.is_some(),
+        )
+    }
+
+    /// [`Atlas::pack_from`], with the gradient atlas only if `with_gradients`.
+    pub(crate) fn pack_with(
+        volume: &MultiresVolume,
+        source: &dyn BlockSource,
+        selection: &Selection,
+        max_dim: u32,
+        with_gradients: bool,
     ) -> Result<Self, MultiresError> {
         let mut by_level: [Vec<usize>; LEVELS] = Default::default();
         for (i, l) in selection.levels.iter().enumerate() {
@@ -195,7 +213,6 @@ impl Atlas {
         };
         let texel_count = dims.iter().map(|&d| d as usize).product();
         let mut texels = vec![0u16; texel_count];
-        let with_gradients = volume.gradients.is_some();
         let mut gradients = vec![[0u16; 4]; if with_gradients { texel_count } else { 0 }];
         let mut index = vec![
             IndexEntry {
@@ -351,7 +368,8 @@ impl Atlas {
 
     /// The gradient atlas sampled as [`Atlas::sample`] samples the values (the
     /// twin of `multires_fetch(gradient_tex, …)` in common/multires.wgsl): ∇s per
-    /// voxel of the raw, normalised texel value (xyz; w zero).
+    /// voxel of the raw, normalised texel value (xyz; w zero). Panics if the atlas
+    /// holds no gradients (the renderer then lights with on-the-fly ones).
     pub fn sample_gradient(&self, p: [f32; 3], mode: BlockInterpolation) -> [f32; 4] {
         self.sample_channels(p, mode, &self.channels(true))
     }

@@ -60,8 +60,9 @@ pub enum MultiresError {
     #[error("could not start a block reader thread: {0}")]
     Reader(std::io::Error),
     #[error(
-        "this multiresolution volume has no precomputed gradients: write its brick store \
-         with them (`lumivox convert --bricked --gradients central`)"
+        "this multiresolution volume has no precomputed gradients: build its blocks with \
+         them (`MultiresVolume::build_with_gradients`), or write its brick store with \
+         `lumivox convert --bricked --gradients central`"
     )]
     NoGradients,
     #[error("a block reader stopped unexpectedly; the blocks it read show their means")]

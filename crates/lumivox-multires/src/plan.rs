@@ -101,6 +101,20 @@ pub fn plan_from(
     budget_bytes: u64,
     max_dim: u32,
 ) -> Result<Plan, MultiresError> {
+    let gradients = volume.gradients.is_some();
+    plan_with(volume, source, table, budget_bytes, max_dim, gradients)
+}
+
+/// [`plan_from`], packing the gradient atlas (and counting its bytes) only if
+/// `gradients`.
+fn plan_with(
+    volume: &MultiresVolume,
+    source: &dyn BlockSource,
+    table: &[[f32; 4]],
+    budget_bytes: u64,
+    max_dim: u32,
+    gradients: bool,
+) -> Result<Plan, MultiresError> {
     let started = Instant::now();
     let errors = all_errors(volume, table);
     let per_block = volume.blocks.len() as u64 * (INDEX_BYTES_PER_BLOCK + SKIPPING_BYTES_PER_BLOCK);
@@ -111,7 +125,12 @@ pub fn plan_from(
     // What the coarsest selection takes on the GPU, pages included: the least
     // budget that works.
     let coarsest = coarsest_selection(&errors);
-    let texel_bytes = volume.atlas_texel_bytes();
+    let texel_bytes = ATLAS_BYTES_PER_TEXEL
+        + if gradients {
+            GRADIENT_BYTES_PER_TEXEL
+        } else {
+            0
+        };
     let least = Atlas::bytes_for(&coarsest, max_dim, texel_bytes)? + per_block;
     if least > budget_bytes {
         return Err(too_small(least));
@@ -135,7 +154,7 @@ pub fn plan_from(
     };
     let select_time = started.elapsed();
     let packing = Instant::now();
-    let atlas = Atlas::pack_from(volume, source, &selection, max_dim)?;
+    let atlas = Atlas::pack_with(volume, source, &selection, max_dim, gradients)?;
     Ok(Plan {
         selection,
         atlas,
@@ -208,9 +227,8 @@ pub fn plan_for_tf_from(
 
 /// [`plan_for_tf`] with replicated samples ([`Atlas::replicated`]): its larger
 /// atlas is fitted to the same `budget_bytes` by planning the packed selection
-/// under a smaller budget until the replicated atlas fits. It holds no gradients:
-/// plan from a volume whose `gradients` is `None`, or their bytes are counted
-/// and left unused.
+/// under a smaller budget until the replicated atlas fits. It holds no gradients
+/// (lit frames take them on the fly), whatever the blocks carry.
 pub fn plan_replicated_for_tf(
     volume: &MultiresVolume,
     tf: &lumivox_scene::TransferFunction,
@@ -218,16 +236,22 @@ pub fn plan_replicated_for_tf(
     budget_bytes: u64,
     max_dim: u32,
 ) -> Result<Plan, MultiresError> {
+    let table = table_in_block_units(
+        &tf.bake(None),
+        range.resolve(&volume.summary),
+        volume.value_range,
+    );
     let mut packed_budget = budget_bytes;
     for _ in 0..16 {
-        let mut plan =
-            plan_for_tf(volume, tf, range, packed_budget, max_dim).map_err(|e| match e {
+        let mut plan = plan_with(volume, volume, &table, packed_budget, max_dim, false).map_err(
+            |e| match e {
                 MultiresError::BudgetTooSmall { needed, .. } => MultiresError::BudgetTooSmall {
                     needed,
                     budget: budget_bytes,
                 },
                 e => e,
-            })?;
+            },
+        )?;
         let packing = Instant::now();
         let replicated = plan.atlas.replicated(max_dim);
         plan.pack_time += packing.elapsed();

@@ -191,6 +191,34 @@ mod tests {
         }
     }
 
+    /// Replication plans its selection without gradients, whatever the blocks
+    /// carry: the same plan as from values alone, within the budget.
+    #[test]
+    fn a_replicated_plan_leaves_gradients_out() {
+        let v = crate::atlas::tests::ramp_volume([48, 32, 32]);
+        let with = MultiresVolume::build_with_gradients(
+            &v,
+            ValueRange::Data,
+            Some(lumivox_scene::GradientFilter::Central),
+            &|_, _| {},
+        )
+        .unwrap();
+        let without = ramp([48, 32, 32]);
+        let tf = lumivox_scene::TransferFunction::from_json(
+            r#"{"points": [[0, 0,0,0,0], [1, 1,1,1,1]]}"#,
+        )
+        .unwrap();
+        let budget = 64 << 10;
+        let plan = |m: &MultiresVolume| {
+            crate::plan_replicated_for_tf(m, &tf, ValueRange::Data, budget, 2048).unwrap()
+        };
+        let (a, b) = (plan(&with), plan(&without));
+        assert!(a.atlas.replicated && a.atlas.gradients.is_none());
+        assert_eq!(a.selection.levels, b.selection.levels);
+        assert_eq!(a.atlas.texels, b.atlas.texels);
+        assert!(a.gpu_bytes() <= budget);
+    }
+
     #[test]
     fn at_one_level_replication_samples_like_interblock_interpolation() {
         let m = ramp([48, 32, 32]);

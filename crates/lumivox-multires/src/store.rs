@@ -325,6 +325,15 @@ impl StoreWriter {
     pub fn add(&mut self, block: &Block) -> Result<(), StoreError> {
         let grid = grid_of(self.dims);
         let i = self.next_block as u32;
+        if self.gradients.is_some() && block.gradients.len() != block.values.len() {
+            return Err(format_error(
+                &self.dir,
+                format!(
+                    "block {i} has no gradients, and the store is written with them \
+                     (build its blocks with gradients)"
+                ),
+            ));
+        }
         let b = [
             i % grid[0],
             (i / grid[0]) % grid[1],
@@ -348,15 +357,6 @@ impl StoreWriter {
         for s in [block.min, block.max] {
             let data = lo + f64::from(s) * (hi - lo);
             self.data_range = [self.data_range[0].min(data), self.data_range[1].max(data)];
-        }
-        if self.gradients.is_some() && block.gradients.len() != block.values.len() {
-            return Err(format_error(
-                &self.dir,
-                format!(
-                    "block {i} has no gradients, and the store is written with them \
-                     (build its blocks with gradients)"
-                ),
-            ));
         }
         for l in 0..LEVELS {
             let range = crate::blocks::level_offset(l)..crate::blocks::level_offset(l + 1);

@@ -195,13 +195,10 @@ pub struct Sample {
 }
 
 pub fn fetch_sample(inp: &Inputs<'_>, p: Vec3) -> Sample {
-    if let Some(li) = inp.light.filter(|li| li.shading == 1 && li.gradient == 2) {
-        if inp.multires.is_some() {
-            return Sample {
-                s: normalised_scalar(inp, p),
-                gradient: gradient_volume_sample(inp, &li, p).truncate() * inp.u.value_scale,
-            };
-        }
+    // A multiresolution volume's gradient atlas does not carry the value:
+    // sample_color fetches ∇ for lit samples.
+    let light = inp.light.filter(|li| li.shading == 1 && li.gradient == 2);
+    if let Some(li) = light.filter(|_| inp.multires.is_none()) {
         let t = gradient_volume_sample(inp, &li, p);
         return Sample {
             s: (t.w * inp.u.value_scale + inp.u.value_offset).clamp(0.0, 1.0),
@@ -633,16 +630,23 @@ pub fn sample_color(inp: &Inputs<'_>, p: Vec3, smp: Sample, src: Vec4, m: &RayMa
         Some(li) if li.shading == 0 && src.w > 0.0 => {
             ambient_of(inp, &li, p, false) * src.truncate()
         }
-        Some(li) if li.shading == 1 && src.w > 0.0 => illuminate(
-            inp,
-            &li,
-            p,
-            smp.gradient,
-            src.truncate(),
-            m.view_dir,
-            m.rotation,
-            false,
-        ),
+        Some(li) if li.shading == 1 && src.w > 0.0 => {
+            let g = if li.gradient == 2 && inp.multires.is_some() {
+                voxel_gradient(inp, &li, p)
+            } else {
+                smp.gradient
+            };
+            illuminate(
+                inp,
+                &li,
+                p,
+                g,
+                src.truncate(),
+                m.view_dir,
+                m.rotation,
+                false,
+            )
+        }
         _ => src.truncate(),
     }
 }

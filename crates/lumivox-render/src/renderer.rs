@@ -304,7 +304,8 @@ impl Renderer {
     }
 
     /// The precomputed gradient volume: per voxel ∇ of the raw texel value (xyz) and
-    /// the raw value (w).
+    /// the raw value (w). For a multiresolution volume lit from its gradient atlas:
+    /// the atlas's texels (w zero).
     pub fn read_gradients(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>, RenderError> {
         let texture = self.lighting.gradient_texture().ok_or_else(no_cache)?;
         if texture.format() == wgpu::TextureFormat::Rgba32Float {

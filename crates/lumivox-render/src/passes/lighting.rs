@@ -174,6 +174,9 @@ pub struct LightingPass {
     dummy_dsm: wgpu::Buffer,
     dummy_ids: Texture,
     gradients: Option<Cached<(u64, GradientFilter), Texture>>,
+    /// `gradients` holds a volume's gradient atlas (not built here): dropped as
+    /// soon as a frame does not read it, so that it does not outlive its volume.
+    gradients_borrowed: bool,
     shadow_volume: Option<Cached<ShadowKey, Texture>>,
     /// The light map: the shadow volume's sweep with forward-scattered light.
     light_map: Option<Cached<ShadowKey, Texture>>,
@@ -428,6 +431,7 @@ impl LightingPass {
             dummy_dsm,
             dummy_ids,
             gradients: None,
+            gradients_borrowed: false,
             shadow_volume: None,
             light_map: None,
             shadow_map: None,
@@ -515,6 +519,14 @@ impl LightingPass {
         let shaded = inp.build_caches && variant.shading == 1;
         let before = self.builds;
         let mut updated = Ok(());
+        let reads_atlas = variant.shading == 1
+            && lighting.precomputed_gradients
+            && inp.volume_gradients.is_some();
+        if self.gradients_borrowed && !reads_atlas {
+            self.gradients = None;
+            self.gradients_borrowed = false;
+            self.group = None;
+        }
         if shaded && lighting.precomputed_gradients {
             updated = self.update_gradients(ctx, encoder, inp);
         }
@@ -752,6 +764,7 @@ impl LightingPass {
                         view: atlas.view.clone(),
                     },
                 });
+                self.gradients_borrowed = true;
                 self.group = None;
             }
             return Ok(());
@@ -761,6 +774,7 @@ impl LightingPass {
             return Ok(());
         }
         self.gradients = None;
+        self.gradients_borrowed = false;
         // The value rides in w, and lit samples classify it: f16 keeps 8-bit unorm
         // texels apart (within 1/20 of a step) and f16 texels exactly; 16-bit unorm
         // and f32 texels need f32, filterable only with FLOAT32_FILTERABLE.
