@@ -51,8 +51,8 @@ fn save(frame: &lumivox::Frame, name: &str) {
     lumivox::output::save_png(frame, dir.join(name)).unwrap();
 }
 
-#[test]
-fn an_unlimited_budget_renders_like_the_full_resolution_volume() {
+/// The embedded chest CT and its scene (lit, shadow volume), without jitter.
+fn default_case() -> (lumivox::Volume, Scene, TransferFunction, RenderSettings) {
     let volume = lumivox::assets::default_volume().unwrap();
     let scene = lumivox::assets::default_scene().unwrap();
     let tf = scene.transfer_function().unwrap();
@@ -60,6 +60,12 @@ fn an_unlimited_budget_renders_like_the_full_resolution_volume() {
         jitter: false,
         ..scene.settings.clone()
     };
+    (volume, scene, tf, settings)
+}
+
+#[test]
+fn an_unlimited_budget_renders_like_the_full_resolution_volume() {
+    let (volume, scene, tf, settings) = default_case();
     let m = build(&volume);
     let plan = plan_for_tf(&m, &tf, settings.value_range(), u64::MAX, 4096).unwrap();
     let ctx = gpu();
@@ -93,13 +99,7 @@ fn an_unlimited_budget_renders_like_the_full_resolution_volume() {
 /// gradients 0.140; stored vs on the fly 0.052).
 #[test]
 fn stored_gradients_at_an_unlimited_budget_light_like_the_full_resolution_volume() {
-    let volume = lumivox::assets::default_volume().unwrap();
-    let scene = lumivox::assets::default_scene().unwrap();
-    let tf = scene.transfer_function().unwrap();
-    let settings = RenderSettings {
-        jitter: false,
-        ..scene.settings.clone()
-    };
+    let (volume, scene, tf, settings) = default_case();
     assert!(settings.lighting.precomputed_gradients);
     assert_eq!(settings.lighting.shading, lumivox::Shading::Phong);
     let m = build_with_gradients(&volume);
@@ -312,13 +312,7 @@ fn interblock_interpolation_removes_the_seams_of_intrablock_sampling() {
 /// rise of at least 0.5 overall.
 #[test]
 fn the_error_grows_smoothly_as_the_budget_shrinks() {
-    let volume = lumivox::assets::default_volume().unwrap();
-    let scene = lumivox::assets::default_scene().unwrap();
-    let tf = scene.transfer_function().unwrap();
-    let settings = RenderSettings {
-        jitter: false,
-        ..scene.settings.clone()
-    };
+    let (volume, scene, tf, settings) = default_case();
     let m = build(&volume);
     let full_bytes = plan_for_tf(&m, &tf, settings.value_range(), u64::MAX, 4096)
         .unwrap()
@@ -723,13 +717,8 @@ fn stored_gradients_stream_with_their_blocks() {
 fn stream_against_packed(m: MultiresVolume, name: &str) {
     use lumivox::multires::stream::StreamConfig;
     use lumivox::multires::{Atlas, Plan, Selection};
-    let scene = lumivox::assets::default_scene().unwrap();
-    let tf = scene.transfer_function().unwrap();
     // The lit default scene: its light caches must follow the arriving blocks.
-    let settings = RenderSettings {
-        jitter: false,
-        ..scene.settings.clone()
-    };
+    let (_, scene, tf, settings) = default_case();
     let full = plan_for_tf(&m, &tf, settings.value_range(), u64::MAX, 4096).unwrap();
     let plan = plan_for_tf(
         &m,

@@ -408,18 +408,8 @@ fn a_brick_store_with_gradients_lights_from_its_gradient_atlas() {
             "--gradients",
             "laplace",
         ][..],
-        // --multires-gradients needs a budget, and a frame lit from them.
+        // --multires-gradients needs a budget.
         &["render", "--multires-gradients", "--size", "8x8"][..],
-        &[
-            "render",
-            "--budget",
-            "1MB",
-            "--multires-gradients",
-            "--shading",
-            "none",
-            "--size",
-            "8x8",
-        ][..],
     ] {
         let out = lumivox(bad, &dir);
         assert!(!out.status.success(), "{bad:?} should fail");
@@ -439,6 +429,8 @@ fn a_brick_store_with_gradients_lights_from_its_gradient_atlas() {
         ],
         &dir,
     );
+    // …and a frame lit from them.
+    assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--shading phong"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();

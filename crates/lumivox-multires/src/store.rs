@@ -906,25 +906,33 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_store_written_slab_by_slab_equals_one_written_from_memory() {
-        let dims = [40u32, 24, 37];
-        let data: Vec<u16> = (0..dims[0] * dims[1] * dims[2])
+    /// A 16-bit volume of 40×24×37 voxels: three slabs of blocks, the last short.
+    const SLAB_DIMS: [u32; 3] = [40, 24, 37];
+
+    fn slab_data() -> Vec<u16> {
+        let [x, y, z] = SLAB_DIMS;
+        (0..x * y * z)
             .map(|i| ((i * 7919) % 4001) as u16 + 300)
-            .collect();
-        let volume = Volume::new(dims, VoxelData::U16(data.clone())).unwrap();
-        let m = MultiresVolume::build(&volume, ValueRange::Data, &|_, _| {}).unwrap();
-        let base = std::env::temp_dir().join(format!("lumivox-slab-store-{}", std::process::id()));
-        let (whole, slabs) = (base.join("whole"), base.join("slabs"));
-        write(&whole, &m, Compression::Zstd).unwrap();
+            .collect()
+    }
+
+    /// Writes `data` (of SLAB_DIMS) slab by slab as `m` normalised it; returns
+    /// the slabs read.
+    fn write_in_slabs(
+        dir: &Path,
+        data: &[u16],
+        m: &MultiresVolume,
+        options: StoreOptions,
+    ) -> Vec<(u32, u32)> {
+        let dims = SLAB_DIMS;
         let slice = (dims[0] * dims[1]) as usize;
         let mut reads = Vec::new();
         write_slabs::<StoreError>(
-            &slabs,
+            dir,
             dims,
             m.value_range,
             m.world_from_voxel,
-            Compression::Zstd,
+            options,
             &mut |z0, z1| {
                 reads.push((z0, z1));
                 let part = data[z0 as usize * slice..z1 as usize * slice].to_vec();
@@ -933,6 +941,18 @@ mod tests {
             &|_, _| {},
         )
         .unwrap();
+        reads
+    }
+
+    #[test]
+    fn a_store_written_slab_by_slab_equals_one_written_from_memory() {
+        let (dims, data) = (SLAB_DIMS, slab_data());
+        let volume = Volume::new(dims, VoxelData::U16(data.clone())).unwrap();
+        let m = MultiresVolume::build(&volume, ValueRange::Data, &|_, _| {}).unwrap();
+        let base = std::env::temp_dir().join(format!("lumivox-slab-store-{}", std::process::id()));
+        let (whole, slabs) = (base.join("whole"), base.join("slabs"));
+        write(&whole, &m, Compression::Zstd).unwrap();
+        let reads = write_in_slabs(&slabs, &data, &m, Compression::Zstd.into());
         assert_eq!(reads, [(0, 16), (16, 32), (32, 37)]);
         for dir in [&whole, &slabs] {
             let (opened, store) = BrickStore::open(dir).unwrap();
@@ -967,10 +987,7 @@ mod tests {
 
     #[test]
     fn gradients_round_trip_slab_by_slab_and_pack_like_memory() {
-        let dims = [40u32, 24, 37];
-        let data: Vec<u16> = (0..dims[0] * dims[1] * dims[2])
-            .map(|i| ((i * 7919) % 4001) as u16 + 300)
-            .collect();
+        let (dims, data) = (SLAB_DIMS, slab_data());
         let volume = Volume::new(dims, VoxelData::U16(data.clone())).unwrap();
         let base = std::env::temp_dir().join(format!("lumivox-grad-store-{}", std::process::id()));
         for filter in [GradientFilter::Central, GradientFilter::Sobel] {
@@ -983,26 +1000,11 @@ mod tests {
             .unwrap();
             let (whole, slabs) = (base.join("whole"), base.join("slabs"));
             write(&whole, &m, Compression::Lz4).unwrap();
-            let slice = (dims[0] * dims[1]) as usize;
-            let mut reads = Vec::new();
             let options = StoreOptions {
                 compression: Compression::Zstd,
                 gradients: Some(filter),
             };
-            write_slabs::<StoreError>(
-                &slabs,
-                dims,
-                m.value_range,
-                m.world_from_voxel,
-                options,
-                &mut |z0, z1| {
-                    reads.push((z0, z1));
-                    let part = data[z0 as usize * slice..z1 as usize * slice].to_vec();
-                    Ok(Volume::new([dims[0], dims[1], z1 - z0], VoxelData::U16(part)).unwrap())
-                },
-                &|_, _| {},
-            )
-            .unwrap();
+            let reads = write_in_slabs(&slabs, &data, &m, options);
             // One slice more on each side, for the differences.
             assert_eq!(reads, [(0, 17), (15, 33), (31, 37)]);
             let s = mixed(&m);
