@@ -189,12 +189,7 @@ impl MultiresVolume {
     /// Atlas bytes per texel: the 16-bit value, and with gradients their
     /// `Rgba16Float` texel (∇) in the gradient atlas.
     pub fn atlas_texel_bytes(&self) -> u64 {
-        crate::plan::ATLAS_BYTES_PER_TEXEL
-            + if self.gradients.is_some() {
-                crate::plan::GRADIENT_BYTES_PER_TEXEL
-            } else {
-                0
-            }
+        crate::plan::texel_bytes(self.gradients.is_some())
     }
 
     /// Per block, the range of normalised values a sample inside it can take: the

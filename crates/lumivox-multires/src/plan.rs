@@ -25,6 +25,17 @@ pub const ATLAS_BYTES_PER_TEXEL: u64 = 2;
 /// Gradient atlas bytes per texel (`Rgba16Float`: ∇, w unused).
 pub const GRADIENT_BYTES_PER_TEXEL: u64 = 8;
 
+/// Bytes one atlas texel takes on the GPU: its value, and with `gradients` its
+/// gradient atlas texel.
+pub const fn texel_bytes(gradients: bool) -> u64 {
+    ATLAS_BYTES_PER_TEXEL
+        + if gradients {
+            GRADIENT_BYTES_PER_TEXEL
+        } else {
+            0
+        }
+}
+
 /// A selection under a budget and its packed atlas.
 #[derive(Debug, Clone)]
 pub struct Plan {
@@ -125,12 +136,7 @@ fn plan_with(
     // What the coarsest selection takes on the GPU, pages included: the least
     // budget that works.
     let coarsest = coarsest_selection(&errors);
-    let texel_bytes = ATLAS_BYTES_PER_TEXEL
-        + if gradients {
-            GRADIENT_BYTES_PER_TEXEL
-        } else {
-            0
-        };
+    let texel_bytes = texel_bytes(gradients);
     let least = Atlas::bytes_for(&coarsest, max_dim, texel_bytes)? + per_block;
     if least > budget_bytes {
         return Err(too_small(least));

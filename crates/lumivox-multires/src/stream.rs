@@ -294,13 +294,7 @@ impl BlockStream {
     /// Host bytes of one block's level: its values, and gradients if carried (the
     /// texel bytes it takes in the atlases).
     fn level_bytes(&self, level: u8) -> u64 {
-        let texel_bytes = crate::plan::ATLAS_BYTES_PER_TEXEL
-            + if self.gradients {
-                crate::plan::GRADIENT_BYTES_PER_TEXEL
-            } else {
-                0
-            };
-        level_voxels(level as usize) as u64 * texel_bytes
+        level_voxels(level as usize) as u64 * crate::plan::texel_bytes(self.gradients)
     }
 
     /// Atlas texels per axis.
