@@ -1,8 +1,10 @@
 // Post-classification: interpolate the scalar trilinearly, map it to [0, 1], then
 // interpolate the transfer-function table linearly at it.
 //
-// The table is a storage buffer, not a filtered texture: two loads and a mix cost
-// far less than a texture sample on software rasterisers and no more on GPUs.
+// The table is a one-row rgba16float texture read through the linear sampler, the
+// classic 1D TF texture: the texture unit does the interpolation on GPUs, and on
+// CPUs (lavapipe) its sampler fetches all lanes at once, where a storage-buffer load
+// at a per-lane index goes lane by lane (2.2x slower DVR, docs/performance.md).
 
 #import "common/raycast_bindings.wgsl"
 #import "common/multires.wgsl"
@@ -21,12 +23,11 @@ fn normalised_scalar(pos_in_tex: vec3<f32>) -> f32 {
     return clamp(texel * u.value_scale + u.value_offset, 0.0, 1.0);
 }
 
-// Entry i holds v = i / (N − 1); s is already clamped to [0, 1].
+// Entry i holds v = i / (N − 1) and sits at the centre of texel i, u = (i + ½) / N,
+// so v maps to u = (v (N − 1) + ½) / N, and the linear sampler interpolates the two
+// entries around it; s is already clamped to [0, 1].
 fn classify(s: f32) -> vec4<f32> {
-    let x = s * f32(TF_TABLE_LEN - 1u);
-    let i = min(u32(x), TF_TABLE_LEN - 2u);
-    let pair = tf_pairs[i];
-    let a = vec4<f32>(unpack2x16float(pair.x), unpack2x16float(pair.y));
-    let b = vec4<f32>(unpack2x16float(pair.z), unpack2x16float(pair.w));
-    return mix(a, b, x - f32(i));
+    let n = f32(TF_TABLE_LEN);
+    let u_tf = (s * (n - 1.0) + 0.5) / n;
+    return textureSampleLevel(tf_table, linear_clamp, vec2<f32>(u_tf, 0.5), 0.0);
 }

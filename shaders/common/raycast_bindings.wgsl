@@ -6,9 +6,9 @@
 @group(0) @binding(0) var<uniform> u: RaycastUniforms;
 @group(0) @binding(1) var volume_tex: texture_3d<f32>;
 @group(0) @binding(2) var linear_clamp: sampler;
-// The baked transfer function: TF_TABLE_LEN entries at v = i / (N − 1), element i
-// holding entries i and i + 1 as pack2x16float words (r|g, b|a, r'|g', b'|a').
-@group(0) @binding(3) var<storage, read> tf_pairs: array<vec4<u32>, TF_TABLE_LEN>;
+// The baked transfer function: TF_TABLE_LEN rgba16float texels in one row, texel i
+// holding the entry at v = i / (N − 1).
+@group(0) @binding(3) var tf_table: texture_2d<f32>;
 @group(0) @binding(4) var output_linear: texture_storage_2d<rgba32float, write>;
 // One texel per brick: 0 where the current TF (or isovalue) may give a
 // sample inside the brick any opacity (brick_classify.wgsl), else the Chebyshev

@@ -42,6 +42,11 @@ enum Command {
 }
 
 fn main() -> anyhow::Result<()> {
+    // SAFETY: first thing in main, before any thread starts.
+    #[allow(unsafe_code)]
+    unsafe {
+        lumivox::quiet_headless_device_select()
+    };
     match Cli::parse().command {
         Command::Render(args) => render::run(*args),
         Command::Info(args) => info::run(args),

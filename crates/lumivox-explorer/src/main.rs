@@ -33,6 +33,11 @@ fn parse_size(s: &str) -> Result<[f32; 2], String> {
 }
 
 fn main() -> anyhow::Result<()> {
+    // SAFETY: first thing in main, before any thread starts.
+    #[allow(unsafe_code)]
+    unsafe {
+        lumivox::quiet_headless_device_select()
+    };
     let args = Args::parse();
     let mut options = native_options();
     options.viewport = options.viewport.with_inner_size(args.window);

@@ -13,6 +13,30 @@ use lumivox_scene::texels::TexelCaps;
 
 use crate::RenderError;
 
+/// Keeps Mesa's Vulkan device-select layer quiet on a headless machine.
+///
+/// The layer (installed with `mesa-vulkan-drivers`) asks a Wayland compositor which
+/// GPU drives the screen, so that it can list that one first. With no session to ask
+/// (no `WAYLAND_DISPLAY` and no valid `XDG_RUNTIME_DIR`) libwayland prints
+/// `error: XDG_RUNTIME_DIR is invalid or not set in the environment.` each time the
+/// adapters are listed. lumivox ranks adapters itself ([`AdapterChoice`]), so the
+/// layer has nothing to add there: this sets `NODEVICE_SELECT=1`, the layer's own
+/// switch, in exactly that case, unless the user set it.
+///
+/// # Safety
+/// It writes the process environment, so it must run before any other thread that
+/// might read or write it has started: first thing in `main`.
+#[allow(unsafe_code)]
+pub unsafe fn quiet_headless_device_select() {
+    let wayland = std::env::var_os("WAYLAND_DISPLAY").is_some_and(|d| !d.is_empty());
+    let runtime_dir =
+        std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir());
+    if !wayland && !runtime_dir && std::env::var_os("NODEVICE_SELECT").is_none() {
+        // SAFETY: the caller guarantees that no other thread runs yet.
+        unsafe { std::env::set_var("NODEVICE_SELECT", "1") };
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub enum AdapterChoice {
     #[default]

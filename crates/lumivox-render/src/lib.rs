@@ -26,7 +26,7 @@ mod timing;
 mod transfer_table;
 mod volume_texture;
 
-pub use context::{AdapterChoice, GpuContext};
+pub use context::{AdapterChoice, GpuContext, quiet_headless_device_select};
 pub use error::RenderError;
 pub use geometry::GeometryLayer;
 pub use passes::occlusion::LaoProgress;

@@ -754,7 +754,7 @@ impl Renderer {
                     },
                     wgpu::BindGroupEntry {
                         binding: 3,
-                        resource: self.tf_table.buffer.as_entire_binding(),
+                        resource: wgpu::BindingResource::TextureView(&self.tf_table.view),
                     },
                     wgpu::BindGroupEntry {
                         binding: 4,
@@ -915,7 +915,7 @@ impl Renderer {
                         },
                         wgpu::BindGroupEntry {
                             binding: 3,
-                            resource: self.tf_table.buffer.as_entire_binding(),
+                            resource: wgpu::BindingResource::TextureView(&self.tf_table.view),
                         },
                         wgpu::BindGroupEntry {
                             binding: 4,

@@ -1,9 +1,17 @@
 //! The baked transfer-function table on the GPU.
 //!
-//! `TF_TABLE_LEN` entries, rounded to f16, stored as *pairs*: element `i` of the
-//! storage buffer holds entries `i` and `i + 1` packed as four `pack2x16float`
-//! words, so `classify` interpolates linearly between them with a single 16-byte
-//! load per sample (docs/performance.md has the measurements behind this layout).
+//! `TF_TABLE_LEN` entries, rounded to f16, twice over:
+//! - as a `TF_TABLE_LEN × 1` rgba16float texture, which `classify` samples through
+//!   the linear sampler: the texture unit interpolates the two entries around the
+//!   sample's value (tutorial, "post-classification" with a 1D TF texture);
+//! - as a storage buffer of entry *pairs* (element `i` holds entries `i` and `i + 1`
+//!   as four `pack2x16float` words), for the kernels that read opacities as words
+//!   (the path tracer's majorant grid).
+//!
+//! The texture replaced the pair buffer in the ray-casting kernels: lavapipe loads a
+//! storage buffer at a per-lane index one lane at a time, while its sampler fetches
+//! all lanes together (docs/performance.md: DVR went from 0.25 to 0.55 of the
+//! fetch-only ceiling on an AMD EPYC).
 //!
 //! It is re-baked only when what it depends on changes: the TF itself, and the
 //! step length for compositing modes (opacity correction).
@@ -42,7 +50,12 @@ impl BakeKey {
 
 #[derive(Debug)]
 pub(crate) struct TransferTable {
+    /// Entry pairs for kernels that read the table as words (the majorant grid).
     pub buffer: wgpu::Buffer,
+    /// The table as a `TF_TABLE_LEN × 1` rgba16float texture, which the ray-casting
+    /// kernels sample through the linear sampler (`classify`).
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
     /// `P[k]`, `k = 0..=N`: how many entries before `k` have opacity > 0
     /// (brick classification, `brick_classify.wgsl`).
     pub opacity_prefix: wgpu::Buffer,
@@ -80,6 +93,21 @@ impl TransferTable {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("lumivox transfer function texture"),
+            size: wgpu::Extent3d {
+                width: TF_TABLE_LEN as u32,
+                height: 1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba16Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
         let opacity_prefix = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("lumivox TF opacity prefix"),
             size: ((TF_TABLE_LEN + 1) * std::mem::size_of::<u32>()) as u64,
@@ -88,6 +116,8 @@ impl TransferTable {
         });
         Self {
             buffer,
+            texture,
+            view,
             opacity_prefix,
             bake_id: 0,
             baked: None,
@@ -117,6 +147,21 @@ impl TransferTable {
         let table = Self::table_for(tf, settings);
         ctx.queue
             .write_buffer(&self.buffer, 0, bytemuck::cast_slice(&packed_pairs(&table)));
+        let texels: Vec<u16> = table
+            .iter()
+            .flatten()
+            .map(|&c| f16_bits(c) as u16)
+            .collect();
+        ctx.queue.write_texture(
+            self.texture.as_image_copy(),
+            bytemuck::cast_slice(&texels),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(TF_TABLE_LEN as u32 * 8),
+                rows_per_image: None,
+            },
+            self.texture.size(),
+        );
         ctx.queue.write_buffer(
             &self.opacity_prefix,
             0,

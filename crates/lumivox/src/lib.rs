@@ -35,7 +35,7 @@ pub mod shadow_scene;
 pub use lumivox_render::{
     AdapterChoice, Convergence, Frame, GeometryLayer, GlobalLightMaps, GpuContext, GpuVolume,
     LaoProgress, PassTime, RenderError, RenderTarget, Renderer, StreamFrame, VolumeStream, passes,
-    wgpu,
+    quiet_headless_device_select, wgpu,
 };
 /// The brick grid: layout and apron ([`lumivox_scene::bricks`]) and its GPU side.
 pub mod bricks {
