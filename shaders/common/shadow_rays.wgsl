@@ -26,12 +26,17 @@
 const OPAQUE_DEPTH: f32 = 4.6;
 const GOLDEN_ANGLE: f32 = 2.39996323;
 
+// 0: every light of the frame is directional, so the point-light code is left out
+// (a branch costs its body in lockstep even when no lane takes it); 1: any kind.
+// Kernels that do not set it handle every kind.
+override POINT_LIGHTS: u32 = 1u;
+
 // The unit direction (scene space) towards light j from texture position p (xyz)
 // and the distance to the light (w; 3.4e38 for directional), for sample k of n on
 // the light's disc. Only point lights need p's scene position.
 fn to_light(j: u32, p: vec3<f32>, k: u32, n: u32, rotation: f32) -> vec4<f32> {
     let l = light.lights[j];
-    let point = l.vector.w > 0.5;
+    let point = POINT_LIGHTS == 1u && l.vector.w > 0.5;
     var d = l.vector.xyz;
     var dist = 3.4e38;
     var x = vec3<f32>(0.0);

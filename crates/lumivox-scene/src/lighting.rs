@@ -576,6 +576,12 @@ impl Lighting {
         Ok(())
     }
 
+    /// Whether any light is a point light (else every light is a direction, and the
+    /// kernels are built without the point-light code: `POINT_LIGHTS`).
+    pub fn has_point_lights(&self) -> bool {
+        self.lights.iter().any(|l| matches!(l, Light::Point { .. }))
+    }
+
     /// Whether the shadow volume of this frame is built by the sweep.
     pub fn sweeps_shadow_volume(&self) -> bool {
         let sweepable = match self.lights.first() {

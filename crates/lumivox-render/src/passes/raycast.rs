@@ -145,6 +145,7 @@ impl RaycastPass {
                 ("GLOBAL", f64::from(variant.global)),
                 ("ENVIRONMENT", f64::from(variant.environment)),
                 ("LIGHT_MAP", f64::from(variant.light_map)),
+                ("POINT_LIGHTS", f64::from(variant.point_lights)),
                 ("ADAPTIVE_STEPS", f64::from(adaptive)),
             ],
         )
@@ -234,6 +235,10 @@ pub struct RaycastVariant {
     pub environment: u32,
     /// `LIGHT_MAP`: 1 when the light map lights the key light.
     pub light_map: u32,
+    /// `POINT_LIGHTS`: 1 when some light is a point light, 0 when all are
+    /// directions (the point-light code is compiled out: lanes run in lockstep, so
+    /// a branch not taken still costs its body; 25% of a shaded frame on lavapipe).
+    pub point_lights: u32,
     /// `ADAPTIVE_STEPS` (`MultiresSampling::adaptive_steps`; DVR of multiresolution
     /// volumes only, else 1).
     pub adaptive_steps: u32,
@@ -250,6 +255,7 @@ impl RaycastVariant {
             global: 0,
             environment: 0,
             light_map: 0,
+            point_lights: 0,
             adaptive_steps: 1,
         }
     }
@@ -312,6 +318,7 @@ impl RaycastVariant {
             global,
             environment: u32::from(l.environment.enabled),
             light_map,
+            point_lights: u32::from(l.has_point_lights()),
             adaptive_steps: 1,
         }
     }
