@@ -1,8 +1,8 @@
 // Post-classification: interpolate the scalar trilinearly, map it to [0, 1], then
 // interpolate the transfer-function table linearly at it.
 //
-// The table is a one-row rgba16float texture read through the linear sampler, the
-// classic 1D TF texture: the texture unit does the interpolation on GPUs, and on
+// The table is the classic 1D TF texture (rgba16float) read through the linear
+// sampler: the texture unit does the interpolation on GPUs, and on
 // CPUs (lavapipe) its sampler fetches all lanes at once, where a storage-buffer load
 // at a per-lane index goes lane by lane (2.2x slower DVR, docs/performance.md).
 
@@ -29,5 +29,5 @@ fn normalised_scalar(pos_in_tex: vec3<f32>) -> f32 {
 fn classify(s: f32) -> vec4<f32> {
     let n = f32(TF_TABLE_LEN);
     let u_tf = (s * (n - 1.0) + 0.5) / n;
-    return textureSampleLevel(tf_table, linear_clamp, vec2<f32>(u_tf, 0.5), 0.0);
+    return textureSampleLevel(tf_table, linear_clamp, u_tf, 0.0);
 }

@@ -6,9 +6,9 @@
 @group(0) @binding(0) var<uniform> u: RaycastUniforms;
 @group(0) @binding(1) var volume_tex: texture_3d<f32>;
 @group(0) @binding(2) var linear_clamp: sampler;
-// The baked transfer function: TF_TABLE_LEN rgba16float texels in one row, texel i
-// holding the entry at v = i / (N − 1).
-@group(0) @binding(3) var tf_table: texture_2d<f32>;
+// The baked transfer function: a 1D texture of TF_TABLE_LEN rgba16float texels,
+// texel i holding the entry at v = i / (N − 1).
+@group(0) @binding(3) var tf_table: texture_1d<f32>;
 @group(0) @binding(4) var output_linear: texture_storage_2d<rgba32float, write>;
 // One texel per brick: 0 where the current TF (or isovalue) may give a
 // sample inside the brick any opacity (brick_classify.wgsl), else the Chebyshev

@@ -1,17 +1,19 @@
 //! The baked transfer-function table on the GPU.
 //!
 //! `TF_TABLE_LEN` entries, rounded to f16, twice over:
-//! - as a `TF_TABLE_LEN × 1` rgba16float texture, which `classify` samples through
-//!   the linear sampler: the texture unit interpolates the two entries around the
-//!   sample's value (tutorial, "post-classification" with a 1D TF texture);
+//! - as a 1D rgba16float texture of `TF_TABLE_LEN` texels, which `classify` samples
+//!   through the linear sampler: the texture unit interpolates the two entries
+//!   around the sample's value (tutorial, "post-classification" with a 1D TF
+//!   texture);
 //! - as a storage buffer of entry *pairs* (element `i` holds entries `i` and `i + 1`
 //!   as four `pack2x16float` words), for the kernels that read opacities as words
 //!   (the path tracer's majorant grid).
 //!
 //! The texture replaced the pair buffer in the ray-casting kernels: lavapipe loads a
 //! storage buffer at a per-lane index one lane at a time, while its sampler fetches
-//! all lanes together (docs/performance.md: DVR went from 0.25 to 0.55 of the
-//! fetch-only ceiling on an AMD EPYC).
+//! all lanes together (docs/performance.md: DVR went from 0.25 to 0.62 of the
+//! fetch-only ceiling on an AMD EPYC; a one-row 2D texture gave 0.55, since its
+//! bilinear sample reads 4 texels where a 1D one reads 2).
 //!
 //! It is re-baked only when what it depends on changes: the TF itself, and the
 //! step length for compositing modes (opacity correction).
@@ -52,7 +54,7 @@ impl BakeKey {
 pub(crate) struct TransferTable {
     /// Entry pairs for kernels that read the table as words (the majorant grid).
     pub buffer: wgpu::Buffer,
-    /// The table as a `TF_TABLE_LEN × 1` rgba16float texture, which the ray-casting
+    /// The table as a 1D rgba16float texture of `TF_TABLE_LEN` texels, which the ray-casting
     /// kernels sample through the linear sampler (`classify`).
     pub texture: wgpu::Texture,
     pub view: wgpu::TextureView,
@@ -102,7 +104,7 @@ impl TransferTable {
             },
             mip_level_count: 1,
             sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
+            dimension: wgpu::TextureDimension::D1,
             format: wgpu::TextureFormat::Rgba16Float,
             usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],

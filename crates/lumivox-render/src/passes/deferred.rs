@@ -61,7 +61,7 @@ impl DeferredShadePass {
                             3,
                             wgpu::BindingType::Texture {
                                 sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                                view_dimension: wgpu::TextureViewDimension::D2,
+                                view_dimension: wgpu::TextureViewDimension::D1,
                                 multisampled: false,
                             },
                         ),

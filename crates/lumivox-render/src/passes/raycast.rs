@@ -71,7 +71,7 @@ impl RaycastPass {
                         3,
                         wgpu::BindingType::Texture {
                             sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                            view_dimension: wgpu::TextureViewDimension::D2,
+                            view_dimension: wgpu::TextureViewDimension::D1,
                             multisampled: false,
                         },
                     ),
