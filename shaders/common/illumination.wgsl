@@ -38,6 +38,21 @@ override LIGHT_MAP: u32 = 0u;
 // map, 5 deep shadow map.
 override SHADOWS: u32 = 0u;
 
+// The number of lights `illuminate` loops over, fixed per pipeline, so that the loop
+// has a constant length and reads each light's uniforms at a constant index (the
+// shader compiler unrolls it; on lavapipe a bound read from the uniforms cost 8–10%
+// of a shaded frame). DYNAMIC_LIGHTS, the default for kernels that do not set it:
+// light.light_count.
+const DYNAMIC_LIGHTS: u32 = 0xffffffffu;
+override LIGHT_COUNT: u32 = 0xffffffffu;
+
+fn lights_lit() -> u32 {
+    if LIGHT_COUNT == DYNAMIC_LIGHTS {
+        return light.light_count;
+    }
+    return LIGHT_COUNT;
+}
+
 fn light_visibility(j: u32, p: vec3<f32>, rotation: f32) -> vec3<f32> {
     if LIGHT_MAP == 1u && j == 0u {
         return textureSampleLevel(light_map, linear_clamp, p * light.shadow_volume_scale, 0.0).rgb;
@@ -124,7 +139,7 @@ fn illuminate(p: vec3<f32>, fetched: vec3<f32>, base: vec3<f32>, view_dir: vec3<
         let specular = light.env_intensity * env_specular(n, view_dir, shininess, rotation);
         c += light.diffuse * diffuse * base + light.specular * w * specular;
     }
-    for (var j = 0u; j < light.light_count; j++) {
+    for (var j = 0u; j < lights_lit(); j++) {
         let l = to_light(j, p, 0u, 1u, 0.0).xyz;
         let n_dot_l = max(dot(n, l), 0.0);
         let h = normalize(l - view_dir);

@@ -129,6 +129,49 @@ fn phong_matches_the_twin_for_every_gradient_and_light_kind() {
     }
 }
 
+/// The pipelines loop over exactly the frame's lights (`LIGHT_COUNT`, fixed per
+/// pipeline): frames with 1, 3, 0, 2 and again 1 light through the one shared
+/// renderer each equal the twin, and each further light brightens the image.
+#[test]
+fn the_light_loop_runs_over_exactly_the_frames_lights() {
+    let all = [
+        Light::directional([0.4, -0.7, -0.6]),
+        Light::Headlight {
+            color: [0.4, 0.5, 1.0],
+            intensity: 0.5,
+        },
+        Light::directional([-0.6, 0.3, -0.7]),
+    ];
+    let mut mean_red = [0.0f32; 4];
+    for count in [1, 3, 0, 2, 1] {
+        let case = Case {
+            volume: lumivox::shadow_scene::volume(24),
+            tf: lumivox::shadow_scene::transfer_function([0.9, 0.5, 0.3], 0.9),
+            camera: ortho_down_z(),
+            settings: RenderSettings {
+                jitter: false,
+                lighting: Lighting {
+                    precomputed_gradients: false,
+                    ..phong(all[..count].to_vec())
+                },
+                ..Default::default()
+            },
+            size: [20, 20],
+        };
+        let gpu_image = case.gpu().linear;
+        let diff = max_abs_diff(&gpu_image, &case.cpu());
+        eprintln!("{count} lights: max |GPU − twin| {diff:.2e}");
+        // llvmpipe: ≤ 1e-6 (on-the-fly gradients, as in the test above).
+        assert!(diff < 5e-4, "{count} lights: GPU and twin differ by {diff}");
+        mean_red[count] = gpu_image.iter().map(|p| p[0]).sum::<f32>() / gpu_image.len() as f32;
+    }
+    eprintln!("mean red by light count: {mean_red:?}");
+    assert!(
+        mean_red.windows(2).all(|w| w[1] > w[0] + 1e-3),
+        "each light must add light: {mean_red:?}"
+    );
+}
+
 /// A ramp along x fills the volume: ∇s points along +x everywhere, so the normal is
 /// −x and a directional light at angle θ from it gives n·l = cos θ.
 #[test]

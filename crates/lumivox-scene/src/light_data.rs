@@ -151,7 +151,7 @@ impl LightingUniforms {
         let mut u = Self {
             lights,
             scene_from_tex: geometry.scene_from_tex.to_cols_array_2d(),
-            light_count: l.lights.len().min(MAX_LIGHTS) as u32,
+            light_count: l.light_count(),
             two_sided: u32::from(l.two_sided),
             soft_samples: l.soft_samples.max(1),
             shadow_skip: u32::from(

@@ -576,6 +576,12 @@ impl Lighting {
         Ok(())
     }
 
+    /// How many lights the frame lights with: the first [`MAX_LIGHTS`] (the
+    /// kernels' `light_count` and their `LIGHT_COUNT` constant).
+    pub fn light_count(&self) -> u32 {
+        self.lights.len().min(MAX_LIGHTS) as u32
+    }
+
     /// Whether any light is a point light (else every light is a direction, and the
     /// kernels are built without the point-light code: `POINT_LIGHTS`).
     pub fn has_point_lights(&self) -> bool {

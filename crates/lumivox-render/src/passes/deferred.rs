@@ -12,7 +12,7 @@ pub struct DeferredShadePass {
     pub(crate) bind_group_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
     /// By (SHADING, GRADIENT, SHADOWS, AMBIENT).
-    pub(crate) pipelines: super::Pipelines<(u32, u32, u32, u32, u32, u32)>,
+    pub(crate) pipelines: super::Pipelines<(u32, u32, u32, u32, u32, u32, u32)>,
 }
 
 impl DeferredShadePass {
@@ -123,6 +123,7 @@ impl DeferredShadePass {
             v.ambient,
             v.global,
             v.environment,
+            v.lights,
         );
         self.pipelines.get(
             ctx,
@@ -136,6 +137,7 @@ impl DeferredShadePass {
                 ("AMBIENT", f64::from(v.ambient)),
                 ("GLOBAL", f64::from(v.global)),
                 ("ENVIRONMENT", f64::from(v.environment)),
+                ("LIGHT_COUNT", f64::from(v.lights)),
             ],
         )
     }

@@ -146,6 +146,7 @@ impl RaycastPass {
                 ("ENVIRONMENT", f64::from(variant.environment)),
                 ("LIGHT_MAP", f64::from(variant.light_map)),
                 ("POINT_LIGHTS", f64::from(variant.point_lights)),
+                ("LIGHT_COUNT", f64::from(variant.lights)),
                 ("ADAPTIVE_STEPS", f64::from(adaptive)),
             ],
         )
@@ -239,6 +240,10 @@ pub struct RaycastVariant {
     /// directions (the point-light code is compiled out: lanes run in lockstep, so
     /// a branch not taken still costs its body; 25% of a shaded frame on lavapipe).
     pub point_lights: u32,
+    /// `LIGHT_COUNT`: the number of lights shaded samples loop over
+    /// (`Lighting::light_count`), so the loop has a constant length (8–10% of a
+    /// shaded frame on lavapipe); 0 in unlit variants, which have no such loop.
+    pub lights: u32,
     /// `ADAPTIVE_STEPS` (`MultiresSampling::adaptive_steps`; DVR of multiresolution
     /// volumes only, else 1).
     pub adaptive_steps: u32,
@@ -256,6 +261,7 @@ impl RaycastVariant {
             environment: 0,
             light_map: 0,
             point_lights: 0,
+            lights: 0,
             adaptive_steps: 1,
         }
     }
@@ -319,6 +325,7 @@ impl RaycastVariant {
             environment: u32::from(l.environment.enabled),
             light_map,
             point_lights: u32::from(l.has_point_lights()),
+            lights: l.light_count(),
             adaptive_steps: 1,
         }
     }
