@@ -27,6 +27,21 @@ fn phong(lights: Vec<Light>) -> Lighting {
     }
 }
 
+/// The shadow scene (24³, an orange occluder) seen down z at 20², lit as `lighting` says.
+fn shadow_scene_case(lighting: Lighting) -> Case {
+    Case {
+        volume: lumivox::shadow_scene::volume(24),
+        tf: lumivox::shadow_scene::transfer_function([0.9, 0.5, 0.3], 0.9),
+        camera: ortho_down_z(),
+        settings: RenderSettings {
+            jitter: false,
+            lighting,
+            ..Default::default()
+        },
+        size: [20, 20],
+    }
+}
+
 #[test]
 fn precomputed_gradients_equal_the_twin() {
     let ctx = gpu();
@@ -92,23 +107,13 @@ fn phong_matches_the_twin_for_every_gradient_and_light_kind() {
         (GradientFilter::Sobel, true, false, ShadowMode::Rays),
         (GradientFilter::Central, true, true, ShadowMode::RaysOpaque),
     ] {
-        let case = Case {
-            volume: lumivox::shadow_scene::volume(24),
-            tf: lumivox::shadow_scene::transfer_function([0.9, 0.5, 0.3], 0.9),
-            camera: ortho_down_z(),
-            settings: RenderSettings {
-                jitter: false,
-                lighting: Lighting {
-                    gradient,
-                    precomputed_gradients: precomputed,
-                    two_sided,
-                    shadows,
-                    ..phong(lights.clone())
-                },
-                ..Default::default()
-            },
-            size: [20, 20],
-        };
+        let case = shadow_scene_case(Lighting {
+            gradient,
+            precomputed_gradients: precomputed,
+            two_sided,
+            shadows,
+            ..phong(lights.clone())
+        });
         let gpu_image = case.gpu().linear;
         let cpu_image = case.cpu();
         let diff = max_abs_diff(&gpu_image, &cpu_image);
@@ -144,20 +149,10 @@ fn the_light_loop_runs_over_exactly_the_frames_lights() {
     ];
     let mut mean_red = [0.0f32; 4];
     for count in [1, 3, 0, 2, 1] {
-        let case = Case {
-            volume: lumivox::shadow_scene::volume(24),
-            tf: lumivox::shadow_scene::transfer_function([0.9, 0.5, 0.3], 0.9),
-            camera: ortho_down_z(),
-            settings: RenderSettings {
-                jitter: false,
-                lighting: Lighting {
-                    precomputed_gradients: false,
-                    ..phong(all[..count].to_vec())
-                },
-                ..Default::default()
-            },
-            size: [20, 20],
-        };
+        let case = shadow_scene_case(Lighting {
+            precomputed_gradients: false,
+            ..phong(all[..count].to_vec())
+        });
         let gpu_image = case.gpu().linear;
         let diff = max_abs_diff(&gpu_image, &case.cpu());
         eprintln!("{count} lights: max |GPU − twin| {diff:.2e}");
