@@ -47,6 +47,7 @@ fn adaptive_steps(m: RayMarch, p: vec3<f32>, i: u32, segment_end: u32) -> u32 {
 
 fn march_dvr(m: RayMarch) -> vec4<f32> {
     var acc = vec4<f32>(0.0);
+    let view = view_of(m.view_dir);
     var i = 0u;
     while i < m.full_steps && acc.a < u.ert_threshold {
         let segment = next_segment(m, i);
@@ -63,7 +64,7 @@ fn march_dvr(m: RayMarch) -> vec4<f32> {
             let smp = fetch_sample(p);
             let src = classify(smp.s);
             let alpha = select(src.a, 1.0 - pow(max(1.0 - src.a, 0.0), f32(k)), k > 1u && src.a < 1.0);
-            acc = composite(acc, sample_color(p, smp, src, m), alpha);
+            acc = composite(acc, sample_color(p, smp, src, m, view), alpha);
             i += k;
         }
         i = max(i, segment.y);
@@ -74,7 +75,7 @@ fn march_dvr(m: RayMarch) -> vec4<f32> {
         let src = classify(smp.s);
         // a' = 1 − (1 − a_Δ)^f for a step of f·Δ voxels.
         let alpha = 1.0 - pow(max(1.0 - src.a, 0.0), m.last_fraction);
-        acc = composite(acc, sample_color(p, smp, src, m), alpha);
+        acc = composite(acc, sample_color(p, smp, src, m, view), alpha);
     }
     return acc;
 }
@@ -122,7 +123,7 @@ fn composite_surfaces(m: RayMarch, state: SurfaceMarch, t: f32, s: f32) -> Surfa
             let surface = u.iso_colors[k];
             var lit: vec3<f32>;
             if SHADING == 1u {
-                lit = illuminate(p, voxel_gradient(p), surface.rgb, m.view_dir, m.rotation, true);
+                lit = illuminate(p, voxel_gradient(p), surface.rgb, view_of(m.view_dir), m.rotation, true);
             } else {
                 lit = shade_surface(surface.rgb, scene_gradient(p), m.view_dir);
             }
@@ -145,7 +146,7 @@ fn volume_sample(m: RayMarch, state: SurfaceMarch, step: u32, t: f32, s: f32, fr
         if alpha > 0.0 {
             let p = position_at(m, t);
             if SHADING == 1u {
-                rgb = illuminate(p, voxel_gradient(p), src.rgb, m.view_dir, m.rotation, false);
+                rgb = illuminate(p, voxel_gradient(p), src.rgb, view_of(m.view_dir), m.rotation, false);
             } else {
                 rgb = ambient_light(p, false) * src.rgb;
             }

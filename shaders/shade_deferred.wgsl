@@ -55,7 +55,7 @@ fn shade_deferred_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         var c: vec3<f32>;
         if SHADING == 1u {
             let rotation = 6.2831853 * pixel_random(gid.xy, u.frame_index ^ 0x5bd1e995u);
-            c = illuminate(p, voxel_gradient(p), color, view_dir, rotation, true);
+            c = illuminate(p, voxel_gradient(p), color, view_of(view_dir), rotation, true);
         } else {
             c = shade_surface(color, gradient, view_dir);
         }

@@ -53,6 +53,26 @@ fn lights_lit() -> u32 {
     return LIGHT_COUNT;
 }
 
+// What shading needs of the direction v a ray looks along: v itself and, for each
+// directional light j, the half vector h_j = normalize(l_j − v). Both are constant
+// along a ray, so h_j is computed once per ray (view_of) instead of per sample,
+// where it cost about 5% of a shaded frame on lavapipe; a point light's l_j depends on
+// the sample, and so its h_j is computed per sample. (The twin computes every h_j
+// per sample: the same operations on the same values.)
+struct View {
+    dir: vec3<f32>,
+    half_vectors: array<vec3<f32>, 4>,
+}
+
+fn view_of(dir: vec3<f32>) -> View {
+    var view: View;
+    view.dir = dir;
+    for (var j = 0u; j < lights_lit(); j++) {
+        view.half_vectors[j] = normalize(light.lights[j].vector.xyz - dir);
+    }
+    return view;
+}
+
 fn light_visibility(j: u32, p: vec3<f32>, rotation: f32) -> vec3<f32> {
     if LIGHT_MAP == 1u && j == 0u {
         return textureSampleLevel(light_map, linear_clamp, p * light.shadow_volume_scale, 0.0).rgb;
@@ -112,7 +132,8 @@ fn ambient_light(p: vec3<f32>, on_surface: bool) -> vec3<f32> {
 // The lit colour of a sample of colour `base` at texture position p (on an
 // isosurface or not); `fetched` is its gradient from fetch_sample, used when the
 // pipeline reads precomputed ones.
-fn illuminate(p: vec3<f32>, fetched: vec3<f32>, base: vec3<f32>, view_dir: vec3<f32>, rotation: f32, on_surface: bool) -> vec3<f32> {
+fn illuminate(p: vec3<f32>, fetched: vec3<f32>, base: vec3<f32>, view: View, rotation: f32, on_surface: bool) -> vec3<f32> {
+    let view_dir = view.dir;
     var g_voxel = fetched;
     if GRADIENT != 2u {
         g_voxel = voxel_gradient(p);
@@ -142,7 +163,8 @@ fn illuminate(p: vec3<f32>, fetched: vec3<f32>, base: vec3<f32>, view_dir: vec3<
     for (var j = 0u; j < lights_lit(); j++) {
         let l = to_light(j, p, 0u, 1u, 0.0).xyz;
         let n_dot_l = max(dot(n, l), 0.0);
-        let h = normalize(l - view_dir);
+        let point = POINT_LIGHTS == 1u && light.lights[j].vector.w > 0.5;
+        let h = select(view.half_vectors[j], normalize(l - view_dir), point);
         let specular = select(0.0, pow(max(dot(n, h), 0.0), light.shininess), n_dot_l > 0.0);
         let visibility = light_visibility(j, p, rotation);
         c += visibility * light.lights[j].radiance.rgb
@@ -155,7 +177,7 @@ fn illuminate(p: vec3<f32>, fetched: vec3<f32>, base: vec3<f32>, view_dir: vec3<
 // without shading, ambient occlusion alone lights it (g = light · c · α), or with
 // global light or the light map the gradient-free g = (k_a A + k_d L_0 V_0) · c · α
 // of the key light.
-fn sample_color(p: vec3<f32>, smp: Sample, src: vec4<f32>, m: RayMarch) -> vec3<f32> {
+fn sample_color(p: vec3<f32>, smp: Sample, src: vec4<f32>, m: RayMarch, view: View) -> vec3<f32> {
     if src.a <= 0.0 {
         return src.rgb;
     }
@@ -172,5 +194,5 @@ fn sample_color(p: vec3<f32>, smp: Sample, src: vec4<f32>, m: RayMarch) -> vec3<
     if GRADIENT == 2u && MULTIRES != 0u {
         g = voxel_gradient(p);
     }
-    return illuminate(p, g, src.rgb, m.view_dir, m.rotation, false);
+    return illuminate(p, g, src.rgb, view, m.rotation, false);
 }
