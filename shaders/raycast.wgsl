@@ -105,7 +105,7 @@ fn crosses_a_surface(state: SurfaceMarch, s: f32) -> bool {
 
 // The surfaces crossed between the previous sample and (t, s), refined and shaded,
 // composited in isovalue order.
-fn composite_surfaces(m: RayMarch, state: SurfaceMarch, t: f32, s: f32) -> SurfaceMarch {
+fn composite_surfaces(m: RayMarch, view: View, state: SurfaceMarch, t: f32, s: f32) -> SurfaceMarch {
     var next = state;
     for (var k = 0u; k < u.iso_count; k++) {
         let v = isovalue(k);
@@ -123,7 +123,7 @@ fn composite_surfaces(m: RayMarch, state: SurfaceMarch, t: f32, s: f32) -> Surfa
             let surface = u.iso_colors[k];
             var lit: vec3<f32>;
             if SHADING == 1u {
-                lit = illuminate(p, voxel_gradient(p), surface.rgb, view_of(m.view_dir), m.rotation, true);
+                lit = illuminate(p, voxel_gradient(p), surface.rgb, view, m.rotation, true);
             } else {
                 lit = shade_surface(surface.rgb, scene_gradient(p), m.view_dir);
             }
@@ -136,7 +136,7 @@ fn composite_surfaces(m: RayMarch, state: SurfaceMarch, t: f32, s: f32) -> Surfa
 // The sample (t, s) of step `step` after its surfaces: for hybrid, once a surface
 // has been hit, the DVR sample (lit when SHADING = 1), its opacity corrected for a
 // step of `fraction` · Δ; then it becomes the previous sample.
-fn volume_sample(m: RayMarch, state: SurfaceMarch, step: u32, t: f32, s: f32, fraction: f32) -> SurfaceMarch {
+fn volume_sample(m: RayMarch, view: View, state: SurfaceMarch, step: u32, t: f32, s: f32, fraction: f32) -> SurfaceMarch {
     var next = state;
     if RENDER_MODE == 5u {
         let src = classify(s);
@@ -146,7 +146,7 @@ fn volume_sample(m: RayMarch, state: SurfaceMarch, step: u32, t: f32, s: f32, fr
         if alpha > 0.0 {
             let p = position_at(m, t);
             if SHADING == 1u {
-                rgb = illuminate(p, voxel_gradient(p), src.rgb, view_of(m.view_dir), m.rotation, false);
+                rgb = illuminate(p, voxel_gradient(p), src.rgb, view, m.rotation, false);
             } else {
                 rgb = ambient_light(p, false) * src.rgb;
             }
@@ -180,6 +180,7 @@ fn resample_previous(m: RayMarch, state: SurfaceMarch, step: u32) -> SurfaceMarc
 // not.)
 fn march_surfaces(m: RayMarch) -> SurfaceMarch {
     var state = SurfaceMarch(vec4<f32>(0.0), 0.0, 0.0, NO_STEP, vec4<f32>(0.0, 0.0, 0.0, -1.0));
+    let view = view_of(m.view_dir);
     var i = 0u;
     while i < m.full_steps && state.acc.a < u.ert_threshold {
         var crossed = false;
@@ -206,7 +207,7 @@ fn march_surfaces(m: RayMarch) -> SurfaceMarch {
                     if crossed {
                         break;
                     }
-                    state = volume_sample(m, state, i, t, s, 1.0);
+                    state = volume_sample(m, view, state, i, t, s, 1.0);
                 }
                 if crossed {
                     break;
@@ -215,8 +216,8 @@ fn march_surfaces(m: RayMarch) -> SurfaceMarch {
             i = select(max(i, segment.y), i, crossed);
         }
         if crossed {
-            state = composite_surfaces(m, state, t, s);
-            state = volume_sample(m, state, i, t, s, 1.0);
+            state = composite_surfaces(m, view, state, t, s);
+            state = volume_sample(m, view, state, i, t, s, 1.0);
             i++;
         }
     }
@@ -227,9 +228,9 @@ fn march_surfaces(m: RayMarch) -> SurfaceMarch {
         let t = last_step_t(m);
         let s_last = normalised_scalar(position_at(m, t));
         if state.prev_step != NO_STEP {
-            state = composite_surfaces(m, state, t, s_last);
+            state = composite_surfaces(m, view, state, t, s_last);
         }
-        state = volume_sample(m, state, m.full_steps, t, s_last, m.last_fraction);
+        state = volume_sample(m, view, state, m.full_steps, t, s_last, m.last_fraction);
     }
     return state;
 }
