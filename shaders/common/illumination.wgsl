@@ -61,7 +61,7 @@ fn lights_lit() -> u32 {
 // per sample: the same operations on the same values.)
 struct View {
     dir: vec3<f32>,
-    half_vectors: array<vec3<f32>, 4>,
+    half_vectors: array<vec3<f32>, MAX_LIGHTS>,
 }
 
 fn view_of(dir: vec3<f32>) -> View {
@@ -163,8 +163,7 @@ fn illuminate(p: vec3<f32>, fetched: vec3<f32>, base: vec3<f32>, view: View, rot
     for (var j = 0u; j < lights_lit(); j++) {
         let l = to_light(j, p, 0u, 1u, 0.0).xyz;
         let n_dot_l = max(dot(n, l), 0.0);
-        let point = POINT_LIGHTS == 1u && light.lights[j].vector.w > 0.5;
-        let h = select(view.half_vectors[j], normalize(l - view_dir), point);
+        let h = select(view.half_vectors[j], normalize(l - view_dir), is_point_light(j));
         let specular = select(0.0, pow(max(dot(n, h), 0.0), light.shininess), n_dot_l > 0.0);
         let visibility = light_visibility(j, p, rotation);
         c += visibility * light.lights[j].radiance.rgb

@@ -2,6 +2,9 @@
 // Keep in sync with `LightingUniforms` in crates/lumivox-scene/src/gpu_data.rs
 // (a test compares every member offset).
 
+// MAX_LIGHTS in crates/lumivox-scene/src/lighting.rs.
+const MAX_LIGHTS: u32 = 4u;
+
 struct GpuLight {
     // Towards the light (w = 0, unit length) or the light's position (w = 1); scene space.
     vector: vec4<f32>,
@@ -11,7 +14,7 @@ struct GpuLight {
 }
 
 struct LightingUniforms {
-    lights: array<GpuLight, 4>,
+    lights: array<GpuLight, MAX_LIGHTS>,
     scene_from_tex: mat4x4<f32>,
     light_count: u32,
     two_sided: u32,

@@ -31,12 +31,17 @@ const GOLDEN_ANGLE: f32 = 2.39996323;
 // Kernels that do not set it handle every kind.
 override POINT_LIGHTS: u32 = 1u;
 
+// Whether light j is a point light (never, when POINT_LIGHTS = 0).
+fn is_point_light(j: u32) -> bool {
+    return POINT_LIGHTS == 1u && light.lights[j].vector.w > 0.5;
+}
+
 // The unit direction (scene space) towards light j from texture position p (xyz)
 // and the distance to the light (w; 3.4e38 for directional), for sample k of n on
 // the light's disc. Only point lights need p's scene position.
 fn to_light(j: u32, p: vec3<f32>, k: u32, n: u32, rotation: f32) -> vec4<f32> {
     let l = light.lights[j];
-    let point = POINT_LIGHTS == 1u && l.vector.w > 0.5;
+    let point = is_point_light(j);
     var d = l.vector.xyz;
     var dist = 3.4e38;
     var x = vec3<f32>(0.0);
