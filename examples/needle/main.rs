@@ -103,6 +103,12 @@ fn texture(ctx: &GpuContext, size: [u32; 2], format: wgpu::TextureFormat) -> wgp
 }
 
 fn main() -> Result<()> {
+    // Quiet on a headless machine (no Wayland session): see the README.
+    // SAFETY: first thing in main, before any other thread starts.
+    #[allow(unsafe_code)]
+    unsafe {
+        lumivox::quiet_headless_device_select()
+    };
     let mut args = std::env::args().skip(1);
     let out = args.next().unwrap_or_else(|| "needle.png".into());
     let edge: u32 = args

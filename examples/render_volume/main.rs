@@ -6,6 +6,12 @@
 use lumivox::{Camera, GpuContext, GpuVolume, Preset, RenderSettings, RenderTarget, Renderer};
 
 fn main() -> anyhow::Result<()> {
+    // Quiet on a headless machine (no Wayland session): see the README.
+    // SAFETY: first thing in main, before any other thread starts.
+    #[allow(unsafe_code)]
+    unsafe {
+        lumivox::quiet_headless_device_select()
+    };
     let mut args = std::env::args().skip(1);
     let volume = match args.next() {
         Some(path) => lumivox::volume::load(path)?,

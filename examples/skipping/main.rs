@@ -16,6 +16,12 @@ use lumivox::{
 };
 
 fn main() -> Result<()> {
+    // Quiet on a headless machine (no Wayland session): see the README.
+    // SAFETY: first thing in main, before any other thread starts.
+    #[allow(unsafe_code)]
+    unsafe {
+        lumivox::quiet_headless_device_select()
+    };
     let mut args = std::env::args().skip(1);
     let dir = PathBuf::from(args.next().unwrap_or_else(|| ".".into()));
     let edge: u32 = args
