@@ -14,7 +14,6 @@
 #import "common/brick_uniforms.wgsl"
 #import "common/tf_table.wgsl"
 
-@group(0) @binding(0) var<uniform> b: BrickUniforms;
 @group(0) @binding(1) var<storage, read> minmax: array<vec2<f32>>;
 // P[0..=N]: how many table entries before k have non-zero opacity.
 @group(0) @binding(2) var<storage, read> opacity_prefix: array<u32, TF_TABLE_LEN + 1u>;
@@ -31,7 +30,7 @@ fn occupied_by_tf(s_lo: f32, s_hi: f32) -> bool {
 fn occupied_by_iso(s_lo: f32, s_hi: f32) -> bool {
     var hit = false;
     for (var k = 0u; k < b.iso_count; k++) {
-        let v = b.iso_values[k / 4u][k % 4u];
+        let v = brick_uniforms.iso_values[k / 4u][k % 4u];
         hit = hit || (v >= s_lo && v <= s_hi);
     }
     return hit;
@@ -39,6 +38,7 @@ fn occupied_by_iso(s_lo: f32, s_hi: f32) -> bool {
 
 @compute @workgroup_size(64, 1, 1)
 fn brick_classify_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    read_brick_uniforms();
     let count = b.brick_grid.x * b.brick_grid.y * b.brick_grid.z;
     if gid.x >= count {
         return;

@@ -15,7 +15,6 @@ override AXIS: u32 = 0u;
 // Keep equal to lumivox_scene::bricks::MAX_BRICK_DISTANCE.
 const MAX_BRICK_DISTANCE: i32 = 8;
 
-@group(0) @binding(0) var<uniform> b: BrickUniforms;
 // Pass x reads the occupancy flags; passes y and z the previous pass's distances.
 @group(0) @binding(1) var<storage, read> source: array<u32>;
 @group(0) @binding(2) var<storage, read_write> distance: array<u32>;
@@ -37,6 +36,7 @@ fn source_distance(c: vec3<i32>) -> i32 {
 
 @compute @workgroup_size(64, 1, 1)
 fn brick_distance_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    read_brick_uniforms();
     let g = b.brick_grid;
     if gid.x >= g.x * g.y * g.z {
         return;

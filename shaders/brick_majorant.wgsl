@@ -7,7 +7,6 @@
 #import "common/brick_uniforms.wgsl"
 #import "common/tf_table.wgsl"
 
-@group(0) @binding(0) var<uniform> b: BrickUniforms;
 @group(0) @binding(1) var<storage, read> minmax: array<vec2<f32>>;
 @group(0) @binding(2) var<storage, read> tf_pairs: array<vec4<u32>, TF_TABLE_LEN>;
 @group(0) @binding(3) var<storage, read_write> alpha_max: array<f32>;
@@ -19,6 +18,7 @@ fn table_alpha(k: u32) -> f32 {
 
 @compute @workgroup_size(64, 1, 1)
 fn brick_majorant_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    read_brick_uniforms();
     let count = b.brick_grid.x * b.brick_grid.y * b.brick_grid.z;
     if gid.x >= count {
         return;

@@ -5,12 +5,12 @@
 
 #import "common/brick_uniforms.wgsl"
 
-@group(0) @binding(0) var<uniform> b: BrickUniforms;
 @group(0) @binding(1) var volume_tex: texture_3d<f32>;
 @group(0) @binding(2) var<storage, read_write> minmax: array<vec2<f32>>;
 
 @compute @workgroup_size(4, 4, 4)
 fn brick_minmax_main(@builtin(global_invocation_id) brick: vec3<u32>) {
+    read_brick_uniforms();
     if any(brick >= b.brick_grid) {
         return;
     }

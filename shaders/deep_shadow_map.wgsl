@@ -78,6 +78,8 @@ fn finish(base: u32, c: ptr<function, Compressor>) {
 
 @compute @workgroup_size(8, 8, 1)
 fn deep_shadow_map_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    read_raycast_uniforms();
+    read_lighting_uniforms();
     if any(gid.xy >= vec2<u32>(light.map_size)) {
         return;
     }

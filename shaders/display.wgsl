@@ -29,7 +29,15 @@ struct DisplayUniforms {
 @group(0) @binding(0) var linear_image: texture_2d<f32>;
 @group(0) @binding(1) var display_image: texture_storage_2d<rgba8unorm, write>;
 @group(0) @binding(2) var<storage, read_write> running_sum: array<vec4<f32>>;
-@group(0) @binding(3) var<uniform> d: DisplayUniforms;
+@group(0) @binding(3) var<uniform> display_uniforms: DisplayUniforms;
+// Read once per invocation into `d` (see read_raycast_uniforms in
+// common/raycast_bindings.wgsl).
+var<private> d: DisplayUniforms;
+
+fn read_display_uniforms() {
+    d = display_uniforms;
+}
+
 @group(0) @binding(4) var<storage, read_write> running_square: array<f32>;
 
 fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
@@ -53,6 +61,7 @@ fn tone_map(c: vec3<f32>) -> vec3<f32> {
 
 @compute @workgroup_size(8, 8, 1)
 fn display_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    read_display_uniforms();
     let size = textureDimensions(linear_image);
     if any(gid.xy >= size) {
         return;

@@ -7,6 +7,7 @@
 
 @compute @workgroup_size(8, 8, 1)
 fn fetch_ceiling_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    read_raycast_uniforms();
     if any(gid.xy >= u.image_size) {
         return;
     }

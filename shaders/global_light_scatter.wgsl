@@ -21,7 +21,7 @@ fn henyey_greenstein(cos_theta: f32) -> f32 {
 }
 
 fn scatter_direction(p: vec3<f32>, j: u32) -> vec3<f32> {
-    let dir = tex_from_scene3() * gl.directions[j].xyz;
+    let dir = tex_from_scene3() * global_uniforms.directions[j].xyz;
     let delta = gl.radius_scene / f32(gl.samples);
     // The table's opacity is for a step of table_step_voxels (index-space) voxels.
     let delta_steps = delta * length(dir * u.volume_dims) / gl.table_step_voxels;
@@ -39,6 +39,9 @@ fn scatter_direction(p: vec3<f32>, j: u32) -> vec3<f32> {
 
 @compute @workgroup_size(4, 4, 4)
 fn global_light_scatter_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    read_raycast_uniforms();
+    read_lighting_uniforms();
+    read_global_uniforms();
     if any(gid >= gl.map_dims) {
         return;
     }
@@ -51,7 +54,7 @@ fn global_light_scatter_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var sum = vec3<f32>(0.0);
     var weight = 0.0;
     for (var j = gl.first; j < gl.first + gl.count; j++) {
-        let w = henyey_greenstein(dot(gl.directions[j].xyz, l));
+        let w = henyey_greenstein(dot(global_uniforms.directions[j].xyz, l));
         sum += w * scatter_direction(p, j);
         weight += w;
     }

@@ -27,6 +27,9 @@ fn max_voxels_of_segment() -> f32 {
 
 @compute @workgroup_size(4, 4, 4)
 fn global_light_segments_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    read_raycast_uniforms();
+    read_lighting_uniforms();
+    read_global_uniforms();
     if any(gid >= gl.map_dims) {
         return;
     }

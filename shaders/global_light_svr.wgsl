@@ -9,6 +9,9 @@
 
 @compute @workgroup_size(4, 4, 4)
 fn global_light_svr_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    read_raycast_uniforms();
+    read_lighting_uniforms();
+    read_global_uniforms();
     if any(gid >= gl.svr_dims) {
         return;
     }

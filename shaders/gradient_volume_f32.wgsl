@@ -8,6 +8,7 @@
 
 @compute @workgroup_size(4, 4, 4)
 fn gradient_volume_f32_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    read_raycast_uniforms();
     if any(vec3<f32>(gid) >= u.volume_dims) {
         return;
     }

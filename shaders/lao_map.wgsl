@@ -22,19 +22,26 @@
 
 @group(2) @binding(0) var lao_out: texture_storage_3d<rgba16float, write>;
 @group(2) @binding(1) var lao_previous: texture_3d<f32>;
-@group(2) @binding(2) var<uniform> lao: LaoUniforms;
+@group(2) @binding(2) var<uniform> lao_uniforms: LaoUniforms;
+// Read once per invocation into `lao` (see read_raycast_uniforms in
+// common/raycast_bindings.wgsl); arrays are read from the block.
+var<private> lao: LaoUniforms;
+
+fn read_lao_uniforms() {
+    lao = lao_uniforms;
+}
 
 fn emission_strength(s: f32) -> f32 {
     let x = s * f32(EMISSION_TABLE_LEN - 1u);
     let i = min(u32(x), EMISSION_TABLE_LEN - 2u);
     let j = i + 1u;
-    return mix(lao.emission[i / 4u][i % 4u], lao.emission[j / 4u][j % 4u], x - f32(i));
+    return mix(lao_uniforms.emission[i / 4u][i % 4u], lao_uniforms.emission[j / 4u][j % 4u], x - f32(i));
 }
 
 // (emitted light, occlusion light I_k) along direction k from texture position p.
 fn lao_direction(p: vec3<f32>, k: u32) -> vec4<f32> {
     let tex_from_scene3 = mat3x3<f32>(u.tex_from_scene[0].xyz, u.tex_from_scene[1].xyz, u.tex_from_scene[2].xyz);
-    let dir = tex_from_scene3 * lao.directions[k].xyz;
+    let dir = tex_from_scene3 * lao_uniforms.directions[k].xyz;
     let delta = (lao.radius_scene - lao.start_scene) / f32(lao.samples);
     // The table's opacity is for a step of table_step_voxels (index-space) voxels.
     let delta_steps = delta * length(dir * u.volume_dims) / lao.table_step_voxels;
@@ -60,6 +67,8 @@ fn lao_direction(p: vec3<f32>, k: u32) -> vec4<f32> {
 
 @compute @workgroup_size(4, 4, 4)
 fn lao_map_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    read_raycast_uniforms();
+    read_lao_uniforms();
     if any(gid >= lao.map_dims) {
         return;
     }

@@ -32,7 +32,14 @@ struct McIsoUniforms {
 }
 
 @group(0) @binding(7) var gbuffer: texture_2d<f32>;
-@group(2) @binding(0) var<uniform> mc: McIsoUniforms;
+@group(2) @binding(0) var<uniform> mc_iso_uniforms: McIsoUniforms;
+// Read once per invocation into `mc` (see read_raycast_uniforms in
+// common/raycast_bindings.wgsl).
+var<private> mc: McIsoUniforms;
+
+fn read_mc_iso_uniforms() {
+    mc = mc_iso_uniforms;
+}
 
 fn lowest_isovalue() -> f32 {
     var v = isovalue(0u);
@@ -141,6 +148,9 @@ fn scattered_light(p: vec3<f32>, n: vec3<f32>, c: vec3<f32>, state: ptr<function
 
 @compute @workgroup_size(8, 8, 1)
 fn mc_iso_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    read_raycast_uniforms();
+    read_lighting_uniforms();
+    read_mc_iso_uniforms();
     if any(gid.xy >= u.image_size) {
         return;
     }
@@ -149,7 +159,7 @@ fn mc_iso_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var out = behind;
     if hit.w >= 0.0 {
         let p = hit.xyz;
-        let surface = u.iso_colors[nearest_surface(normalised_scalar(p))];
+        let surface = raycast_uniforms.iso_colors[nearest_surface(normalised_scalar(p))];
         let c = surface.rgb;
         let view_dir = camera_ray_at(gid.xy, primary_offset(gid.xy)).dir;
         let n = facing_normal(p, -view_dir);

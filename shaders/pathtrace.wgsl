@@ -59,6 +59,9 @@ fn direct_light(p: vec3<f32>, d_in: vec3<f32>, last: bool, state: ptr<function, 
 
 @compute @workgroup_size(8, 8, 1)
 fn pathtrace_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    read_raycast_uniforms();
+    read_lighting_uniforms();
+    read_path_uniforms();
     if any(gid.xy >= u.image_size) {
         return;
     }

@@ -120,7 +120,7 @@ fn composite_surfaces(m: RayMarch, view: View, state: SurfaceMarch, t: f32, s: f
                 next.acc = vec4<f32>(0.0, 0.0, 0.0, 1.0);
                 return next;
             }
-            let surface = u.iso_colors[k];
+            let surface = raycast_uniforms.iso_colors[k];
             var lit: vec3<f32>;
             if SHADING == 1u {
                 lit = illuminate(p, voxel_gradient(p), surface.rgb, view, m.rotation, true);
@@ -259,6 +259,8 @@ fn march_projection(m: RayMarch) -> f32 {
 
 @compute @workgroup_size(8, 8, 1)
 fn raycast_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    read_raycast_uniforms();
+    read_lighting_uniforms();
     if any(gid.xy >= u.image_size) {
         return;
     }

@@ -32,6 +32,8 @@ fn curvature_color(mean_per_voxel: f32) -> vec3<f32> {
 
 @compute @workgroup_size(8, 8, 1)
 fn shade_deferred_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    read_raycast_uniforms();
+    read_lighting_uniforms();
     if any(gid.xy >= u.image_size) {
         return;
     }
@@ -40,7 +42,7 @@ fn shade_deferred_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var out = behind;
     if hit.w >= 0.0 {
         let p = hit.xyz;
-        let surface = u.iso_colors[nearest_surface(normalised_scalar(p))];
+        let surface = raycast_uniforms.iso_colors[nearest_surface(normalised_scalar(p))];
         var color = surface.rgb;
         var gradient = vec3<f32>(0.0);
         if u.curvature_color == 1u {

@@ -19,6 +19,8 @@ fn shadow_voxel_position(v: vec3<u32>) -> vec3<f32> {
 
 @compute @workgroup_size(4, 4, 4)
 fn shadow_volume_rays_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    read_raycast_uniforms();
+    read_lighting_uniforms();
     if any(gid >= light.shadow_volume_dims) {
         return;
     }

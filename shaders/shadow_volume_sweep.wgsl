@@ -34,7 +34,14 @@ override LIGHT_MAP: u32 = 0u;
 // Two slices (this one, the one before) × n directions × (T, and I for the light
 // map) of RGB light.
 @group(2) @binding(1) var<storage, read_write> slices: array<vec4<f32>>;
-@group(2) @binding(2) var<uniform> sweep: SweepStep;
+@group(2) @binding(2) var<uniform> sweep_uniforms: SweepStep;
+// Read once per invocation into `sweep` (see read_raycast_uniforms in
+// common/raycast_bindings.wgsl).
+var<private> sweep: SweepStep;
+
+fn read_sweep_uniforms() {
+    sweep = sweep_uniforms;
+}
 
 // The other two axes of the sweep axis, and the axis itself, as a permutation.
 fn axes() -> vec3<u32> {
@@ -91,6 +98,9 @@ fn blurred_indirect(ping: u32, direction: u32, c: vec2<f32>, r: f32) -> vec3<f32
 
 @compute @workgroup_size(8, 8, 1)
 fn shadow_volume_sweep_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    read_raycast_uniforms();
+    read_lighting_uniforms();
+    read_sweep_uniforms();
     let d = slice_dims();
     if any(gid.xy >= d) {
         return;

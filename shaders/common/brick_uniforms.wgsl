@@ -1,4 +1,5 @@
-// The uniform block of the brick kernels (brick_minmax.wgsl, brick_classify.wgsl).
+// The uniform block of the brick kernels (brick_minmax.wgsl, brick_classify.wgsl,
+// brick_distance.wgsl, brick_majorant.wgsl), bound at group 0, binding 0.
 // Keep in sync with `BrickUniforms` in crates/lumivox-scene/src/gpu_data.rs.
 
 struct BrickUniforms {
@@ -13,4 +14,13 @@ struct BrickUniforms {
     _pad0: u32,
     // Normalised isovalues, four per vector.
     iso_values: array<vec4<f32>, 2>,
+}
+
+@group(0) @binding(0) var<uniform> brick_uniforms: BrickUniforms;
+// Read once per invocation into `b` (see read_raycast_uniforms in
+// common/raycast_bindings.wgsl); arrays are read from the block.
+var<private> b: BrickUniforms;
+
+fn read_brick_uniforms() {
+    b = brick_uniforms;
 }

@@ -17,7 +17,14 @@
 @group(2) @binding(2) var svr: texture_3d<f32>;
 // The in-scattering map of `first` directions.
 @group(2) @binding(3) var scatter_previous: texture_3d<f32>;
-@group(2) @binding(4) var<uniform> gl: GlobalUniforms;
+@group(2) @binding(4) var<uniform> global_uniforms: GlobalUniforms;
+// Read once per invocation into `gl` (see read_raycast_uniforms in
+// common/raycast_bindings.wgsl); arrays are read from the block.
+var<private> gl: GlobalUniforms;
+
+fn read_global_uniforms() {
+    gl = global_uniforms;
+}
 
 fn tex_from_scene3() -> mat3x3<f32> {
     return mat3x3<f32>(u.tex_from_scene[0].xyz, u.tex_from_scene[1].xyz, u.tex_from_scene[2].xyz);

@@ -20,7 +20,7 @@ const K_SPECULAR: f32 = 0.3;
 const SHININESS: f32 = 40.0;
 
 fn isovalue(k: u32) -> f32 {
-    return u.iso_values[k / 4u][k % 4u];
+    return raycast_uniforms.iso_values[k / 4u][k % 4u];
 }
 
 // The surface whose isovalue is nearest to the field value s (the one a G-buffer

@@ -3,7 +3,19 @@
 
 #import "common/lighting_uniforms.wgsl"
 
-@group(1) @binding(0) var<uniform> light: LightingUniforms;
+@group(1) @binding(0) var<uniform> lighting_uniforms: LightingUniforms;
+// The block's values for this invocation, as `u` for the ray-casting block
+// (common/raycast_bindings.wgsl): every kernel that imports this file calls
+// read_lighting_uniforms() first and reads `light`. The light loops have a constant
+// length in the ray-casting kernels (LIGHT_COUNT, unrolled), so `light.lights[j]`
+// is read at constant indices there; the path tracer's loop over light_count runs
+// once per path vertex.
+var<private> light: LightingUniforms;
+
+fn read_lighting_uniforms() {
+    light = lighting_uniforms;
+}
+
 // ∇ of the raw texel value per voxel (xyz), when precomputed: the gradient volume
 // (the value in w), or a multiresolution volume's gradient atlas (w unused).
 @group(1) @binding(1) var gradient_tex: texture_3d<f32>;

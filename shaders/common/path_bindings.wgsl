@@ -17,7 +17,15 @@ struct PathUniforms {
     sigma_per_depth: f32,
 }
 
-@group(2) @binding(0) var<uniform> pt: PathUniforms;
+@group(2) @binding(0) var<uniform> path_uniforms: PathUniforms;
+// Read once per invocation into `pt` (see read_raycast_uniforms in
+// common/raycast_bindings.wgsl).
+var<private> pt: PathUniforms;
+
+fn read_path_uniforms() {
+    pt = path_uniforms;
+}
+
 // Per brick: the largest table opacity any sample in it can have (brick_majorant.wgsl).
 @group(2) @binding(1) var<storage, read> brick_alpha_max: array<f32>;
 // The environment's sampling CDFs: env_grid_h + 1 row values, then env_grid_w + 1

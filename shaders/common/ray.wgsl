@@ -109,7 +109,7 @@ const MAX_STEPS: f32 = 1048576.0;
 fn kept(p: vec3<f32>) -> bool {
     var inside = all(p >= u.crop_min) && all(p <= u.crop_max);
     for (var k = 0u; k < u.clip_count; k++) {
-        inside = inside && dot(u.clip_planes[k].xyz, p) + u.clip_planes[k].w >= 0.0;
+        inside = inside && dot(raycast_uniforms.clip_planes[k].xyz, p) + raycast_uniforms.clip_planes[k].w >= 0.0;
     }
     return inside;
 }
@@ -131,7 +131,7 @@ fn read_by_visible_samples(p: vec3<f32>) -> bool {
 fn clip_segment(origin: vec3<f32>, dir: vec3<f32>, segment: vec2<f32>) -> vec2<f32> {
     var t = segment;
     for (var k = 0u; k < u.clip_count; k++) {
-        let p = u.clip_planes[k];
+        let p = raycast_uniforms.clip_planes[k];
         let s0 = dot(p.xyz, origin) + p.w;
         let rate = dot(p.xyz, dir);
         if rate > 0.0 {

@@ -3,7 +3,25 @@
 #import "common/raycast_uniforms.wgsl"
 #import "common/tf_table.wgsl"
 
-@group(0) @binding(0) var<uniform> u: RaycastUniforms;
+@group(0) @binding(0) var<uniform> raycast_uniforms: RaycastUniforms;
+// The block's values for this invocation: every kernel that imports this file calls
+// read_raycast_uniforms() first, and its code reads `u`, never the block, except for
+// the arrays indexed by a loop over a uniform count (clip_planes, iso_values,
+// iso_colors), which are read from the block (see read_raycast_uniforms).
+var<private> u: RaycastUniforms;
+
+// Reads the uniform block once, at the start of the kernel. On lavapipe (Mesa 22.3)
+// a uniform read further in, inside the kernel's loops and branches, compiled to a
+// gather, one load per lane with a bounds check, at every use: 73 of them in the DVR
+// kernel, about a quarter of its own instructions (docs/performance.md). Read here,
+// each value is one load per invocation and then lives in registers; on GPUs it is
+// the same uniform load, hoisted. The arrays stay in the block: a loop over a
+// uniform count indexes them, and a private array indexed so would live in scratch
+// memory on a GPU (the copy's arrays are never read, so the compiler drops them).
+fn read_raycast_uniforms() {
+    u = raycast_uniforms;
+}
+
 @group(0) @binding(1) var volume_tex: texture_3d<f32>;
 @group(0) @binding(2) var linear_clamp: sampler;
 // The baked transfer function: a 1D texture of TF_TABLE_LEN rgba16float texels,

@@ -353,3 +353,112 @@ fn brick_distance_cap_matches_the_host() {
         ref other => panic!("MAX_BRICK_DISTANCE is not an i32 literal: {other:?}"),
     }
 }
+
+/// The private copies of uniform blocks (`u`, `light`): globals in the private
+/// space whose type is that of a uniform block the module binds, each with its block.
+fn private_copies(
+    module: &naga::Module,
+) -> Vec<(
+    naga::Handle<naga::GlobalVariable>,
+    naga::Handle<naga::GlobalVariable>,
+)> {
+    let globals = &module.global_variables;
+    let mut pairs = Vec::new();
+    for (copy, c) in globals.iter() {
+        if c.space != naga::AddressSpace::Private {
+            continue;
+        }
+        if let Some((block, _)) = globals
+            .iter()
+            .find(|(_, b)| b.space == naga::AddressSpace::Uniform && b.ty == c.ty)
+        {
+            pairs.push((copy, block));
+        }
+    }
+    pairs
+}
+
+/// Whether `f` stores the whole block into the copy: `copy = block;`.
+fn copies_block(
+    f: &naga::Function,
+    copy: naga::Handle<naga::GlobalVariable>,
+    block: naga::Handle<naga::GlobalVariable>,
+) -> bool {
+    f.body.iter().any(|s| match s {
+        naga::Statement::Store { pointer, value } => {
+            matches!(f.expressions[*pointer], naga::Expression::GlobalVariable(g) if g == copy)
+                && matches!(f.expressions[*value], naga::Expression::Load { pointer: p }
+                    if matches!(f.expressions[p], naga::Expression::GlobalVariable(g) if g == block))
+        }
+        _ => false,
+    })
+}
+
+/// Kernels read each uniform block once, first, into its private copy
+/// (common/raycast_bindings.wgsl says why): the entry point's leading calls include
+/// the one that copies it, and the rest of the code reads the copy. Only the block's
+/// array members (indexed by loops over uniform counts) are read from the block.
+#[test]
+fn kernels_read_their_uniform_blocks_once_first() {
+    let mut checked = 0;
+    for k in KERNELS {
+        let (module, _) = validate(k.file).unwrap();
+        let ep = module
+            .entry_points
+            .iter()
+            .find(|e| e.name == k.entry_point)
+            .unwrap();
+        let leading_calls: Vec<&naga::Function> = ep
+            .function
+            .body
+            .iter()
+            .filter(|s| !matches!(s, naga::Statement::Emit(_)))
+            .map_while(|s| match s {
+                naga::Statement::Call { function, .. } => Some(&module.functions[*function]),
+                _ => None,
+            })
+            .collect();
+        for (copy, block) in private_copies(&module) {
+            let name = module.global_variables[copy]
+                .name
+                .clone()
+                .unwrap_or_default();
+            assert!(
+                leading_calls.iter().any(|f| copies_block(f, copy, block)),
+                "{}: {} does not begin by reading `{name}` from its uniform block",
+                k.file,
+                k.entry_point
+            );
+            checked += 1;
+            let members = match &module.types[module.global_variables[block].ty].inner {
+                naga::TypeInner::Struct { members, .. } => members.clone(),
+                other => panic!("uniform block of `{name}` is not a struct: {other:?}"),
+            };
+            let functions = module
+                .functions
+                .iter()
+                .map(|(_, f)| f)
+                .chain(std::iter::once(&ep.function));
+            for f in functions {
+                for (_, e) in f.expressions.iter() {
+                    if let naga::Expression::AccessIndex { base, index } = e
+                        && matches!(f.expressions[*base], naga::Expression::GlobalVariable(g) if g == block)
+                    {
+                        let member = &members[*index as usize];
+                        assert!(
+                            matches!(module.types[member.ty].inner, naga::TypeInner::Array { .. }),
+                            "{}: {} reads {:?} from the uniform block; read it from `{name}`",
+                            k.file,
+                            f.name.as_deref().unwrap_or(k.entry_point),
+                            member.name
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        checked >= 20,
+        "expected the ray-casting kernels' copies, checked {checked}"
+    );
+}
