@@ -45,15 +45,22 @@ fn every_common_file_is_imported_somewhere() {
     }
 }
 
+/// A kernel's validated module and the index of its entry point in it.
+fn kernel_module(k: &lumivox_shaders::Kernel) -> (naga::Module, usize) {
+    let (module, _) = validate(k.file).unwrap();
+    let index = module
+        .entry_points
+        .iter()
+        .position(|e| e.name == k.entry_point)
+        .unwrap_or_else(|| panic!("{} has no entry point {}", k.file, k.entry_point));
+    (module, index)
+}
+
 #[test]
 fn kernels_have_their_entry_points_and_workgroup_size() {
     for k in KERNELS {
-        let (module, _) = validate(k.file).unwrap();
-        let ep = module
-            .entry_points
-            .iter()
-            .find(|e| e.name == k.entry_point)
-            .unwrap_or_else(|| panic!("{} has no entry point {}", k.file, k.entry_point));
+        let (module, index) = kernel_module(k);
+        let ep = &module.entry_points[index];
         assert_eq!(ep.stage, naga::ShaderStage::Compute);
         assert_eq!(ep.workgroup_size, k.workgroup_size, "{}", k.file);
     }
@@ -402,12 +409,8 @@ fn copies_block(
 fn kernels_read_their_uniform_blocks_once_first() {
     let mut checked = 0;
     for k in KERNELS {
-        let (module, _) = validate(k.file).unwrap();
-        let ep = module
-            .entry_points
-            .iter()
-            .find(|e| e.name == k.entry_point)
-            .unwrap();
+        let (module, index) = kernel_module(k);
+        let ep = &module.entry_points[index];
         let leading_calls: Vec<&naga::Function> = ep
             .function
             .body
