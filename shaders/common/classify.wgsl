@@ -1,10 +1,14 @@
 // Post-classification: interpolate the scalar trilinearly, map it to [0, 1], then
-// interpolate the transfer-function table linearly at it.
+// look the transfer function up in its baked table at the nearest entry.
 //
-// The table is the classic 1D TF texture (rgba16float) read through the linear
-// sampler: the texture unit does the interpolation on GPUs, and on
-// CPUs (lavapipe) its sampler fetches all lanes at once, where a storage-buffer load
-// at a per-lane index goes lane by lane (2.2x slower DVR, docs/performance.md).
+// The table is the classic 1D TF texture (rgba16float). With TF_TABLE_LEN = 4096
+// entries the nearest entry is at most 1/8190 away from the value, below what an
+// 8-bit volume resolves (1/255), so a linear filter between entries changes no
+// image (docs/performance.md: RMS 0.0001-0.0002 against the linearly filtered 1024
+// table on the three peer scenes). A texel load is a texture read, which lavapipe
+// fetches for all lanes at once (a storage-buffer load at a per-lane index goes
+// lane by lane: 2.2x slower DVR), and one texel is half the work of the filtered
+// two: plain DVR went from 0.63-0.65 to 0.71-0.72 of the fetch-only ceiling.
 
 #import "common/raycast_bindings.wgsl"
 #import "common/multires.wgsl"
@@ -23,11 +27,9 @@ fn normalised_scalar(pos_in_tex: vec3<f32>) -> f32 {
     return clamp(texel * u.value_scale + u.value_offset, 0.0, 1.0);
 }
 
-// Entry i holds v = i / (N − 1) and sits at the centre of texel i, u = (i + ½) / N,
-// so v maps to u = (v (N − 1) + ½) / N, and the linear sampler interpolates the two
-// entries around it; s is already clamped to [0, 1].
+// Entry i holds v = i / (N − 1), so the entry nearest v is i = ⌊v (N − 1) + ½⌋,
+// which lies in 0 ..= N − 1 since s is already clamped to [0, 1].
 fn classify(s: f32) -> vec4<f32> {
-    let n = f32(TF_TABLE_LEN);
-    let u_tf = (s * (n - 1.0) + 0.5) / n;
-    return textureSampleLevel(tf_table, linear_clamp, u_tf, 0.0);
+    let nearest_entry = i32(s * f32(TF_TABLE_LEN - 1u) + 0.5);
+    return textureLoad(tf_table, nearest_entry, 0);
 }

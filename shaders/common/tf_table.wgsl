@@ -1,3 +1,3 @@
 // Entries in the baked transfer-function table.
 // Keep equal to lumivox_scene::TF_TABLE_LEN (checked by a test).
-const TF_TABLE_LEN: u32 = 1024u;
+const TF_TABLE_LEN: u32 = 4096u;

@@ -351,6 +351,18 @@ pub fn max_abs_diff(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
         .fold(0.0, f32::max)
 }
 
+/// The largest change of any channel between neighbouring entries of the TF table
+/// the kernels read for `settings`. Classification takes the nearest entry, so a
+/// scalar that rounds the other way (the same sample at another atlas position, or
+/// from another filter order) changes its classified colour by at most this much:
+/// the bound for comparisons of images that should be equal but for such roundings.
+pub fn tf_entry_step(tf: &TransferFunction, settings: &RenderSettings) -> f32 {
+    Renderer::transfer_table(tf, settings)
+        .windows(2)
+        .flat_map(|w| (0..4).map(move |c| (w[1][c] - w[0][c]).abs()))
+        .fold(0.0, f32::max)
+}
+
 /// A volume from a function of the voxel index.
 pub fn volume_from_fn(dims: [u32; 3], f: impl Fn(u32, u32, u32) -> f32) -> Volume {
     let mut data = Vec::new();

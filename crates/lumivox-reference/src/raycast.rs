@@ -360,15 +360,9 @@ pub fn normalised_scalar(inp: &Inputs<'_>, pos_in_tex: Vec3) -> f32 {
 }
 
 pub fn classify(inp: &Inputs<'_>, s: f32) -> Vec4 {
-    let table = inp.tf_table;
-    let last = table.len() as u32 - 1;
-    let x = s * last as f32;
-    let i = (x as u32).min(last - 1);
-    let (a, b) = (
-        Vec4::from(table[i as usize]),
-        Vec4::from(table[i as usize + 1]),
-    );
-    a.lerp(b, x - i as f32)
+    let last = inp.tf_table.len() - 1;
+    let nearest_entry = (s * last as f32 + 0.5) as usize;
+    Vec4::from(inp.tf_table[nearest_entry])
 }
 
 // ---- common/isosurface.wgsl ----

@@ -83,7 +83,7 @@ impl Renderer {
             path_tracer,
             mc_iso,
             sampler,
-            tf_table: TransferTable::new(ctx),
+            tf_table: TransferTable::new(ctx)?,
             classifier: BrickClassifier::new(ctx)?,
             no_geometry: NoGeometry::new(ctx),
             timer: None,

@@ -1,10 +1,10 @@
 //! The baked transfer-function table on the GPU.
 //!
 //! `TF_TABLE_LEN` entries, rounded to f16, twice over:
-//! - as a 1D rgba16float texture of `TF_TABLE_LEN` texels, which `classify` samples
-//!   through the linear sampler: the texture unit interpolates the two entries
-//!   around the sample's value (tutorial, "post-classification" with a 1D TF
-//!   texture);
+//! - as a 1D rgba16float texture of `TF_TABLE_LEN` texels, which `classify` reads
+//!   at the entry nearest the sample's value (tutorial, "post-classification" with
+//!   a 1D TF texture; 4096 entries make the nearest one as good as the linear
+//!   filter between two, docs/performance.md);
 //! - as a storage buffer of entry *pairs* (element `i` holds entries `i` and `i + 1`
 //!   as four `pack2x16float` words), for the kernels that read opacities as words
 //!   (the path tracer's majorant grid).
@@ -13,14 +13,15 @@
 //! storage buffer at a per-lane index one lane at a time, while its sampler fetches
 //! all lanes together (docs/performance.md: DVR went from 0.25 to 0.62 of the
 //! fetch-only ceiling on an AMD EPYC; a one-row 2D texture gave 0.55, since its
-//! bilinear sample reads 4 texels where a 1D one reads 2).
+//! bilinear sample reads 4 texels where a 1D one reads 2, and the nearest entry of
+//! a 4× longer table, one texel, gives 0.69–0.71).
 //!
 //! It is re-baked only when what it depends on changes: the TF itself, and the
 //! step length for compositing modes (opacity correction).
 
 use lumivox_scene::{RenderSettings, TF_TABLE_LEN, TransferFunction};
 
-use crate::GpuContext;
+use crate::{GpuContext, RenderError};
 
 #[derive(Debug, Clone, PartialEq)]
 struct BakeKey {
@@ -55,7 +56,7 @@ pub(crate) struct TransferTable {
     /// Entry pairs for kernels that read the table as words (the majorant grid).
     pub buffer: wgpu::Buffer,
     /// The table as a 1D rgba16float texture of `TF_TABLE_LEN` texels, which the ray-casting
-    /// kernels sample through the linear sampler (`classify`).
+    /// kernels read at the nearest entry (`classify`).
     pub texture: wgpu::Texture,
     pub view: wgpu::TextureView,
     /// `P[k]`, `k = 0..=N`: how many entries before `k` have opacity > 0
@@ -88,7 +89,17 @@ fn packed_pairs(table: &[[f32; 4]]) -> Vec<[u32; 4]> {
 }
 
 impl TransferTable {
-    pub fn new(ctx: &GpuContext) -> Self {
+    /// Fails where the device's 1D texture limit is below `TF_TABLE_LEN` (every
+    /// Vulkan, Metal and D3D12 device has at least 4096; WebGPU's default is 8192).
+    pub fn new(ctx: &GpuContext) -> Result<Self, RenderError> {
+        let max = ctx.device.limits().max_texture_dimension_1d;
+        if max < TF_TABLE_LEN as u32 {
+            return Err(RenderError::Unsupported(format!(
+                "the transfer-function table needs a 1D texture of {TF_TABLE_LEN} texels, \
+                 and this device was opened with a limit of {max}: open it with the \
+                 adapter's own limits (GpuContext::device_descriptor)"
+            )));
+        }
         let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("lumivox transfer function"),
             size: (TF_TABLE_LEN * std::mem::size_of::<[u32; 4]>()) as u64,
@@ -116,18 +127,18 @@ impl TransferTable {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        Self {
+        Ok(Self {
             buffer,
             texture,
             view,
             opacity_prefix,
             bake_id: 0,
             baked: None,
-        }
+        })
     }
 
     /// The table exactly as the kernels read it for `settings`: baked, then
-    /// rounded to f16 (the CPU reference interpolates these same numbers).
+    /// rounded to f16 (the CPU reference looks up these same numbers).
     pub fn table_for(tf: &TransferFunction, settings: &RenderSettings) -> Vec<[f32; 4]> {
         let round = |c: f32| half::f16::from_f32(c).to_f32();
         tf.bake(correction(settings))

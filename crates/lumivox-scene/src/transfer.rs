@@ -13,8 +13,9 @@
 //! ```
 //!
 //! which makes the transmittance of a homogeneous segment independent of `Δ`.
-//! The table has [`TF_TABLE_LEN`] entries at `v = i / (N − 1)` and is read with
-//! linear filtering, texel centres on the entries.
+//! The table has [`TF_TABLE_LEN`] entries at `v = i / (N − 1)` and is read at the
+//! entry nearest the sample's value: 4096 entries put it within `1 / 8190` of the
+//! value, finer than an 8-bit volume resolves.
 
 use serde::{Deserialize, Serialize};
 
@@ -24,7 +25,7 @@ use crate::SceneError;
 pub const MAX_EMISSION: f32 = 1000.0;
 
 /// Entries of a baked transfer-function table.
-pub const TF_TABLE_LEN: usize = 1024;
+pub const TF_TABLE_LEN: usize = 4096;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
