@@ -15,6 +15,11 @@
 // For the convergence estimate it also sums each frame's squared luminance,
 //     Q_n = Q_(n−1) + Y_n²,   Var[mean] ≈ (Q_n / n − (S_n,Y / n)²) / (n − 1)
 // (RenderTarget::read_convergence).
+//
+// The first frame of a mean (n = 1) has a pipeline of its own, ACCUMULATE = 0, that
+// writes S_1 and Q_1 without reading the sums: lavapipe loads a storage buffer at a
+// per-lane index one lane at a time, and the two reads cost about 5 ms of a 512²
+// frame on 2 CPU cores (docs/performance.md).
 
 struct DisplayUniforms {
     // Frames in the mean, this one included (≥ 1).
@@ -39,6 +44,9 @@ fn read_display_uniforms() {
 }
 
 @group(0) @binding(4) var<storage, read_write> running_square: array<f32>;
+
+// 1: add this frame to the sums (n > 1); 0: start them (n = 1). Fixed per pipeline.
+override ACCUMULATE: u32 = 1u;
 
 fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
     let x = clamp(c, vec3<f32>(0.0), vec3<f32>(1.0));
@@ -68,10 +76,15 @@ fn display_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let i = gid.y * size.x + gid.x;
     let c = textureLoad(linear_image, gid.xy, 0);
-    let sum = select(c, running_sum[i] + c, d.samples > 1u);
-    running_sum[i] = sum;
     let y = dot(c.rgb, vec3<f32>(0.2126, 0.7152, 0.0722));
-    running_square[i] = select(y * y, running_square[i] + y * y, d.samples > 1u);
+    var sum = c;
+    var square = y * y;
+    if ACCUMULATE != 0u {
+        sum += running_sum[i];
+        square += running_square[i];
+    }
+    running_sum[i] = sum;
+    running_square[i] = square;
     let mean = sum / f32(max(d.samples, 1u));
     textureStore(display_image, gid.xy, vec4<f32>(srgb_encode(tone_map(mean.rgb)), clamp(mean.a, 0.0, 1.0)));
 }

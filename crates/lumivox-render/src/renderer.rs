@@ -981,6 +981,7 @@ impl Renderer {
             self.display.encode(
                 &mut encoder,
                 display_bg,
+                target.samples,
                 (target.width, target.height),
                 timer.as_deref_mut().and_then(|t| t.pass("display")),
             );

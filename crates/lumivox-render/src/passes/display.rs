@@ -1,6 +1,7 @@
 //! Linear float image → sRGB-encoded 8-bit image through the running mean of
 //! progressive refinement (`shaders/display.wgsl`), which also sums each pixel's
-//! squared luminance for the convergence estimate.
+//! squared luminance for the convergence estimate. A mean's first frame has a
+//! pipeline of its own that starts the sums without reading them.
 
 use super::{compute_pipeline, workgroups};
 use crate::{GpuContext, RenderError};
@@ -8,7 +9,10 @@ use crate::{GpuContext, RenderError};
 #[derive(Debug)]
 pub struct DisplayPass {
     pub(crate) bind_group_layout: wgpu::BindGroupLayout,
-    pipeline: wgpu::ComputePipeline,
+    /// `ACCUMULATE = 0`: the first frame of a mean.
+    first_frame: wgpu::ComputePipeline,
+    /// `ACCUMULATE = 1`: every later frame.
+    accumulate: wgpu::ComputePipeline,
 }
 
 impl DisplayPass {
@@ -77,17 +81,23 @@ impl DisplayPass {
                 bind_group_layouts: &[Some(&bind_group_layout)],
                 immediate_size: 0,
             });
-        let pipeline = compute_pipeline(ctx, &layout, lumivox_shaders::DISPLAY, &[])?;
+        let variant = |accumulate: bool| {
+            let constants = [("ACCUMULATE", f64::from(u8::from(accumulate)))];
+            compute_pipeline(ctx, &layout, lumivox_shaders::DISPLAY, &constants)
+        };
         Ok(Self {
             bind_group_layout,
-            pipeline,
+            first_frame: variant(false)?,
+            accumulate: variant(true)?,
         })
     }
 
+    /// `samples`: the frames in the mean, this one included.
     pub(crate) fn encode(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         bind_group: &wgpu::BindGroup,
+        samples: u32,
         size: (u32, u32),
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
@@ -95,7 +105,11 @@ impl DisplayPass {
             label: Some("lumivox display"),
             timestamp_writes,
         });
-        pass.set_pipeline(&self.pipeline);
+        pass.set_pipeline(if samples > 1 {
+            &self.accumulate
+        } else {
+            &self.first_frame
+        });
         pass.set_bind_group(0, bind_group, &[]);
         let (x, y) = workgroups(size.0, size.1);
         pass.dispatch_workgroups(x, y, 1);
