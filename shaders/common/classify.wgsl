@@ -8,7 +8,7 @@
 // table on the three peer scenes). A texel load is a texture read, which lavapipe
 // fetches for all lanes at once (a storage-buffer load at a per-lane index goes
 // lane by lane: 2.2x slower DVR), and one texel is half the work of the filtered
-// two: plain DVR went from 0.63-0.65 to 0.71-0.72 of the fetch-only ceiling.
+// two: plain DVR went from 0.63 to 0.69-0.73 of the fetch-only ceiling.
 
 #import "common/raycast_bindings.wgsl"
 #import "common/multires.wgsl"

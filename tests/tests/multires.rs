@@ -696,8 +696,9 @@ fn a_brick_store_wider_than_the_texture_limit_renders_within_its_budget() {
 
 /// Streamed in small updates, the lit chest's first frame is the all-means atlas's
 /// and its complete frame the packed plan's: the same samples at other atlas
-/// positions. Measured on llvmpipe (Mesa 22.3.6): 1.2e-7 and 5.1e-4 (bound: twice one
-/// TF entry step, 4.9e-3, as the nearest entry flips where a scalar rounds the other way);
+/// positions. Measured on llvmpipe (Mesa 22.3.6): 1.2e-7 (bound 1e-4) and 5.1e-4 (bound:
+/// twice one TF entry step, 4.9e-3, as the nearest entry flips where a scalar rounds
+/// the other way);
 /// first vs complete mean ΔE 3.48 (bound > 1); with light caches left stale the
 /// complete frame differs by 0.43.
 #[test]
@@ -708,7 +709,7 @@ fn a_streamed_volume_starts_at_block_means_and_ends_equal_to_the_packed_plan() {
 
 /// The same with precomputed gradients in the blocks: they stream with the
 /// values into the gradient atlas, which lights every frame. Measured on llvmpipe
-/// (Mesa 22.3.6): 0 and 2.7e-4, as without gradients (same bounds).
+/// (Mesa 22.3.6): 0 and 2.7e-4 (same bounds as without gradients).
 #[test]
 fn stored_gradients_stream_with_their_blocks() {
     let volume = lumivox::assets::default_volume().unwrap();
@@ -792,12 +793,12 @@ fn stream_against_packed(m: MultiresVolume, name: &str) {
          complete vs packed {fine:.2e}; first vs complete mean ΔE {apart:.2}",
         stream.stats()
     );
-    // The same samples at other atlas positions: equal but for scalars that round
-    // to the neighbouring TF entry (a flip changes a·c by at most twice one step).
+    // The complete frame: the same samples at other atlas positions, equal but for
+    // scalars that round to the neighbouring TF entry (a flip changes a·c by at most
+    // twice one step). The first frame reads the same block means in both.
     let bound = 2.0 * lumivox_tests::tf_entry_step(&tf, &settings);
-    println!("{name}: bound {bound:.2e}");
     assert!(frames > 3, "{frames}");
-    assert!(coarse < bound, "{coarse} (bound {bound})");
+    assert!(coarse < 1e-4, "{coarse}");
     assert!(fine < bound, "{fine} (bound {bound})");
     assert!(
         apart > 1.0,

@@ -14,7 +14,7 @@
 //! all lanes together (docs/performance.md: DVR went from 0.25 to 0.62 of the
 //! fetch-only ceiling on an AMD EPYC; a one-row 2D texture gave 0.55, since its
 //! bilinear sample reads 4 texels where a 1D one reads 2, and the nearest entry of
-//! a 4× longer table, one texel, gives 0.69–0.71).
+//! a 4× longer table, one texel, gives 0.69–0.73).
 //!
 //! It is re-baked only when what it depends on changes: the TF itself, and the
 //! step length for compositing modes (opacity correction).
