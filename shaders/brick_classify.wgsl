@@ -18,6 +18,8 @@
 // P[0..=N]: how many table entries before k have non-zero opacity.
 @group(0) @binding(2) var<storage, read> opacity_prefix: array<u32, TF_TABLE_LEN + 1u>;
 @group(0) @binding(3) var<storage, read_write> occupancy: array<u32>;
+// The same flags as a grid, which the first distance pass reads (brick_distance.wgsl).
+@group(0) @binding(4) var occupancy_grid: texture_storage_3d<r32uint, write>;
 
 fn occupied_by_tf(s_lo: f32, s_hi: f32) -> bool {
     let scale = f32(TF_TABLE_LEN - 1u);
@@ -56,4 +58,7 @@ fn brick_classify_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         occupied = occupied_by_tf(s_lo, s_hi) || occupied_by_iso(s_lo, s_hi);
     }
     occupancy[gid.x] = u32(occupied);
+    let g = b.brick_grid;
+    let c = vec3<u32>(gid.x % g.x, (gid.x / g.x) % g.y, gid.x / (g.x * g.y));
+    textureStore(occupancy_grid, c, vec4<u32>(u32(occupied), 0u, 0u, 0u));
 }

@@ -15,19 +15,19 @@ override AXIS: u32 = 0u;
 // Keep equal to lumivox_scene::bricks::MAX_BRICK_DISTANCE.
 const MAX_BRICK_DISTANCE: i32 = 8;
 
-// Pass x reads the occupancy flags; passes y and z the previous pass's distances.
-@group(0) @binding(1) var<storage, read> source: array<u32>;
+// Pass x reads the occupancy flags, passes y and z the previous pass's distances,
+// each as a grid texture: every invocation reads 2D + 1 bricks, and lavapipe fetches
+// a texel for all lanes at once where it loads a storage buffer lane by lane (a TF
+// change on a 32³ brick grid took 7.2-7.6 ms with buffers, the passes nearly all of
+// it; docs/performance.md).
+@group(0) @binding(1) var source: texture_3d<u32>;
+// The result as a buffer for readback, written by the last pass (z).
 @group(0) @binding(2) var<storage, read_write> distance: array<u32>;
-// The ray loop's copy of the result, written by the last pass (z).
-@group(0) @binding(3) var distance_grid: texture_storage_3d<r32uint, write>;
-
-fn brick_index(c: vec3<i32>) -> u32 {
-    let g = vec3<i32>(b.brick_grid);
-    return u32(c.x + g.x * (c.y + g.y * c.z));
-}
+// This pass's result: the next pass's source, or after pass z the ray loop's map.
+@group(0) @binding(3) var result: texture_storage_3d<r32uint, write>;
 
 fn source_distance(c: vec3<i32>) -> i32 {
-    let v = source[brick_index(c)];
+    let v = textureLoad(source, c, 0).r;
     if AXIS == 0u {
         return select(MAX_BRICK_DISTANCE, 0, v != 0u);
     }
@@ -51,8 +51,8 @@ fn brick_distance_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         p[AXIS] = k;
         d = min(d, max(abs(k - c[AXIS]), source_distance(p)));
     }
-    distance[gid.x] = u32(d);
+    textureStore(result, c, vec4<u32>(u32(d), 0u, 0u, 0u));
     if AXIS == 2u {
-        textureStore(distance_grid, c, vec4<u32>(u32(d), 0u, 0u, 0u));
+        distance[gid.x] = u32(d);
     }
 }

@@ -6,7 +6,9 @@
 //!   classification of this volume, `brick_classify.wgsl` rewrites the occupancy
 //!   buffer from the ranges and the TF's opacity prefix table (O(1) per brick), and
 //!   three passes of `brick_distance.wgsl` turn it into the distance map the rays
-//!   leap through.
+//!   leap through. The passes read and write grid textures (`between`, then the
+//!   map itself): each reads 17 bricks per brick, and a texel fetch is vectorised
+//!   where a storage-buffer load is not.
 //!
 //! The occupancy belongs to the volume, with the key it was classified for, so two
 //! renderers sharing a volume reclassify when they alternate instead of reading
@@ -36,10 +38,12 @@ pub struct BrickGrid {
     pub(crate) minmax: wgpu::Buffer,
     /// `u32` per brick: 1 occupied, 0 empty.
     pub(crate) occupancy: wgpu::Buffer,
-    /// `u32` per brick: 0 occupied, else the capped distance to an occupied brick.
+    /// `u32` per brick: 0 occupied, else the capped distance to an occupied brick
+    /// (a copy of the map for readback).
     pub(crate) distance: wgpu::Buffer,
-    /// Between the distance passes.
-    scratch: wgpu::Buffer,
+    /// `R32Uint` grids between the passes: the occupancy flags, then the x and y
+    /// passes' distances, taking turns.
+    between: [wgpu::TextureView; 2],
     /// The distance map again, as the 3D `R32Uint` texture the ray loop reads (a
     /// texel fetch is vectorised where a storage-buffer load is not); written by the
     /// last distance pass.
@@ -68,6 +72,13 @@ const UNIFORM: wgpu::BindingType = wgpu::BindingType::Buffer {
     ty: wgpu::BufferBindingType::Uniform,
     has_dynamic_offset: false,
     min_binding_size: None,
+};
+
+/// An `R32Uint` brick grid a pass writes.
+const GRID_WRITE: wgpu::BindingType = wgpu::BindingType::StorageTexture {
+    access: wgpu::StorageTextureAccess::WriteOnly,
+    format: wgpu::TextureFormat::R32Uint,
+    view_dimension: wgpu::TextureViewDimension::D3,
 };
 
 fn uniform_buffer(ctx: &GpuContext, uniforms: &BrickUniforms) -> wgpu::Buffer {
@@ -125,30 +136,44 @@ impl BrickGrid {
         let flags = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
         let occupancy = buffer("lumivox brick occupancy", count * 4, flags);
         let distance = buffer("lumivox brick distance", count * 4, flags);
-        let scratch = buffer("lumivox brick distance scratch", count * 4, flags);
-        let distance_texture = ctx
-            .device
-            .create_texture(&wgpu::TextureDescriptor {
-                label: Some("lumivox brick distance grid"),
-                size: wgpu::Extent3d {
-                    width: layout.grid[0],
-                    height: layout.grid[1],
-                    depth_or_array_layers: layout.grid[2],
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D3,
-                format: wgpu::TextureFormat::R32Uint,
-                usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            })
-            .create_view(&Default::default());
+        let max_3d = ctx.device.limits().max_texture_dimension_3d;
+        if layout.grid.iter().any(|&n| n > max_3d) {
+            return Err(RenderError::Unsupported(format!(
+                "the brick grid is {:?} bricks, above this device's 3D texture limit of \
+                 {max_3d}: choose a larger brick size",
+                layout.grid
+            )));
+        }
+        let grid_texture = |label| {
+            ctx.device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: wgpu::Extent3d {
+                        width: layout.grid[0],
+                        height: layout.grid[1],
+                        depth_or_array_layers: layout.grid[2],
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D3,
+                    format: wgpu::TextureFormat::R32Uint,
+                    usage: wgpu::TextureUsages::STORAGE_BINDING
+                        | wgpu::TextureUsages::TEXTURE_BINDING,
+                    view_formats: &[],
+                })
+                .create_view(&Default::default())
+        };
+        let between = [
+            grid_texture("lumivox brick occupancy grid"),
+            grid_texture("lumivox brick distance pass"),
+        ];
+        let distance_texture = grid_texture("lumivox brick distance grid");
         Ok(Self {
             layout,
             minmax,
             occupancy,
             distance,
-            scratch,
+            between,
             distance_texture,
             classified: Mutex::new(None),
         })
@@ -270,6 +295,7 @@ impl BrickClassifier {
                         entry(1, storage(true)),
                         entry(2, storage(true)),
                         entry(3, storage(false)),
+                        entry(4, GRID_WRITE),
                     ],
                 });
         let layout = ctx
@@ -286,16 +312,16 @@ impl BrickClassifier {
                     label: Some("lumivox brick distance"),
                     entries: &[
                         entry(0, UNIFORM),
-                        entry(1, storage(true)),
-                        entry(2, storage(false)),
                         entry(
-                            3,
-                            wgpu::BindingType::StorageTexture {
-                                access: wgpu::StorageTextureAccess::WriteOnly,
-                                format: wgpu::TextureFormat::R32Uint,
+                            1,
+                            wgpu::BindingType::Texture {
+                                sample_type: wgpu::TextureSampleType::Uint,
                                 view_dimension: wgpu::TextureViewDimension::D3,
+                                multisampled: false,
                             },
                         ),
+                        entry(2, storage(false)),
+                        entry(3, GRID_WRITE),
                     ],
                 });
         let distance_pipeline_layout =
@@ -350,55 +376,50 @@ impl BrickClassifier {
         // The prefix buffer is the renderer's own and never replaced: the volume
         // alone decides the bind groups.
         if self.bind_groups.as_ref().map(|(k, _)| *k) != Some(volume_id) {
-            let group = |layout, label, buffers: &[&wgpu::Buffer]| {
-                let mut entries = vec![wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: self.uniforms.as_entire_binding(),
-                }];
-                entries.extend(
-                    buffers
-                        .iter()
-                        .enumerate()
-                        .map(|(i, b)| wgpu::BindGroupEntry {
-                            binding: i as u32 + 1,
-                            resource: b.as_entire_binding(),
-                        }),
-                );
-                // The distance passes also see the grid texture (only z writes it).
-                if buffers.len() == 2 {
-                    entries.push(wgpu::BindGroupEntry {
-                        binding: 3,
-                        resource: wgpu::BindingResource::TextureView(&grid.distance_texture),
-                    });
-                }
+            let view = wgpu::BindingResource::TextureView;
+            // Binding 0 is the uniforms, the rest in order.
+            let group = |layout, label, resources: Vec<wgpu::BindingResource>| {
+                let entries: Vec<_> = std::iter::once(self.uniforms.as_entire_binding())
+                    .chain(resources)
+                    .enumerate()
+                    .map(|(i, resource)| wgpu::BindGroupEntry {
+                        binding: i as u32,
+                        resource,
+                    })
+                    .collect();
                 ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some(label),
                     layout,
                     entries: &entries,
                 })
             };
-            let l = &self.distance_layout;
+            let [first, second] = &grid.between;
+            let distance_pass = |label, source, result| {
+                group(
+                    &self.distance_layout,
+                    label,
+                    vec![
+                        view(source),
+                        grid.distance.as_entire_binding(),
+                        view(result),
+                    ],
+                )
+            };
             let groups = [
                 group(
                     &self.bind_group_layout,
                     "lumivox brick classify",
-                    &[&grid.minmax, opacity_prefix, &grid.occupancy],
+                    vec![
+                        grid.minmax.as_entire_binding(),
+                        opacity_prefix.as_entire_binding(),
+                        grid.occupancy.as_entire_binding(),
+                        view(first),
+                    ],
                 ),
-                group(
-                    l,
-                    "lumivox brick distance x",
-                    &[&grid.occupancy, &grid.distance],
-                ),
-                group(
-                    l,
-                    "lumivox brick distance y",
-                    &[&grid.distance, &grid.scratch],
-                ),
-                group(
-                    l,
-                    "lumivox brick distance z",
-                    &[&grid.scratch, &grid.distance],
-                ),
+                // The flags → x → y → the map, the two grids taking turns.
+                distance_pass("lumivox brick distance x", first, second),
+                distance_pass("lumivox brick distance y", second, first),
+                distance_pass("lumivox brick distance z", first, &grid.distance_texture),
             ];
             self.bind_groups = Some((volume_id, groups));
         }
