@@ -8,12 +8,14 @@
 #import "common/tf_table.wgsl"
 
 @group(0) @binding(1) var<storage, read> minmax: array<vec2<f32>>;
-@group(0) @binding(2) var<storage, read> tf_pairs: array<vec4<u32>, TF_TABLE_LEN>;
-@group(0) @binding(3) var<storage, read_write> alpha_max: array<f32>;
+// The ray caster's TF table (common/classify.wgsl): a texel fetch per entry, which
+// lavapipe vectorises where it loads a storage buffer lane by lane.
+@group(0) @binding(2) var tf_table: texture_1d<f32>;
+// The grid the path tracer reads (common/path_bindings.wgsl).
+@group(0) @binding(3) var alpha_max: texture_storage_3d<r32float, write>;
 
-// Entry k's opacity: the a of the first half of pair k.
 fn table_alpha(k: u32) -> f32 {
-    return unpack2x16float(tf_pairs[k].y).y;
+    return textureLoad(tf_table, k, 0).a;
 }
 
 @compute @workgroup_size(64, 1, 1)
@@ -32,5 +34,7 @@ fn brick_majorant_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var k = first; k <= last; k++) {
         a = max(a, table_alpha(k));
     }
-    alpha_max[gid.x] = a;
+    let g = b.brick_grid;
+    let c = vec3<u32>(gid.x % g.x, (gid.x / g.x) % g.y, gid.x / (g.x * g.y));
+    textureStore(alpha_max, c, vec4<f32>(a, 0.0, 0.0, 0.0));
 }

@@ -26,8 +26,10 @@ fn read_path_uniforms() {
     pt = path_uniforms;
 }
 
-// Per brick: the largest table opacity any sample in it can have (brick_majorant.wgsl).
-@group(2) @binding(1) var<storage, read> brick_alpha_max: array<f32>;
+// Per brick: the largest table opacity any sample in it can have (brick_majorant.wgsl),
+// a grid texture: the tracker reads it at every brick it enters, and lavapipe
+// fetches a texel for all lanes at once where it loads a storage buffer lane by lane.
+@group(2) @binding(1) var brick_alpha_max: texture_3d<f32>;
 // The environment's sampling CDFs: env_grid_h + 1 row values, then env_grid_w + 1
 // values per row (EnvironmentImportance::gpu_words).
 @group(2) @binding(2) var<storage, read> env_cdf: array<f32>;

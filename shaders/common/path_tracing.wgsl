@@ -51,8 +51,8 @@ fn majorant_cell(o: vec3<f32>, d: vec3<f32>, t: f32, t_end: f32) -> MajorantCell
     let face = select(vec3<f32>(cell), vec3<f32>(cell) + 1.0, safe > vec3<f32>(0.0));
     let t_face = (face - g0) / safe;
     let t_exit = min(min(min(t_face.x, t_face.y), t_face.z), t_end);
-    let index = cell.x + u.brick_grid.x * (cell.y + u.brick_grid.y * cell.z);
-    return MajorantCell(extinction_of(brick_alpha_max[index]), max(t_exit, t + nudge));
+    let alpha_max = textureLoad(brick_alpha_max, cell, 0).r;
+    return MajorantCell(extinction_of(alpha_max), max(t_exit, t + nudge));
 }
 
 struct TrackingStep {

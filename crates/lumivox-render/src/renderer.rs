@@ -254,8 +254,8 @@ impl Renderer {
     /// The path tracer's majorant grid: per brick the largest table opacity a
     /// sample in it can have (after a path-traced frame).
     pub fn read_majorants(&self, ctx: &GpuContext) -> Result<Vec<f32>, RenderError> {
-        let buffer = self.path_tracer.majorant_buffer().ok_or_else(no_cache)?;
-        Ok(bytemuck::pod_collect_to_vec(&read_buffer(ctx, buffer)?))
+        let grid = self.path_tracer.majorant_grid().ok_or_else(no_cache)?;
+        Ok(bytemuck::pod_collect_to_vec(&read_texture(ctx, grid, 4)?))
     }
 
     /// The path tracer's uniform block for a frame of `settings` (the CPU twin

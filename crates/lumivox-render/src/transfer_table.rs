@@ -1,17 +1,15 @@
 //! The baked transfer-function table on the GPU.
 //!
-//! `TF_TABLE_LEN` entries, rounded to f16, twice over:
-//! - as a 1D rgba16float texture of `TF_TABLE_LEN` texels, which `classify` reads
-//!   at the entry nearest the sample's value (tutorial, "post-classification" with
-//!   a 1D TF texture; 4096 entries make the nearest one as good as the linear
-//!   filter between two, docs/performance.md);
-//! - as a storage buffer of entry *pairs* (element `i` holds entries `i` and `i + 1`
-//!   as four `pack2x16float` words), for the kernels that read opacities as words
-//!   (the path tracer's majorant grid).
+//! `TF_TABLE_LEN` entries, rounded to f16, as a 1D rgba16float texture of
+//! `TF_TABLE_LEN` texels, which `classify` reads at the entry nearest the sample's
+//! value (tutorial, "post-classification" with a 1D TF texture; 4096 entries make
+//! the nearest one as good as the linear filter between two, docs/performance.md).
+//! The path tracer's majorant grid reads the same texels. Next to it, the count of
+//! entries with opacity before each entry, for brick classification.
 //!
-//! The texture replaced the pair buffer in the ray-casting kernels: lavapipe loads a
-//! storage buffer at a per-lane index one lane at a time, while its sampler fetches
-//! all lanes together (docs/performance.md: DVR went from 0.25 to 0.62 of the
+//! The texture replaced a storage buffer of entry pairs: lavapipe loads a storage
+//! buffer at a per-lane index one lane at a time, while its sampler fetches all
+//! lanes together (docs/performance.md: DVR went from 0.25 to 0.62 of the
 //! fetch-only ceiling on an AMD EPYC; a one-row 2D texture gave 0.55, since its
 //! bilinear sample reads 4 texels where a 1D one reads 2, and the nearest entry of
 //! a 4× longer table, one texel, gives 0.69–0.73).
@@ -53,10 +51,9 @@ impl BakeKey {
 
 #[derive(Debug)]
 pub(crate) struct TransferTable {
-    /// Entry pairs for kernels that read the table as words (the majorant grid).
-    pub buffer: wgpu::Buffer,
-    /// The table as a 1D rgba16float texture of `TF_TABLE_LEN` texels, which the ray-casting
-    /// kernels read at the nearest entry (`classify`).
+    /// The table as a 1D rgba16float texture of `TF_TABLE_LEN` texels, which the
+    /// ray-casting kernels read at the nearest entry (`classify`) and the majorant
+    /// grid entry by entry.
     pub texture: wgpu::Texture,
     pub view: wgpu::TextureView,
     /// `P[k]`, `k = 0..=N`: how many entries before `k` have opacity > 0
@@ -65,27 +62,6 @@ pub(crate) struct TransferTable {
     /// New for every bake: what a brick classification was made against.
     pub bake_id: u64,
     baked: Option<BakeKey>,
-}
-
-fn f16_bits(c: f32) -> u32 {
-    u32::from(half::f16::from_f32(c).to_bits())
-}
-
-/// Entry pairs `(i, i + 1)` as `[pack2x16float(r,g), pack2x16float(b,a)]` twice.
-fn packed_pairs(table: &[[f32; 4]]) -> Vec<[u32; 4]> {
-    let pack = |e: &[f32; 4]| {
-        [
-            f16_bits(e[0]) | (f16_bits(e[1]) << 16),
-            f16_bits(e[2]) | (f16_bits(e[3]) << 16),
-        ]
-    };
-    (0..table.len())
-        .map(|i| {
-            let [a0, a1] = pack(&table[i]);
-            let [b0, b1] = pack(&table[(i + 1).min(table.len() - 1)]);
-            [a0, a1, b0, b1]
-        })
-        .collect()
 }
 
 impl TransferTable {
@@ -100,12 +76,6 @@ impl TransferTable {
                  adapter's own limits (GpuContext::device_descriptor)"
             )));
         }
-        let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("lumivox transfer function"),
-            size: (TF_TABLE_LEN * std::mem::size_of::<[u32; 4]>()) as u64,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
         let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("lumivox transfer function texture"),
             size: wgpu::Extent3d {
@@ -128,7 +98,6 @@ impl TransferTable {
             mapped_at_creation: false,
         });
         Ok(Self {
-            buffer,
             texture,
             view,
             opacity_prefix,
@@ -158,12 +127,10 @@ impl TransferTable {
             return;
         }
         let table = Self::table_for(tf, settings);
-        ctx.queue
-            .write_buffer(&self.buffer, 0, bytemuck::cast_slice(&packed_pairs(&table)));
         let texels: Vec<u16> = table
             .iter()
             .flatten()
-            .map(|&c| f16_bits(c) as u16)
+            .map(|&c| half::f16::from_f32(c).to_bits())
             .collect();
         ctx.queue.write_texture(
             self.texture.as_image_copy(),
@@ -185,29 +152,5 @@ impl TransferTable {
             tf: tf.clone(),
             corrected_for_step: correction(settings),
         });
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn pairs_hold_each_entry_and_its_successor() {
-        let table: Vec<[f32; 4]> = (0..4).map(|i| [i as f32, 0.5, 0.25, 1.0]).collect();
-        let p = packed_pairs(&table);
-        let unpack = |w: u32| {
-            [
-                half::f16::from_bits(w as u16).to_f32(),
-                half::f16::from_bits((w >> 16) as u16).to_f32(),
-            ]
-        };
-        assert_eq!(unpack(p[1][0]), [1.0, 0.5]);
-        assert_eq!(unpack(p[1][2]), [2.0, 0.5]);
-        assert_eq!(
-            unpack(p[3][2]),
-            [3.0, 0.5],
-            "the last pair repeats the last entry"
-        );
     }
 }

@@ -28,7 +28,8 @@ pub struct PathTracePass {
     pub(crate) pipeline: super::Pipelines<()>,
     uniforms: wgpu::Buffer,
     majorant_uniforms: wgpu::Buffer,
-    majorants: Option<(MajorantKey, wgpu::Buffer)>,
+    /// The majorant grid, an `R32Float` 3D texture of one texel per brick.
+    majorants: Option<(MajorantKey, wgpu::Texture, wgpu::TextureView)>,
     env_cdf: wgpu::Buffer,
     importance: Option<EnvironmentImportance>,
     group: Option<wgpu::BindGroup>,
@@ -46,6 +47,21 @@ fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
             min_binding_size: None,
         },
         count: None,
+    }
+}
+
+fn texture(
+    binding: u32,
+    sample_type: wgpu::TextureSampleType,
+    dimension: wgpu::TextureViewDimension,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        ty: wgpu::BindingType::Texture {
+            sample_type,
+            view_dimension: dimension,
+            multisampled: false,
+        },
+        ..storage(binding, true)
     }
 }
 
@@ -84,8 +100,19 @@ impl PathTracePass {
             entries: &[
                 uniform(0),
                 storage(1, true),
-                storage(2, true),
-                storage(3, false),
+                texture(
+                    2,
+                    wgpu::TextureSampleType::Float { filterable: true },
+                    wgpu::TextureViewDimension::D1,
+                ),
+                wgpu::BindGroupLayoutEntry {
+                    ty: wgpu::BindingType::StorageTexture {
+                        access: wgpu::StorageTextureAccess::WriteOnly,
+                        format: wgpu::TextureFormat::R32Float,
+                        view_dimension: wgpu::TextureViewDimension::D3,
+                    },
+                    ..storage(3, false)
+                },
             ],
         });
         let majorant_pipeline_layout =
@@ -102,7 +129,15 @@ impl PathTracePass {
         )?;
         let group2_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("lumivox path tracing"),
-            entries: &[uniform(0), storage(1, true), storage(2, true)],
+            entries: &[
+                uniform(0),
+                texture(
+                    1,
+                    wgpu::TextureSampleType::Float { filterable: false },
+                    wgpu::TextureViewDimension::D3,
+                ),
+                storage(2, true),
+            ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("lumivox path tracing"),
@@ -162,7 +197,7 @@ impl PathTracePass {
         ctx: &GpuContext,
         encoder: &mut wgpu::CommandEncoder,
         volume: &GpuVolume,
-        tf_pairs: &wgpu::Buffer,
+        tf_table: &wgpu::TextureView,
         table: u64,
         value_map: [f32; 2],
     ) -> Result<(), RenderError> {
@@ -171,19 +206,32 @@ impl PathTracePass {
             table,
             value_map: value_map.map(f32::to_bits),
         };
-        if self.majorants.as_ref().is_some_and(|(k, _)| *k == key) {
+        if self.majorants.as_ref().is_some_and(|(k, ..)| *k == key) {
             return Ok(());
         }
         let layout = &volume.bricks.layout;
         let count = layout.count() as u64;
+        // The brick grid's distance map is a 3D texture of the same size
+        // (BrickGrid::allocate checks it against the device's limit).
         let out = ctx.scoped("creating the majorant grid", |device| {
-            device.create_buffer(&wgpu::BufferDescriptor {
+            device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("lumivox brick majorants"),
-                size: count * 4,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-                mapped_at_creation: false,
+                size: wgpu::Extent3d {
+                    width: layout.grid[0],
+                    height: layout.grid[1],
+                    depth_or_array_layers: layout.grid[2],
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D3,
+                format: wgpu::TextureFormat::R32Float,
+                usage: wgpu::TextureUsages::STORAGE_BINDING
+                    | wgpu::TextureUsages::TEXTURE_BINDING
+                    | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
             })
         })?;
+        let out_view = out.create_view(&Default::default());
         let brick_uniforms =
             BrickUniforms::new(layout, ClassifyBy::Opacity, value_map[0], value_map[1], &[]);
         ctx.queue.write_buffer(
@@ -205,11 +253,11 @@ impl PathTracePass {
                 },
                 wgpu::BindGroupEntry {
                     binding: 2,
-                    resource: tf_pairs.as_entire_binding(),
+                    resource: wgpu::BindingResource::TextureView(tf_table),
                 },
                 wgpu::BindGroupEntry {
                     binding: 3,
-                    resource: out.as_entire_binding(),
+                    resource: wgpu::BindingResource::TextureView(&out_view),
                 },
             ],
         });
@@ -221,7 +269,7 @@ impl PathTracePass {
         pass.set_bind_group(0, &group, &[]);
         pass.dispatch_workgroups(count.div_ceil(64) as u32, 1, 1);
         drop(pass);
-        self.majorants = Some((key, out));
+        self.majorants = Some((key, out, out_view));
         self.majorant_builds += 1;
         self.group = None;
         Ok(())
@@ -255,14 +303,14 @@ impl PathTracePass {
             ctx,
             encoder,
             volume,
-            &tf_table.buffer,
+            &tf_table.view,
             tf_table.bake_id,
             value_map,
         )?;
         ctx.queue
             .write_buffer(&self.uniforms, 0, bytemuck::bytes_of(uniforms));
         if self.group.is_none() {
-            let majorants = &self.majorants.as_ref().expect("built above").1;
+            let majorants = &self.majorants.as_ref().expect("built above").2;
             self.group = Some(ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("lumivox path tracing"),
                 layout: &self.group2_layout,
@@ -273,7 +321,7 @@ impl PathTracePass {
                     },
                     wgpu::BindGroupEntry {
                         binding: 1,
-                        resource: majorants.as_entire_binding(),
+                        resource: wgpu::BindingResource::TextureView(majorants),
                     },
                     wgpu::BindGroupEntry {
                         binding: 2,
@@ -303,7 +351,7 @@ impl PathTracePass {
     }
 
     /// The majorant grid's per-brick largest opacity (for tests).
-    pub(crate) fn majorant_buffer(&self) -> Option<&wgpu::Buffer> {
-        self.majorants.as_ref().map(|(_, b)| b)
+    pub(crate) fn majorant_grid(&self) -> Option<&wgpu::Texture> {
+        self.majorants.as_ref().map(|(_, texture, _)| texture)
     }
 }
