@@ -21,7 +21,8 @@
 #import "common/shadow_rays.wgsl"
 #import "common/light_space.wgsl"
 
-@group(2) @binding(0) var<storage, read_write> dsm_out: array<vec4<f32>>;
+// Key k of texel (x, y) at (x, y) in layer k.
+@group(2) @binding(0) var dsm_out: texture_storage_2d_array<rgba32float, write>;
 
 struct Compressor {
     key_t: f32,
@@ -33,13 +34,13 @@ struct Compressor {
     count: u32,
 }
 
-fn emit(base: u32, c: ptr<function, Compressor>, t: f32, value: vec3<f32>) {
-    dsm_out[base + (*c).count] = vec4<f32>(t, value);
+fn emit(texel: vec2<u32>, c: ptr<function, Compressor>, t: f32, value: vec3<f32>) {
+    textureStore(dsm_out, texel, (*c).count, vec4<f32>(t, value));
     (*c).count += 1u;
 }
 
 // Adds sample (t, value): either narrows the cone or places a key at the previous sample.
-fn add_sample(base: u32, c: ptr<function, Compressor>, t: f32, value: vec3<f32>) {
+fn add_sample(texel: vec2<u32>, c: ptr<function, Compressor>, t: f32, value: vec3<f32>) {
     let eps = light.dsm_epsilon;
     let span = t - (*c).key_t;
     let lo = max((*c).lo, (value - eps - (*c).key_value) / span);
@@ -48,7 +49,7 @@ fn add_sample(base: u32, c: ptr<function, Compressor>, t: f32, value: vec3<f32>)
     if any(lo > hi) && (*c).count + 1u < light.dsm_keys {
         let slope = 0.5 * ((*c).lo + (*c).hi);
         let at = (*c).key_value + slope * ((*c).prev_t - (*c).key_t);
-        emit(base, c, (*c).prev_t, at);
+        emit(texel, c, (*c).prev_t, at);
         (*c).key_t = (*c).prev_t;
         (*c).key_value = at;
         let restart = t - (*c).key_t;
@@ -62,17 +63,17 @@ fn add_sample(base: u32, c: ptr<function, Compressor>, t: f32, value: vec3<f32>)
     (*c).prev_value = value;
 }
 
-fn finish(base: u32, c: ptr<function, Compressor>) {
+fn finish(texel: vec2<u32>, c: ptr<function, Compressor>) {
     var last = (*c).prev_value;
     if all((*c).lo <= (*c).hi) && (*c).prev_t > (*c).key_t {
         let slope = 0.5 * ((*c).lo + (*c).hi);
         last = (*c).key_value + slope * ((*c).prev_t - (*c).key_t);
     }
     if (*c).prev_t > (*c).key_t {
-        emit(base, c, (*c).prev_t, last);
+        emit(texel, c, (*c).prev_t, last);
     }
     for (var k = (*c).count; k < light.dsm_keys; k++) {
-        dsm_out[base + k] = vec4<f32>(3.4e38, last);
+        textureStore(dsm_out, texel, k, vec4<f32>(3.4e38, last));
     }
 }
 
@@ -83,7 +84,6 @@ fn deep_shadow_map_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if any(gid.xy >= vec2<u32>(light.map_size)) {
         return;
     }
-    let base = (gid.y * light.map_size + gid.x) * light.dsm_keys;
     let m = light_texel_march(gid.xy);
     var c: Compressor;
     c.key_t = m.t_start;
@@ -93,16 +93,16 @@ fn deep_shadow_map_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     c.prev_t = m.t_start;
     c.prev_value = vec3<f32>(1.0);
     c.count = 0u;
-    emit(base, &c, m.t_start, vec3<f32>(1.0));
+    emit(gid.xy, &c, m.t_start, vec3<f32>(1.0));
     var depth = vec3<f32>(0.0);
     for (var i = 0u; i < m.full_steps; i++) {
         depth += step_optical_depth(step_position(m, i), light.shadow_step_voxels, false);
         let t_end = m.t_start + f32(i + 1u) * m.dt;
         let value = exp(-depth);
-        add_sample(base, &c, t_end, value);
+        add_sample(gid.xy, &c, t_end, value);
         if all(value < vec3<f32>(1e-4)) {
             break;
         }
     }
-    finish(base, &c);
+    finish(gid.xy, &c);
 }

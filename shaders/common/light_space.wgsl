@@ -109,13 +109,12 @@ fn shadow_map_visibility(p: vec3<f32>) -> f32 {
 // clamped to [0, 1].
 fn dsm_texel(texel: vec2<i32>, t: f32) -> vec3<f32> {
     let n = light.dsm_keys;
-    let base = (u32(texel.y) * light.map_size + u32(texel.x)) * n;
-    var prev = dsm[base];
+    var prev = textureLoad(dsm, texel, 0u, 0);
     if t <= prev.x {
         return vec3<f32>(1.0);
     }
     for (var k = 1u; k < n; k++) {
-        let key = dsm[base + k];
+        let key = textureLoad(dsm, texel, k, 0);
         if key.x >= 3.0e38 {
             break;
         }

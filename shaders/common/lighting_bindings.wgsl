@@ -23,8 +23,10 @@ fn read_lighting_uniforms() {
 @group(1) @binding(2) var shadow_volume: texture_3d<f32>;
 // First-hit depth along each shadow-map texel's ray (shadow_map.wgsl).
 @group(1) @binding(3) var shadow_map: texture_2d<f32>;
-// dsm_keys (depth, RGB transmittance) keys per texel (deep_shadow_map.wgsl).
-@group(1) @binding(4) var<storage, read> dsm: array<vec4<f32>>;
+// dsm_keys (depth, RGB transmittance) keys per texel (deep_shadow_map.wgsl), key k
+// in layer k: a lit sample reads up to 4 × dsm_keys of them, and lavapipe fetches a
+// texel for all lanes at once where it loads a storage buffer lane by lane.
+@group(1) @binding(4) var dsm: texture_2d_array<f32>;
 // Local ambient occlusion: rgb emitted light, a occlusion light (lao_map.wgsl).
 @group(1) @binding(5) var ao_map: texture_3d<f32>;
 // Dynamic ambient occlusion: each histogram point's cluster, and each cluster's

@@ -19,7 +19,7 @@ use crate::passes::mc_iso::McIsoPass;
 use crate::passes::occlusion::LaoProgress;
 use crate::passes::path_tracing::PathTracePass;
 use crate::passes::raycast::{DEFERRED_ISO_KERNEL, RaycastKernel, RaycastPass, RaycastVariant};
-use crate::readback::{read_buffer, read_texture};
+use crate::readback::read_texture;
 use crate::timing::{FrameTimer, PassTime};
 use crate::transfer_table::TransferTable;
 use crate::volume_texture::next_id;
@@ -326,11 +326,17 @@ impl Renderer {
 
     /// The deep shadow map's keys, (depth, RGB transmittance), `dsm_keys` per texel.
     pub fn read_deep_shadow_map(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>, RenderError> {
-        let buffer = self
+        let texture = self
             .lighting
-            .deep_shadow_map_buffer()
+            .deep_shadow_map_texture()
             .ok_or_else(no_cache)?;
-        Ok(bytemuck::pod_collect_to_vec(&read_buffer(ctx, buffer)?))
+        // Layer k holds key k of every texel; the keys of a texel come together.
+        let layers: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&read_texture(ctx, texture, 16)?);
+        let keys = texture.depth_or_array_layers() as usize;
+        let texels = layers.len() / keys;
+        Ok((0..layers.len())
+            .map(|i| layers[(i % keys) * texels + i / keys])
+            .collect())
     }
 
     fn normalised_isovalues(volume: &GpuVolume, settings: &RenderSettings) -> Vec<f32> {

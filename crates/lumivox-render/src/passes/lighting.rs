@@ -171,7 +171,10 @@ pub struct LightingPass {
     pub(crate) pipelines: super::Pipelines<&'static str>,
     dummy_3d: Texture,
     dummy_map: Texture,
-    dummy_dsm: wgpu::Buffer,
+    /// Bound where no deep shadow map was built: one texel, one layer.
+    dummy_dsm: Texture,
+    /// Bound where no dynamic ambient occlusion ran.
+    dummy_storage: wgpu::Buffer,
     dummy_ids: Texture,
     gradients: Option<Cached<(u64, GradientFilter), Texture>>,
     /// `gradients` holds a volume's gradient atlas (not built here): dropped as
@@ -181,7 +184,9 @@ pub struct LightingPass {
     /// The light map: the shadow volume's sweep with forward-scattered light.
     light_map: Option<Cached<ShadowKey, Texture>>,
     shadow_map: Option<Cached<ShadowKey, Texture>>,
-    deep_shadow_map: Option<Cached<ShadowKey, wgpu::Buffer>>,
+    /// `dsm_keys` layers of `map_size`² rgba32float texels: key k of every texel
+    /// is layer k.
+    deep_shadow_map: Option<Cached<ShadowKey, Texture>>,
     occlusion: OcclusionPass,
     global: GlobalLightPass,
     /// The environment's radiance and irradiance maps, and its mean radiance.
@@ -252,6 +257,21 @@ pub(crate) fn texture(
     })
 }
 
+/// A 2D texture of `size[2]` layers, viewed as an array whatever their number.
+fn layered_texture(
+    ctx: &GpuContext,
+    label: &'static str,
+    size: [u32; 3],
+    format: wgpu::TextureFormat,
+) -> Result<Texture, RenderError> {
+    let Texture { _texture, .. } = texture(ctx, label, size, wgpu::TextureDimension::D2, format)?;
+    let view = _texture.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(wgpu::TextureViewDimension::D2Array),
+        ..Default::default()
+    });
+    Ok(Texture { _texture, view })
+}
+
 fn check_limit(what: &'static str, bytes: u64, limit: u64) -> Result<(), RenderError> {
     if bytes > limit {
         return Err(RenderError::OverLimit { what, bytes, limit });
@@ -291,7 +311,14 @@ pub(crate) fn bind_group_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
                         multisampled: false,
                     },
                 ),
-                entry(4, buffer(B::Storage { read_only: true }, false)),
+                entry(
+                    4,
+                    wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: D::D2Array,
+                        multisampled: false,
+                    },
+                ),
                 entry(5, float3d),
                 entry(
                     6,
@@ -370,7 +397,10 @@ impl LightingPass {
         );
         let dsm_out = out_layout(
             "lumivox deep shadow map out",
-            &[entry(0, buffer(B::Storage { read_only: false }, false))],
+            &[entry(
+                0,
+                storage_texture(wgpu::TextureFormat::Rgba32Float, D::D2Array),
+            )],
         );
         let layout = |out: &wgpu::BindGroupLayout| {
             device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -403,8 +433,15 @@ impl LightingPass {
             wgpu::TextureFormat::R32Uint,
         )
         .expect("a 1-texel texture");
-        let dummy_dsm = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("lumivox unused deep shadow map"),
+        let dummy_dsm = layered_texture(
+            ctx,
+            "lumivox unused deep shadow map",
+            [1, 1, 1],
+            wgpu::TextureFormat::Rgba32Float,
+        )
+        .expect("a 1-texel texture");
+        let dummy_storage = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("lumivox unused storage"),
             size: 16,
             usage: wgpu::BufferUsages::STORAGE,
             mapped_at_creation: false,
@@ -429,6 +466,7 @@ impl LightingPass {
             dummy_3d,
             dummy_map,
             dummy_dsm,
+            dummy_storage,
             dummy_ids,
             gradients: None,
             gradients_borrowed: false,
@@ -653,12 +691,12 @@ impl LightingPass {
         let (ids_view, environment) = self
             .occlusion
             .dao_resources()
-            .unwrap_or((&self.dummy_ids.view, &self.dummy_dsm));
-        let dsm = self
+            .unwrap_or((&self.dummy_ids.view, &self.dummy_storage));
+        let dsm = &self
             .deep_shadow_map
             .as_ref()
-            .map(|c| &c.resource)
-            .unwrap_or(&self.dummy_dsm);
+            .map_or(&self.dummy_dsm, |c| &c.resource)
+            .view;
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("lumivox lighting"),
             layout: &self.bind_group_layout,
@@ -681,7 +719,7 @@ impl LightingPass {
                 },
                 wgpu::BindGroupEntry {
                     binding: 4,
-                    resource: dsm.as_entire_binding(),
+                    resource: wgpu::BindingResource::TextureView(dsm),
                 },
                 wgpu::BindGroupEntry {
                     binding: 5,
@@ -1076,24 +1114,26 @@ impl LightingPass {
         self.deep_shadow_map = None;
         let l = inp.lighting_uniforms;
         Self::check_map_size(ctx, l.map_size)?;
-        let bytes = u64::from(l.map_size).pow(2) * u64::from(l.dsm_keys) * 16;
-        let limits = ctx.device.limits();
-        check_limit(
-            "the deep shadow map (lower shadow_map_size or dsm_keys)",
-            bytes,
-            limits
-                .max_storage_buffer_binding_size
-                .min(limits.max_buffer_size),
+        let layers = ctx.device.limits().max_texture_array_layers;
+        if l.dsm_keys > layers {
+            return Err(RenderError::Scene(lumivox_scene::SceneError::Settings(
+                format!(
+                    "dsm_keys {} exceeds this GPU's limit of {layers} texture array layers",
+                    l.dsm_keys
+                ),
+            )));
+        }
+        let out = layered_texture(
+            ctx,
+            "creating the deep shadow map",
+            [l.map_size, l.map_size, l.dsm_keys],
+            wgpu::TextureFormat::Rgba32Float,
         )?;
-        let out = ctx.scoped("creating the deep shadow map", |device| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("lumivox deep shadow map"),
-                size: bytes,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-                mapped_at_creation: false,
-            })
-        })?;
-        let group = Self::output_group(ctx, &self.dsm_out, &[out.as_entire_binding()]);
+        let group = Self::output_group(
+            ctx,
+            &self.dsm_out,
+            &[wgpu::BindingResource::TextureView(&out.view)],
+        );
         self.dispatch(
             ctx,
             encoder,
@@ -1121,8 +1161,8 @@ impl LightingPass {
         self.shadow_map.as_ref().map(|c| &c.resource._texture)
     }
 
-    pub(crate) fn deep_shadow_map_buffer(&self) -> Option<&wgpu::Buffer> {
-        self.deep_shadow_map.as_ref().map(|c| &c.resource)
+    pub(crate) fn deep_shadow_map_texture(&self) -> Option<&wgpu::Texture> {
+        self.deep_shadow_map.as_ref().map(|c| &c.resource._texture)
     }
 
     pub(crate) fn lao_texture(&self) -> Option<&wgpu::Texture> {
