@@ -107,7 +107,7 @@ fn dao_environment(p: vec3<f32>) -> vec4<f32> {
         let o = vec3<u32>(k & 1u, (k >> 1u) & 1u, k >> 2u);
         let cell = clamp(vec3<i32>(base) + vec3<i32>(o), vec3<i32>(0), last);
         let w = select(1.0 - f, f, o == vec3<u32>(1u));
-        e += w.x * w.y * w.z * dao_env[textureLoad(dao_clusters, cell, 0).r];
+        e += w.x * w.y * w.z * textureLoad(dao_env, textureLoad(dao_clusters, cell, 0).r, 0);
     }
     return e;
 }

@@ -32,7 +32,9 @@ fn read_lighting_uniforms() {
 // Dynamic ambient occlusion: each histogram point's cluster, and each cluster's
 // environment (rgb: bled colour c·α, a: occlusion), LocalHistograms::environment.
 @group(1) @binding(6) var dao_clusters: texture_3d<u32>;
-@group(1) @binding(7) var<storage, read> dao_env: array<vec4<f32>>;
+// (A 1D texture: a lit sample reads 8 at per-lane indices, which lavapipe fetches
+// for all lanes at once where it loads a storage buffer lane by lane.)
+@group(1) @binding(7) var dao_env: texture_1d<f32>;
 // Global light propagation: the key light's in-scattered light I_s (rgb) per map
 // voxel (global_light_scatter.wgsl).
 @group(1) @binding(8) var global_map: texture_3d<f32>;

@@ -173,8 +173,8 @@ pub struct LightingPass {
     dummy_map: Texture,
     /// Bound where no deep shadow map was built: one texel, one layer.
     dummy_dsm: Texture,
-    /// Bound where no dynamic ambient occlusion ran.
-    dummy_storage: wgpu::Buffer,
+    /// Bound where no dynamic ambient occlusion ran: one environment.
+    dummy_env: Texture,
     dummy_ids: Texture,
     gradients: Option<Cached<(u64, GradientFilter), Texture>>,
     /// `gradients` holds a volume's gradient atlas (not built here): dropped as
@@ -328,7 +328,14 @@ pub(crate) fn bind_group_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
                         multisampled: false,
                     },
                 ),
-                entry(7, buffer(B::Storage { read_only: true }, false)),
+                entry(
+                    7,
+                    wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: D::D1,
+                        multisampled: false,
+                    },
+                ),
                 entry(8, float3d),
                 entry(9, float2d),
                 entry(10, float2d),
@@ -440,12 +447,14 @@ impl LightingPass {
             wgpu::TextureFormat::Rgba32Float,
         )
         .expect("a 1-texel texture");
-        let dummy_storage = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("lumivox unused storage"),
-            size: 16,
-            usage: wgpu::BufferUsages::STORAGE,
-            mapped_at_creation: false,
-        });
+        let dummy_env = texture(
+            ctx,
+            "lumivox unused DAO environments",
+            [1, 1, 1],
+            wgpu::TextureDimension::D1,
+            wgpu::TextureFormat::Rgba32Float,
+        )
+        .expect("a 1-texel texture");
         Self {
             gradient_layout: layout(&gradient_out),
             gradient_layout_f32: layout(&gradient_out_f32),
@@ -466,7 +475,7 @@ impl LightingPass {
             dummy_3d,
             dummy_map,
             dummy_dsm,
-            dummy_storage,
+            dummy_env,
             dummy_ids,
             gradients: None,
             gradients_borrowed: false,
@@ -691,7 +700,7 @@ impl LightingPass {
         let (ids_view, environment) = self
             .occlusion
             .dao_resources()
-            .unwrap_or((&self.dummy_ids.view, &self.dummy_storage));
+            .unwrap_or((&self.dummy_ids.view, &self.dummy_env.view));
         let dsm = &self
             .deep_shadow_map
             .as_ref()
@@ -731,7 +740,7 @@ impl LightingPass {
                 },
                 wgpu::BindGroupEntry {
                     binding: 7,
-                    resource: environment.as_entire_binding(),
+                    resource: wgpu::BindingResource::TextureView(environment),
                 },
                 wgpu::BindGroupEntry {
                     binding: 8,

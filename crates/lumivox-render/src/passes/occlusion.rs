@@ -114,7 +114,9 @@ struct DaoData {
     histograms: LocalHistograms,
     _ids: wgpu::Texture,
     ids_view: wgpu::TextureView,
-    environment: wgpu::Buffer,
+    /// One rgba32float texel per cluster.
+    environment: wgpu::Texture,
+    environment_view: wgpu::TextureView,
     /// The TF table bake the environments were computed for.
     environment_of: Option<u64>,
 }
@@ -239,7 +241,14 @@ impl OcclusionPass {
                     .into(),
             ));
         }
-        let env_bytes = (histograms.cluster_count().max(1) * 16) as u64;
+        let max_1d = limits.max_texture_dimension_1d;
+        if clusters > max_1d as usize {
+            return Err(RenderError::OverLimit {
+                what: "the DAO cluster environments (fewer dao.clusters)",
+                bytes: clusters as u64,
+                limit: u64::from(max_1d),
+            });
+        }
         let ids = ctx.scoped(
             "creating the DAO cluster ids (4 bytes per histogram point)",
             |d| {
@@ -269,12 +278,21 @@ impl OcclusionPass {
             },
             ids.size(),
         );
-        let environment = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        let environment = ctx.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("lumivox dao environment"),
-            size: env_bytes,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
+            size: wgpu::Extent3d {
+                width: clusters as u32,
+                height: 1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D1,
+            format: wgpu::TextureFormat::Rgba32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
         });
+        let environment_view = environment.create_view(&Default::default());
         let ids_view = ids.create_view(&Default::default());
         self.dao = Some(DaoData {
             volume: volume_id,
@@ -282,6 +300,7 @@ impl OcclusionPass {
             _ids: ids,
             ids_view,
             environment,
+            environment_view,
             environment_of: None,
         });
         Ok(())
@@ -317,8 +336,16 @@ impl OcclusionPass {
         }
         let started = std::time::Instant::now();
         let environment = data.histograms.environment(tf);
-        ctx.queue
-            .write_buffer(&data.environment, 0, bytemuck::cast_slice(&environment));
+        ctx.queue.write_texture(
+            data.environment.as_image_copy(),
+            bytemuck::cast_slice(&environment),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: None,
+                rows_per_image: None,
+            },
+            data.environment.size(),
+        );
         data.environment_of = Some(table_bake);
         self.dao_update = Some(started.elapsed());
         self.dao_updates += 1;
@@ -326,8 +353,10 @@ impl OcclusionPass {
     }
 
     /// The cluster ids and the environments, once histograms are set.
-    pub fn dao_resources(&self) -> Option<(&wgpu::TextureView, &wgpu::Buffer)> {
-        self.dao.as_ref().map(|d| (&d.ids_view, &d.environment))
+    pub fn dao_resources(&self) -> Option<(&wgpu::TextureView, &wgpu::TextureView)> {
+        self.dao
+            .as_ref()
+            .map(|d| (&d.ids_view, &d.environment_view))
     }
 
     /// Drops the map (its last update was encoded but never submitted).
