@@ -74,6 +74,33 @@ const UNIFORM: wgpu::BindingType = wgpu::BindingType::Buffer {
     min_binding_size: None,
 };
 
+/// A 3D texture of one texel per brick, which passes write and read (the distance
+/// passes' grids and map, the path tracer's majorants). `BrickGrid::allocate` checks
+/// the grid against the device's 3D texture limit.
+pub(crate) fn grid_texture(
+    ctx: &GpuContext,
+    layout: &BrickLayout,
+    label: &'static str,
+    format: wgpu::TextureFormat,
+) -> wgpu::Texture {
+    ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: layout.grid[0],
+            height: layout.grid[1],
+            depth_or_array_layers: layout.grid[2],
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format,
+        usage: wgpu::TextureUsages::STORAGE_BINDING
+            | wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    })
+}
+
 /// An `R32Uint` brick grid a pass writes.
 const GRID_WRITE: wgpu::BindingType = wgpu::BindingType::StorageTexture {
     access: wgpu::StorageTextureAccess::WriteOnly,
@@ -145,22 +172,7 @@ impl BrickGrid {
             )));
         }
         let grid_texture = |label| {
-            ctx.device
-                .create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size: wgpu::Extent3d {
-                        width: layout.grid[0],
-                        height: layout.grid[1],
-                        depth_or_array_layers: layout.grid[2],
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D3,
-                    format: wgpu::TextureFormat::R32Uint,
-                    usage: wgpu::TextureUsages::STORAGE_BINDING
-                        | wgpu::TextureUsages::TEXTURE_BINDING,
-                    view_formats: &[],
-                })
+            grid_texture(ctx, &layout, label, wgpu::TextureFormat::R32Uint)
                 .create_view(&Default::default())
         };
         let between = [

@@ -211,25 +211,13 @@ impl PathTracePass {
         }
         let layout = &volume.bricks.layout;
         let count = layout.count() as u64;
-        // The brick grid's distance map is a 3D texture of the same size
-        // (BrickGrid::allocate checks it against the device's limit).
-        let out = ctx.scoped("creating the majorant grid", |device| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("lumivox brick majorants"),
-                size: wgpu::Extent3d {
-                    width: layout.grid[0],
-                    height: layout.grid[1],
-                    depth_or_array_layers: layout.grid[2],
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D3,
-                format: wgpu::TextureFormat::R32Float,
-                usage: wgpu::TextureUsages::STORAGE_BINDING
-                    | wgpu::TextureUsages::TEXTURE_BINDING
-                    | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            })
+        let out = ctx.scoped("creating the majorant grid", |_| {
+            crate::bricks::grid_texture(
+                ctx,
+                layout,
+                "lumivox brick majorants",
+                wgpu::TextureFormat::R32Float,
+            )
         })?;
         let out_view = out.create_view(&Default::default());
         let brick_uniforms =
