@@ -106,25 +106,28 @@ fn shadow_map_visibility(p: vec3<f32>) -> f32 {
 
 // One texel's piecewise-linear transmittance at depth t: 1 before its first key,
 // linear between keys, its last key's value after it (unused keys have t = 3.4e38),
-// clamped to [0, 1].
+// clamped to [0, 1]. The keys' depths rise, unused keys last, so the first key at or
+// beyond t (where a walk from key 1 would stop: at an unused key, or at the first
+// with t ≤ t_k) is found by bisection, in ⌈log2 N⌉ texel loads instead of up to N
+// (lanes run in lockstep, so a walk costs its longest lane).
 fn dsm_texel(texel: vec2<i32>, t: f32) -> vec3<f32> {
     let n = light.dsm_keys;
-    var prev = textureLoad(dsm, texel, 0u, 0);
-    if t <= prev.x {
-        return vec3<f32>(1.0);
+    // The first k in [1, n) with t ≤ t_k, or n when there is none.
+    var lo = 1u;
+    var hi = n;
+    while lo < hi {
+        let mid = (lo + hi) / 2u;
+        let beyond = t <= textureLoad(dsm, texel, mid, 0).x;
+        hi = select(hi, mid, beyond);
+        lo = select(mid + 1u, lo, beyond);
     }
-    for (var k = 1u; k < n; k++) {
-        let key = textureLoad(dsm, texel, k, 0);
-        if key.x >= 3.0e38 {
-            break;
-        }
-        if t <= key.x {
-            let w = (t - prev.x) / max(key.x - prev.x, 1e-20);
-            return clamp(mix(prev.yzw, key.yzw, w), vec3<f32>(0.0), vec3<f32>(1.0));
-        }
-        prev = key;
-    }
-    return clamp(prev.yzw, vec3<f32>(0.0), vec3<f32>(1.0));
+    let prev = textureLoad(dsm, texel, lo - 1u, 0);
+    let key = textureLoad(dsm, texel, min(lo, n - 1u), 0);
+    let w = (t - prev.x) / max(key.x - prev.x, 1e-20);
+    let between = lo < n && key.x < 3.0e38;
+    let value = select(prev.yzw, mix(prev.yzw, key.yzw, w), between);
+    let before_first = lo == 1u && t <= prev.x;
+    return select(clamp(value, vec3<f32>(0.0), vec3<f32>(1.0)), vec3<f32>(1.0), before_first);
 }
 
 // Bilinear interpolation of the four texels around p.

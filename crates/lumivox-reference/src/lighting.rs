@@ -464,24 +464,32 @@ pub fn shadow_map_visibility(l: &LightingUniforms, map: &[f32], p: Vec3) -> f32 
     lit / (side * side)
 }
 
-/// One texel's transmittance at depth `t` from its keys.
+/// One texel's transmittance at depth `t` from its keys: 1 before the first, linear
+/// between keys, the last used key's value after it. The first key at or beyond `t`
+/// (unused keys, at 3.4e38, come last) is found by bisection, as on the GPU.
 pub fn dsm_texel(keys: &[[f32; 4]], t: f32) -> Vec3 {
-    let mut prev = Vec4::from(keys[0]);
-    if t <= prev.x {
+    let n = keys.len();
+    // The first k in [1, n) with t ≤ t_k, or n when there is none.
+    let (mut lo, mut hi) = (1, n);
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        let beyond = t <= keys[mid][0];
+        hi = if beyond { mid } else { hi };
+        lo = if beyond { lo } else { mid + 1 };
+    }
+    let prev = Vec4::from(keys[lo - 1]);
+    let key = Vec4::from(keys[lo.min(n - 1)]);
+    let w = (t - prev.x) / (key.x - prev.x).max(1e-20);
+    let between = lo < n && key.x < 3.0e38;
+    let value = if between {
+        prev.yzw().lerp(key.yzw(), w)
+    } else {
+        prev.yzw()
+    };
+    if lo == 1 && t <= prev.x {
         return Vec3::ONE;
     }
-    for key in &keys[1..] {
-        let key = Vec4::from(*key);
-        if key.x >= 3.0e38 {
-            break;
-        }
-        if t <= key.x {
-            let w = (t - prev.x) / (key.x - prev.x).max(1e-20);
-            return prev.yzw().lerp(key.yzw(), w).clamp(Vec3::ZERO, Vec3::ONE);
-        }
-        prev = key;
-    }
-    prev.yzw().clamp(Vec3::ZERO, Vec3::ONE)
+    value.clamp(Vec3::ZERO, Vec3::ONE)
 }
 
 pub fn deep_shadow_transmittance(l: &LightingUniforms, dsm: &[[f32; 4]], p: Vec3) -> Vec3 {
@@ -648,5 +656,59 @@ pub fn sample_color(inp: &Inputs<'_>, p: Vec3, smp: Sample, src: Vec4, m: &RayMa
             )
         }
         _ => src.truncate(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The lookup as defined: walk the keys from the first until one is unused or at
+    /// or beyond `t`.
+    fn dsm_texel_walk(keys: &[[f32; 4]], t: f32) -> Vec3 {
+        let mut prev = Vec4::from(keys[0]);
+        if t <= prev.x {
+            return Vec3::ONE;
+        }
+        for key in &keys[1..] {
+            let key = Vec4::from(*key);
+            if key.x >= 3.0e38 {
+                break;
+            }
+            if t <= key.x {
+                let w = (t - prev.x) / (key.x - prev.x).max(1e-20);
+                return prev.yzw().lerp(key.yzw(), w).clamp(Vec3::ZERO, Vec3::ONE);
+            }
+            prev = key;
+        }
+        prev.yzw().clamp(Vec3::ZERO, Vec3::ONE)
+    }
+
+    #[test]
+    fn bisection_finds_the_key_the_walk_stops_at() {
+        // Every key count the settings allow, every number of used keys, and depths
+        // before, on, between and after the keys.
+        for n in 2..=16usize {
+            for used in 1..=n {
+                let keys: Vec<[f32; 4]> = (0..n)
+                    .map(|k| {
+                        let v = 1.0 - 0.09 * k as f32;
+                        if k < used {
+                            [0.5 + k as f32, v, v * 0.5, v * 0.25]
+                        } else {
+                            [3.4e38, 0.3, 0.2, 0.1]
+                        }
+                    })
+                    .collect();
+                for step in 0..=4 * n + 8 {
+                    let t = 0.25 * step as f32 - 0.5;
+                    assert_eq!(
+                        dsm_texel(&keys, t),
+                        dsm_texel_walk(&keys, t),
+                        "{n} keys, {used} used, t = {t}"
+                    );
+                }
+            }
+        }
     }
 }
