@@ -218,11 +218,10 @@ impl OcclusionPass {
         let [x, y, z] = histograms.grid_dims;
         let max = limits.max_texture_dimension_3d;
         if x.max(y).max(z) > max {
-            return Err(RenderError::OverLimit {
-                what: "the DAO histogram grid (raise dao.grid_step)",
-                bytes: u64::from(x.max(y).max(z)),
-                limit: u64::from(max),
-            });
+            return Err(RenderError::Unsupported(format!(
+                "the DAO histogram grid of {x} × {y} × {z} points exceeds this GPU's 3D \
+                 texture limit of {max}: raise dao.grid_step"
+            )));
         }
         let bins = histograms.bin_edges.len().saturating_sub(1);
         let clusters = histograms.clusters.len().checked_div(bins).unwrap_or(0);
@@ -243,11 +242,10 @@ impl OcclusionPass {
         }
         let max_1d = limits.max_texture_dimension_1d;
         if clusters > max_1d as usize {
-            return Err(RenderError::OverLimit {
-                what: "the DAO cluster environments (fewer dao.clusters)",
-                bytes: clusters as u64,
-                limit: u64::from(max_1d),
-            });
+            return Err(RenderError::Unsupported(format!(
+                "{clusters} DAO clusters exceed this GPU's 1D texture limit of {max_1d}: \
+                 lower dao.clusters"
+            )));
         }
         let ids = ctx.scoped(
             "creating the DAO cluster ids (4 bytes per histogram point)",
