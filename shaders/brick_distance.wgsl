@@ -21,10 +21,8 @@ const MAX_BRICK_DISTANCE: i32 = 8;
 // change on a 32³ brick grid took 7.2-7.6 ms with buffers, the passes nearly all of
 // it; docs/performance.md).
 @group(0) @binding(1) var source: texture_3d<u32>;
-// The result as a buffer for readback, written by the last pass (z).
-@group(0) @binding(2) var<storage, read_write> distance: array<u32>;
 // This pass's result: the next pass's source, or after pass z the ray loop's map.
-@group(0) @binding(3) var result: texture_storage_3d<r32uint, write>;
+@group(0) @binding(2) var result: texture_storage_3d<r32uint, write>;
 
 fn source_distance(c: vec3<i32>) -> i32 {
     let v = textureLoad(source, c, 0).r;
@@ -52,7 +50,4 @@ fn brick_distance_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         d = min(d, max(abs(k - c[AXIS]), source_distance(p)));
     }
     textureStore(result, c, vec4<u32>(u32(d), 0u, 0u, 0u));
-    if AXIS == 2u {
-        distance[gid.x] = u32(d);
-    }
 }

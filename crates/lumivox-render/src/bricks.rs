@@ -20,6 +20,7 @@ use lumivox_scene::bricks::BrickLayout;
 use lumivox_scene::gpu_data::{BrickUniforms, ClassifyBy};
 
 use crate::passes::compute_pipeline;
+use crate::passes::lighting::{Texture, texture};
 use crate::{GpuContext, RenderError};
 
 /// What an occupancy grid was computed for.
@@ -38,16 +39,13 @@ pub struct BrickGrid {
     pub(crate) minmax: wgpu::Buffer,
     /// `u32` per brick: 1 occupied, 0 empty.
     pub(crate) occupancy: wgpu::Buffer,
-    /// `u32` per brick: 0 occupied, else the capped distance to an occupied brick
-    /// (a copy of the map for readback).
-    pub(crate) distance: wgpu::Buffer,
     /// `R32Uint` grids between the passes: the occupancy flags, then the x and y
     /// passes' distances, taking turns.
     between: [wgpu::TextureView; 2],
-    /// The distance map again, as the 3D `R32Uint` texture the ray loop reads (a
-    /// texel fetch is vectorised where a storage-buffer load is not); written by the
-    /// last distance pass.
-    pub(crate) distance_texture: wgpu::TextureView,
+    /// The distance map the ray loop reads, `R32Uint` per brick: 0 occupied, else the
+    /// capped distance to an occupied brick (a texel fetch is vectorised where a
+    /// storage-buffer load is not); written by the last distance pass.
+    pub(crate) distance_texture: Texture,
     pub(crate) classified: Mutex<Option<ClassifyKey>>,
 }
 
@@ -73,33 +71,6 @@ const UNIFORM: wgpu::BindingType = wgpu::BindingType::Buffer {
     has_dynamic_offset: false,
     min_binding_size: None,
 };
-
-/// A 3D texture of one texel per brick, which passes write and read (the distance
-/// passes' grids and map, the path tracer's majorants). `BrickGrid::allocate` checks
-/// the grid against the device's 3D texture limit.
-pub(crate) fn grid_texture(
-    ctx: &GpuContext,
-    layout: &BrickLayout,
-    label: &'static str,
-    format: wgpu::TextureFormat,
-) -> wgpu::Texture {
-    ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d {
-            width: layout.grid[0],
-            height: layout.grid[1],
-            depth_or_array_layers: layout.grid[2],
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D3,
-        format,
-        usage: wgpu::TextureUsages::STORAGE_BINDING
-            | wgpu::TextureUsages::TEXTURE_BINDING
-            | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    })
-}
 
 /// An `R32Uint` brick grid a pass writes.
 const GRID_WRITE: wgpu::BindingType = wgpu::BindingType::StorageTexture {
@@ -162,7 +133,6 @@ impl BrickGrid {
         );
         let flags = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
         let occupancy = buffer("lumivox brick occupancy", count * 4, flags);
-        let distance = buffer("lumivox brick distance", count * 4, flags);
         let max_3d = ctx.device.limits().max_texture_dimension_3d;
         if layout.grid.iter().any(|&n| n > max_3d) {
             return Err(RenderError::Unsupported(format!(
@@ -171,20 +141,25 @@ impl BrickGrid {
                 layout.grid
             )));
         }
+        // One texel per brick (checked against the 3D limit above).
         let grid_texture = |label| {
-            grid_texture(ctx, &layout, label, wgpu::TextureFormat::R32Uint)
-                .create_view(&Default::default())
+            texture(
+                ctx,
+                label,
+                layout.grid,
+                wgpu::TextureDimension::D3,
+                wgpu::TextureFormat::R32Uint,
+            )
         };
         let between = [
-            grid_texture("lumivox brick occupancy grid"),
-            grid_texture("lumivox brick distance pass"),
+            grid_texture("lumivox brick occupancy grid")?.view,
+            grid_texture("lumivox brick distance pass")?.view,
         ];
-        let distance_texture = grid_texture("lumivox brick distance grid");
+        let distance_texture = grid_texture("lumivox brick distance grid")?;
         Ok(Self {
             layout,
             minmax,
             occupancy,
-            distance,
             between,
             distance_texture,
             classified: Mutex::new(None),
@@ -278,7 +253,7 @@ impl BrickGrid {
 
     /// Reads the distance map of the last classification back.
     pub fn read_distance(&self, ctx: &GpuContext) -> Result<Vec<u32>, RenderError> {
-        let bytes = crate::readback::read_buffer(ctx, &self.distance)?;
+        let bytes = crate::readback::read_texture(ctx, &self.distance_texture._texture, 4)?;
         Ok(bytemuck::cast_slice::<u8, u32>(&bytes).to_vec())
     }
 }
@@ -332,8 +307,7 @@ impl BrickClassifier {
                                 multisampled: false,
                             },
                         ),
-                        entry(2, storage(false)),
-                        entry(3, GRID_WRITE),
+                        entry(2, GRID_WRITE),
                     ],
                 });
         let distance_pipeline_layout =
@@ -410,11 +384,7 @@ impl BrickClassifier {
                 group(
                     &self.distance_layout,
                     label,
-                    vec![
-                        view(source),
-                        grid.distance.as_entire_binding(),
-                        view(result),
-                    ],
+                    vec![view(source), view(result)],
                 )
             };
             let groups = [
@@ -431,7 +401,11 @@ impl BrickClassifier {
                 // The flags → x → y → the map, the two grids taking turns.
                 distance_pass("lumivox brick distance x", first, second),
                 distance_pass("lumivox brick distance y", second, first),
-                distance_pass("lumivox brick distance z", first, &grid.distance_texture),
+                distance_pass(
+                    "lumivox brick distance z",
+                    first,
+                    &grid.distance_texture.view,
+                ),
             ];
             self.bind_groups = Some((volume_id, groups));
         }

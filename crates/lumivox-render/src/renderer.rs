@@ -769,7 +769,7 @@ impl Renderer {
                     wgpu::BindGroupEntry {
                         binding: 5,
                         resource: wgpu::BindingResource::TextureView(
-                            &volume.bricks.distance_texture,
+                            &volume.bricks.distance_texture.view,
                         ),
                     },
                     wgpu::BindGroupEntry {
@@ -930,7 +930,7 @@ impl Renderer {
                         wgpu::BindGroupEntry {
                             binding: 5,
                             resource: wgpu::BindingResource::TextureView(
-                                &volume.bricks.distance_texture,
+                                &volume.bricks.distance_texture.view,
                             ),
                         },
                         wgpu::BindGroupEntry {

@@ -9,6 +9,7 @@
 use lumivox_scene::environment_sampling::EnvironmentImportance;
 use lumivox_scene::gpu_data::{BrickUniforms, ClassifyBy, PathUniforms};
 
+use super::lighting::{Texture, texture};
 use super::{compute_pipeline, workgroups};
 use crate::{GpuContext, GpuVolume, RenderError};
 
@@ -29,7 +30,7 @@ pub struct PathTracePass {
     uniforms: wgpu::Buffer,
     majorant_uniforms: wgpu::Buffer,
     /// The majorant grid, an `R32Float` 3D texture of one texel per brick.
-    majorants: Option<(MajorantKey, wgpu::Texture, wgpu::TextureView)>,
+    majorants: Option<(MajorantKey, Texture)>,
     env_cdf: wgpu::Buffer,
     importance: Option<EnvironmentImportance>,
     group: Option<wgpu::BindGroup>,
@@ -50,7 +51,7 @@ fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
-fn texture(
+fn texture_entry(
     binding: u32,
     sample_type: wgpu::TextureSampleType,
     dimension: wgpu::TextureViewDimension,
@@ -100,7 +101,7 @@ impl PathTracePass {
             entries: &[
                 uniform(0),
                 storage(1, true),
-                texture(
+                texture_entry(
                     2,
                     wgpu::TextureSampleType::Float { filterable: true },
                     wgpu::TextureViewDimension::D1,
@@ -131,7 +132,7 @@ impl PathTracePass {
             label: Some("lumivox path tracing"),
             entries: &[
                 uniform(0),
-                texture(
+                texture_entry(
                     1,
                     wgpu::TextureSampleType::Float { filterable: false },
                     wgpu::TextureViewDimension::D3,
@@ -211,15 +212,14 @@ impl PathTracePass {
         }
         let layout = &volume.bricks.layout;
         let count = layout.count() as u64;
-        let out = ctx.scoped("creating the majorant grid", |_| {
-            crate::bricks::grid_texture(
-                ctx,
-                layout,
-                "lumivox brick majorants",
-                wgpu::TextureFormat::R32Float,
-            )
-        })?;
-        let out_view = out.create_view(&Default::default());
+        // One texel per brick, like the distance map (BrickGrid checks the limit).
+        let out = texture(
+            ctx,
+            "creating the majorant grid",
+            layout.grid,
+            wgpu::TextureDimension::D3,
+            wgpu::TextureFormat::R32Float,
+        )?;
         let brick_uniforms =
             BrickUniforms::new(layout, ClassifyBy::Opacity, value_map[0], value_map[1], &[]);
         ctx.queue.write_buffer(
@@ -245,7 +245,7 @@ impl PathTracePass {
                 },
                 wgpu::BindGroupEntry {
                     binding: 3,
-                    resource: wgpu::BindingResource::TextureView(&out_view),
+                    resource: wgpu::BindingResource::TextureView(&out.view),
                 },
             ],
         });
@@ -257,7 +257,7 @@ impl PathTracePass {
         pass.set_bind_group(0, &group, &[]);
         pass.dispatch_workgroups(count.div_ceil(64) as u32, 1, 1);
         drop(pass);
-        self.majorants = Some((key, out, out_view));
+        self.majorants = Some((key, out));
         self.majorant_builds += 1;
         self.group = None;
         Ok(())
@@ -298,7 +298,7 @@ impl PathTracePass {
         ctx.queue
             .write_buffer(&self.uniforms, 0, bytemuck::bytes_of(uniforms));
         if self.group.is_none() {
-            let majorants = &self.majorants.as_ref().expect("built above").2;
+            let majorants = &self.majorants.as_ref().expect("built above").1.view;
             self.group = Some(ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("lumivox path tracing"),
                 layout: &self.group2_layout,
@@ -340,6 +340,6 @@ impl PathTracePass {
 
     /// The majorant grid's per-brick largest opacity (for tests).
     pub(crate) fn majorant_grid(&self) -> Option<&wgpu::Texture> {
-        self.majorants.as_ref().map(|(_, texture, _)| texture)
+        self.majorants.as_ref().map(|(_, grid)| &grid._texture)
     }
 }
