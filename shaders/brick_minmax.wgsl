@@ -5,8 +5,19 @@
 
 #import "common/brick_uniforms.wgsl"
 
+// The volume in its layout (VOLUME_LAYOUT, as in common/raycast_bindings.wgsl): a
+// 3D texture, or slice pairs whose r holds slice z; the other is a placeholder.
+override VOLUME_LAYOUT: u32 = 0u;
 @group(0) @binding(1) var volume_tex: texture_3d<f32>;
 @group(0) @binding(2) var<storage, read_write> minmax: array<vec2<f32>>;
+@group(0) @binding(3) var volume_slices: texture_2d_array<f32>;
+
+fn texel(c: vec3<i32>) -> f32 {
+    if VOLUME_LAYOUT == 1u {
+        return textureLoad(volume_slices, c.xy, c.z, 0).r;
+    }
+    return textureLoad(volume_tex, c, 0).r;
+}
 
 @compute @workgroup_size(4, 4, 4)
 fn brick_minmax_main(@builtin(global_invocation_id) brick: vec3<u32>) {
@@ -20,7 +31,7 @@ fn brick_minmax_main(@builtin(global_invocation_id) brick: vec3<u32>) {
     for (var z = lo.z; z <= hi.z; z++) {
         for (var y = lo.y; y <= hi.y; y++) {
             for (var x = lo.x; x <= hi.x; x++) {
-                let v = textureLoad(volume_tex, vec3<i32>(x, y, z), 0).r;
+                let v = texel(vec3<i32>(x, y, z));
                 range = vec2<f32>(min(range.x, v), max(range.y, v));
             }
         }

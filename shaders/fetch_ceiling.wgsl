@@ -1,9 +1,11 @@
 // Performance ceiling for ray casting: the same rays, steps and trilinear fetches as
-// raycast.wgsl, with no classification, compositing or early termination. The sum is
-// written out only so the fetches cannot be optimised away.
+// raycast.wgsl (volume_texel, in the volume's layout), with no classification,
+// compositing or early termination. The sum is written out only so the fetches
+// cannot be optimised away.
 
 #import "common/raycast_bindings.wgsl"
 #import "common/ray.wgsl"
+#import "common/classify.wgsl"
 
 @compute @workgroup_size(8, 8, 1)
 fn fetch_ceiling_main(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -14,10 +16,10 @@ fn fetch_ceiling_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let m = setup_march(gid.xy);
     var sum = 0.0;
     for (var i = 0u; i < m.full_steps; i++) {
-        sum += textureSampleLevel(volume_tex, linear_clamp, step_position(m, i), 0.0).r;
+        sum += volume_texel(step_position(m, i));
     }
     if m.last_fraction > 0.0 {
-        sum += textureSampleLevel(volume_tex, linear_clamp, last_step_position(m), 0.0).r;
+        sum += volume_texel(last_step_position(m));
     }
     textureStore(output_linear, gid.xy, vec4<f32>(sum * 1e-3, 0.0, 0.0, 1.0));
 }

@@ -19,7 +19,25 @@ fn volume_texel(pos_in_tex: vec3<f32>) -> f32 {
     if MULTIRES != 0u {
         return multires_texel(pos_in_tex);
     }
+    if VOLUME_LAYOUT == 1u {
+        return slice_pair_texel(pos_in_tex);
+    }
     return textureSampleLevel(volume_tex, linear_clamp, pos_in_tex, 0.0).r;
+}
+
+// The same trilinear sample from slice pairs: with z = p_z · D − ½ the position
+// between slice centres (clamped to [0, D − 1], as the sampler clamps to the edge)
+// and k = ⌊z⌋, layer k's bilinear sample at p_xy gives the slices' values
+// (v_k, v_k+1), and
+//     v(p) = (1 − f) · v_k + f · v_k+1,   f = z − k.
+// lavapipe's sampler reads four texels for it where a 3D sample reads eight, and the
+// weight f is f32 where the 3D sampler's is 8-bit fixed point.
+fn slice_pair_texel(pos_in_tex: vec3<f32>) -> f32 {
+    let depth = u.volume_dims.z;
+    let z = clamp(pos_in_tex.z * depth - 0.5, 0.0, depth - 1.0);
+    let k = floor(z);
+    let pair = textureSampleLevel(volume_slices, linear_clamp, pos_in_tex.xy, i32(k), 0.0).rg;
+    return mix(pair.x, pair.y, z - k);
 }
 
 fn normalised_scalar(pos_in_tex: vec3<f32>) -> f32 {

@@ -16,6 +16,9 @@ fn texel(i: vec3<i32>) -> f32 {
     if MULTIRES != 0u {
         return multires_texel((vec3<f32>(c) + 0.5) / u.volume_dims);
     }
+    if VOLUME_LAYOUT == 1u {
+        return textureLoad(volume_slices, c.xy, c.z, 0).r;
+    }
     return textureLoad(volume_tex, c, 0).r;
 }
 

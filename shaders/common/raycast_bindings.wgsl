@@ -22,7 +22,15 @@ fn read_raycast_uniforms() {
     u = raycast_uniforms;
 }
 
+// A plain volume is stored one of two ways (VolumeLayout, fixed per pipeline):
+// 0, volume_tex is its 3D texture; 1, volume_slices holds its slice pairs, layer z
+// the texels of slices z and z + 1 (clamped) in r and g, so that one bilinear
+// sample of a layer reads all eight corners of a trilinear sample
+// (common/classify.wgsl). The other binding is then a 1-texel placeholder, and so is
+// volume_slices for a multiresolution volume, whose atlas is volume_tex.
+override VOLUME_LAYOUT: u32 = 0u;
 @group(0) @binding(1) var volume_tex: texture_3d<f32>;
+@group(0) @binding(11) var volume_slices: texture_2d_array<f32>;
 @group(0) @binding(2) var linear_clamp: sampler;
 // The baked transfer function: a 1D texture of TF_TABLE_LEN rgba16float texels,
 // texel i holding the entry at v = i / (N − 1).

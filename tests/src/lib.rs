@@ -74,30 +74,46 @@ impl Case {
         self.gpu_with_environment(None)
     }
 
+    /// [`Case::gpu`] with the volume stored in `layout` (not the device's
+    /// preferred one), skipping bricks of the default size.
+    pub fn gpu_in_layout(&self, layout: lumivox::VolumeLayout) -> Frame {
+        let ctx = gpu();
+        let gv = GpuVolume::upload_with_layout(
+            ctx,
+            &self.volume,
+            lumivox::bricks::DEFAULT_BRICK_SIZE,
+            layout,
+        )
+        .expect("upload");
+        assert_eq!(gv.layout, layout);
+        self.render_uploaded(&gv, None)
+    }
+
     /// [`Case::gpu`] lit by `environment` where the settings ask for one.
     pub fn gpu_with_environment(
         &self,
         environment: Option<&lumivox::environment::PreparedEnvironment>,
     ) -> Frame {
+        let gv = GpuVolume::upload(gpu(), &self.volume).expect("upload");
+        self.render_uploaded(&gv, environment)
+    }
+
+    fn render_uploaded(
+        &self,
+        gv: &GpuVolume,
+        environment: Option<&lumivox::environment::PreparedEnvironment>,
+    ) -> Frame {
         let ctx = gpu();
-        let gv = GpuVolume::upload(ctx, &self.volume).expect("upload");
         let mut target = RenderTarget::new(ctx, self.size[0], self.size[1]).expect("target");
         let mut r = renderer();
         if let Some(env) = environment {
             r.set_environment(ctx, env).expect("environment");
         }
         if let Some(h) = self.local_histograms() {
-            r.set_local_histograms(ctx, &gv, h).expect("histograms");
+            r.set_local_histograms(ctx, gv, h).expect("histograms");
         }
-        r.render_frame(
-            ctx,
-            &gv,
-            &self.tf,
-            &self.camera,
-            &self.settings,
-            &mut target,
-        )
-        .expect("render")
+        r.render_frame(ctx, gv, &self.tf, &self.camera, &self.settings, &mut target)
+            .expect("render")
     }
 
     /// Runs `f` on the CPU twin's inputs: exactly what the GPU gets for this case.

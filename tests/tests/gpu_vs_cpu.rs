@@ -4,7 +4,9 @@
 
 use glam::Vec3;
 use lumivox::volume::VoxelData;
-use lumivox::{Camera, Preset, Projection, RenderMode, RenderSettings, TransferFunction, Volume};
+use lumivox::{
+    Camera, Preset, Projection, RenderMode, RenderSettings, Shading, TransferFunction, Volume,
+};
 use lumivox_tests::{Case, max_abs_diff, volume_from_fn};
 
 const TOLERANCE: f32 = 2.0 / 255.0;
@@ -167,6 +169,129 @@ fn jitter_steps_and_voxel_types_match_the_cpu_twin() {
             };
             compare(&case, &format!("{name}, jitter {jitter}, step {step}"));
         }
+    }
+}
+
+/// Both ways of storing a plain volume (a 3D texture, slice pairs) give the twin's
+/// image: every kind of march (DVR, MIP, iso, hybrid), 8-bit, 16-bit and float
+/// voxels, lit with gradients taken on the fly and precomputed, and skipping on
+/// (the brick ranges are read from the layout too). The other tests render in the
+/// device's preferred layout.
+#[test]
+fn both_volume_layouts_match_the_cpu_twin() {
+    use lumivox::VolumeLayout;
+    let f32_volume = blobs(30);
+    let volumes = [
+        ("u8", u8_copy(&f32_volume)),
+        ("i16", i16_copy(&f32_volume)),
+        ("f32", f32_volume),
+    ];
+    let mut cases = Vec::new();
+    for (name, volume) in volumes {
+        let range = if name == "i16" {
+            lumivox::volume::ValueRange::Explicit([-1000.0, 2000.0])
+        } else {
+            lumivox::volume::ValueRange::Default
+        };
+        // lavapipe filters 8-bit texels with 8-bit fixed-point weights (in x and y
+        // with slice pairs, in all three axes in 3D), so with this sharp TF u8
+        // volumes differ from the twin's exact weights by up to 1.06e-2 (3D) and
+        // 1.03e-2 (slice pairs) on lit DVR; other voxel types by under 1.3e-3.
+        // (Mesa 22.3.6 lavapipe.)
+        let tolerance = if name == "u8" { 3.0 / 255.0 } else { TOLERANCE };
+        let [lo, hi] = volume.data_range();
+        let at = |f: f64| (lo + f * (hi - lo)) as f32;
+        for mode in [
+            RenderMode::Dvr,
+            RenderMode::Mip,
+            RenderMode::Iso,
+            RenderMode::Hybrid,
+        ] {
+            for (shading, precomputed) in [
+                (Shading::None, false),
+                (Shading::Phong, false),
+                (Shading::Phong, true),
+            ] {
+                if mode == RenderMode::Mip && shading != Shading::None {
+                    continue;
+                }
+                let mut settings = RenderSettings {
+                    mode,
+                    jitter: false,
+                    value_range: range,
+                    isosurfaces: lumivox::IsoSurface::nested(&[at(0.3)]),
+                    ..Default::default()
+                };
+                settings.lighting.shading = shading;
+                settings.lighting.precomputed_gradients = precomputed;
+                let case = Case {
+                    volume: volume.clone(),
+                    tf: Preset::Generic.transfer_function(),
+                    camera: Camera::orbit(Vec3::ZERO, 2.4, 110.0, -30.0, 40.0),
+                    settings,
+                    size: [36, 32],
+                };
+                let label = format!(
+                    "{name}, {}, {shading:?}, precomputed {precomputed}",
+                    mode.name()
+                );
+                let cpu = case.cpu();
+                cases.push((label, case, cpu, tolerance));
+            }
+        }
+    }
+    // Layout by layout: the renderer rebuilds its pipelines when it changes.
+    for layout in [VolumeLayout::Texture3d, VolumeLayout::SlicePairs] {
+        for (label, case, cpu, tolerance) in &cases {
+            let gpu = case.gpu_in_layout(layout);
+            let diff = max_abs_diff(&gpu.linear, cpu);
+            let coverage = gpu.linear.iter().filter(|p| p[3] > 0.05).count();
+            eprintln!("{label}, {layout:?}: max |gpu - cpu| = {diff:.2e}");
+            assert!(
+                coverage > gpu.linear.len() / 20,
+                "{label}, {layout:?}: (nearly) empty image"
+            );
+            assert!(
+                diff <= *tolerance,
+                "{label}, {layout:?}: GPU and CPU differ by {diff} (> {tolerance})"
+            );
+        }
+    }
+}
+
+/// A volume deeper than the device's 2D array layers is stored as a 3D texture by
+/// the preferred layout, and asking for slice pairs says what fits and what to do.
+#[test]
+fn a_volume_deeper_than_the_array_layers_falls_back_to_a_3d_texture() {
+    use lumivox::{GpuVolume, VolumeLayout};
+    let ctx = lumivox_tests::gpu();
+    let limits = ctx.device.limits();
+    let depth = limits.max_texture_array_layers + 1;
+    assert!(
+        depth <= limits.max_texture_dimension_3d,
+        "the case needs a deeper 3D limit"
+    );
+    let volume = volume_from_fn([4, 4, depth], |x, y, z| (x + y + z) as f32);
+    assert_eq!(
+        VolumeLayout::preferred(ctx, volume.dims()),
+        VolumeLayout::Texture3d
+    );
+    let gv = GpuVolume::upload(ctx, &volume).unwrap();
+    assert_eq!(gv.layout, VolumeLayout::Texture3d);
+    let e = GpuVolume::upload_with_layout(ctx, &volume, 8, VolumeLayout::SlicePairs).unwrap_err();
+    let message = e.to_string();
+    assert!(
+        message.contains(&limits.max_texture_array_layers.to_string())
+            && message.contains("VolumeLayout::Texture3d"),
+        "{message}"
+    );
+    // A shallower one takes slice pairs on a CPU device.
+    if ctx.info.device_type == lumivox::wgpu::DeviceType::Cpu {
+        let shallow = volume_from_fn([4, 4, 8], |x, y, z| (x + y + z) as f32);
+        assert_eq!(
+            GpuVolume::upload(ctx, &shallow).unwrap().layout,
+            VolumeLayout::SlicePairs
+        );
     }
 }
 

@@ -640,7 +640,15 @@ fn a_brick_store_wider_than_the_texture_limit_renders_within_its_budget() {
         let plain = lumivox_tests::volume_from_fn(dims, |x, y, z| {
             lumivox::volume::synthetic::fine_detail(dims, x, y, z) as f32
         });
-        let e = GpuVolume::upload(ctx, &plain).unwrap_err();
+        // As a 3D texture the plain volume is refused with the limit in the
+        // message (slice pairs, a 2D array, take it within the 2D limit).
+        let e = GpuVolume::upload_with_layout(
+            ctx,
+            &plain,
+            lumivox::bricks::DEFAULT_BRICK_SIZE,
+            lumivox::VolumeLayout::Texture3d,
+        )
+        .unwrap_err();
         assert!(e.to_string().contains(&max_dim.to_string()), "{e}");
     }
     let tf = TransferFunction::from_json(

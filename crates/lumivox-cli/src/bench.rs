@@ -90,6 +90,34 @@ pub struct BenchArgs {
     /// Transfer-function preset for `--volume` in the `skipping` and `shadows` suites.
     #[arg(long, default_value = "generic")]
     pub tf: String,
+    /// How plain volumes are stored: the device's preferred layout, a 3D texture,
+    /// or slice pairs (docs/performance.md).
+    #[arg(long, value_enum, default_value_t = LayoutArg::Preferred)]
+    pub volume_layout: LayoutArg,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum LayoutArg {
+    Preferred,
+    Texture3d,
+    SlicePairs,
+}
+
+impl BenchArgs {
+    /// Uploads `volume` with the bench's brick size and volume layout.
+    pub fn upload(&self, ctx: &GpuContext, volume: &lumivox::Volume) -> Result<GpuVolume> {
+        let layout = match self.volume_layout {
+            LayoutArg::Preferred => lumivox::VolumeLayout::preferred(ctx, volume.dims()),
+            LayoutArg::Texture3d => lumivox::VolumeLayout::Texture3d,
+            LayoutArg::SlicePairs => lumivox::VolumeLayout::SlicePairs,
+        };
+        Ok(GpuVolume::upload_with_layout(
+            ctx,
+            volume,
+            self.brick_size,
+            layout,
+        )?)
+    }
 }
 
 struct Case {
@@ -163,7 +191,7 @@ fn skipping(args: &BenchArgs) -> Result<()> {
     let mut target = RenderTarget::new(&ctx, args.size, args.size)?;
     let camera = lumivox::Scene::default().camera();
     for (name, volume, preset, isovalue) in datasets {
-        let gv = GpuVolume::upload_with_bricks(&ctx, &volume, args.brick_size)?;
+        let gv = args.upload(&ctx, &volume)?;
         let tf = preset.transfer_function();
         let settings = |skip| RenderSettings {
             step_len_voxels: args.step,
@@ -235,6 +263,7 @@ fn skipping(args: &BenchArgs) -> Result<()> {
                 "preset": preset.name(),
                 "dims": volume.dims(),
                 "brick_size": gv.bricks.layout.size,
+                "volume_layout": format!("{:?}", gv.layout),
                 "bricks": occupancy.len(),
                 "occupied_fraction": (occupied as f64 / occupancy.len() as f64 * 1000.0).round() / 1000.0,
                 "sample_fraction": (taken as f64 / all as f64 * 1000.0).round() / 1000.0,
@@ -274,7 +303,7 @@ fn shading(args: &BenchArgs) -> Result<()> {
     renderer.prepare_all(&ctx)?;
     let mut target = RenderTarget::new(&ctx, args.size, args.size)?;
     let camera = lumivox::Scene::default().camera();
-    let gv = GpuVolume::upload_with_bricks(&ctx, &volume, args.brick_size)?;
+    let gv = args.upload(&ctx, &volume)?;
     let tf = Preset::Generic.transfer_function();
     for step in [0.25f32, 0.5, 1.0, 2.0] {
         let settings = |deferred| RenderSettings {
@@ -341,7 +370,7 @@ fn basic(args: &BenchArgs) -> Result<()> {
         ),
     };
     let ctx = GpuContext::new()?;
-    let gpu_volume = GpuVolume::upload(&ctx, &volume)?;
+    let gpu_volume = args.upload(&ctx, &volume)?;
     let mut renderer = Renderer::new(&ctx)?;
     renderer.prepare_all(&ctx)?;
     let mut target = RenderTarget::new(&ctx, args.size, args.size)?;
@@ -425,6 +454,7 @@ fn basic(args: &BenchArgs) -> Result<()> {
             "size": [args.size, args.size],
             "dims": volume.dims(),
             "volume": volume_name,
+            "volume_layout": format!("{:?}", gpu_volume.layout),
             "step_len_voxels": args.step,
             "adapter": ctx.adapter_summary(),
         });

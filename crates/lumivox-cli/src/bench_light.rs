@@ -14,8 +14,8 @@ use std::time::Instant;
 
 use anyhow::Result;
 use lumivox::{
-    GpuContext, GpuVolume, GradientFilter, Light, Lighting, Preset, RenderSettings, RenderTarget,
-    Renderer, Shading, ShadowMode,
+    GpuContext, GradientFilter, Light, Lighting, Preset, RenderSettings, RenderTarget, Renderer,
+    Shading, ShadowMode,
 };
 use serde_json::json;
 
@@ -101,7 +101,7 @@ pub fn shadows(args: &BenchArgs) -> Result<()> {
     let mut moving = Renderer::new(&ctx)?;
     let mut target = RenderTarget::new(&ctx, args.size, args.size)?;
     let camera = lumivox::Scene::default().camera();
-    let gv = GpuVolume::upload_with_bricks(&ctx, &volume, args.brick_size)?;
+    let gv = args.upload(&ctx, &volume)?;
     let light = |k: usize| {
         // Two directions 2° apart, alternating: every moving frame has a new light.
         let a = if k.is_multiple_of(2) {

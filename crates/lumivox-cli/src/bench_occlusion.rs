@@ -45,7 +45,7 @@ impl<'a> Bench<'a> {
         Ok(Self {
             renderer,
             target: RenderTarget::new(&ctx, args.size, args.size)?,
-            volume: GpuVolume::upload_with_bricks(&ctx, volume, args.brick_size)?,
+            volume: args.upload(&ctx, volume)?,
             tf,
             camera: lumivox::Scene::default().camera(),
             ctx,

@@ -460,7 +460,12 @@ pub fn run(args: RenderArgs) -> Result<()> {
                     let t = Instant::now();
                     let gpu_volume = GpuVolume::upload(&ctx, volume)?;
                     ctx.wait_idle()?;
-                    println!("upload: {:.1} ms ({:?})", ms(t), gpu_volume.format);
+                    println!(
+                        "upload: {:.1} ms ({:?}, {:?})",
+                        ms(t),
+                        gpu_volume.format,
+                        gpu_volume.layout
+                    );
                     gpu_volume
                 }
             }

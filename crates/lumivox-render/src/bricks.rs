@@ -91,6 +91,15 @@ fn uniform_buffer(ctx: &GpuContext, uniforms: &BrickUniforms) -> wgpu::Buffer {
     buffer
 }
 
+/// A plain volume's views as the kernels bind them: its layout, the 3D texture
+/// and the slice pairs (one of them a placeholder).
+#[derive(Clone, Copy)]
+pub(crate) struct VolumeViews<'a> {
+    pub(crate) layout: crate::VolumeLayout,
+    pub(crate) volume: &'a wgpu::TextureView,
+    pub(crate) slices: &'a wgpu::TextureView,
+}
+
 impl BrickGrid {
     /// Creates the buffers with every brick's range given (texels, e.g. from a
     /// multiresolution volume's block summaries).
@@ -166,10 +175,10 @@ impl BrickGrid {
         })
     }
 
-    /// Creates the buffers and records every brick's range from `view` (the volume).
+    /// Creates the buffers and records every brick's range from `volume`.
     pub(crate) fn build(
         ctx: &GpuContext,
-        view: &wgpu::TextureView,
+        volume: VolumeViews<'_>,
         layout: BrickLayout,
     ) -> Result<Self, RenderError> {
         let grid = Self::allocate(ctx, layout)?;
@@ -188,6 +197,7 @@ impl BrickGrid {
                             },
                         ),
                         entry(2, storage(false)),
+                        entry(3, crate::passes::raycast::VOLUME_SLICES),
                     ],
                 });
         let pipeline_layout = ctx
@@ -197,7 +207,12 @@ impl BrickGrid {
                 bind_group_layouts: &[Some(&bind_group_layout)],
                 immediate_size: 0,
             });
-        let pipeline = compute_pipeline(ctx, &pipeline_layout, lumivox_shaders::BRICK_MINMAX, &[])?;
+        let pipeline = compute_pipeline(
+            ctx,
+            &pipeline_layout,
+            lumivox_shaders::BRICK_MINMAX,
+            &[("VOLUME_LAYOUT", f64::from(volume.layout.shader_id()))],
+        )?;
         let uniforms = uniform_buffer(
             ctx,
             &BrickUniforms::new(&layout, ClassifyBy::Everything, 1.0, 0.0, &[]),
@@ -212,11 +227,15 @@ impl BrickGrid {
                 },
                 wgpu::BindGroupEntry {
                     binding: 1,
-                    resource: wgpu::BindingResource::TextureView(view),
+                    resource: wgpu::BindingResource::TextureView(volume.volume),
                 },
                 wgpu::BindGroupEntry {
                     binding: 2,
                     resource: grid.minmax.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::TextureView(volume.slices),
                 },
             ],
         });

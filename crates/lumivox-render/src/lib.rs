@@ -34,6 +34,6 @@ pub use renderer::{GlobalLightMaps, Renderer};
 pub use stream::{StreamFrame, VolumeStream};
 pub use target::{Convergence, Frame, RenderTarget};
 pub use timing::PassTime;
-pub use volume_texture::{GpuVolume, MultiresResidency};
+pub use volume_texture::{GpuVolume, MultiresResidency, VolumeLayout};
 /// The wgpu this crate is built on, for hosts that render alongside it.
 pub use wgpu;

@@ -788,6 +788,10 @@ impl Renderer {
                         binding: 10,
                         resource: wgpu::BindingResource::TextureView(&volume.block_index),
                     },
+                    wgpu::BindGroupEntry {
+                        binding: 11,
+                        resource: wgpu::BindingResource::TextureView(&volume.slices),
+                    },
                 ],
             })
         };
@@ -944,6 +948,10 @@ impl Renderer {
                         wgpu::BindGroupEntry {
                             binding: 10,
                             resource: wgpu::BindingResource::TextureView(&volume.block_index),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 11,
+                            resource: wgpu::BindingResource::TextureView(&volume.slices),
                         },
                     ],
                 })

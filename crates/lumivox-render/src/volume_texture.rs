@@ -1,11 +1,15 @@
-//! Uploads a volume to a filterable 3D texture (formats: see `lumivox_scene::texels`),
-//! or a multiresolution volume's packed atlas and block index
+//! Uploads a volume to filterable textures (formats: see `lumivox_scene::texels`)
+//! in one of two layouts ([`VolumeLayout`]): a 3D texture, or slice pairs, a 2D
+//! array texture whose layer z holds slices z and z + 1, so that a trilinear
+//! sample is one bilinear sample and a lerp (`common/classify.wgsl`). Or a
+//! multiresolution volume's packed atlas and block index
 //! ([`GpuVolume::upload_multires`]; the kernels then sample it through
 //! `common/multires.wgsl`).
 //!
 //! Limits are checked before any resource is created. The upload is split into
 //! z-slabs of at most 64 MiB so that the staging memory stays bounded.
 
+use std::borrow::Cow;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use lumivox_scene::VolumeGeometry;
@@ -15,7 +19,8 @@ use lumivox_volume::{ValueRange, ValueSummary, Volume};
 
 use lumivox_multires::{MultiresVolume, Plan};
 
-use crate::bricks::BrickGrid;
+use crate::bricks::{BrickGrid, VolumeViews};
+use crate::passes::VolumeSampling;
 use crate::{GpuContext, RenderError};
 
 static NEXT_ID: AtomicU64 = AtomicU64::new(8);
@@ -28,6 +33,87 @@ pub(crate) fn next_id() -> u64 {
 
 const UPLOAD_SLAB_BYTES: usize = 64 << 20;
 
+/// How a plain volume's values are stored on the GPU (the shaders'
+/// `VOLUME_LAYOUT`). Both give the same trilinear samples; they differ in what a
+/// sample costs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum VolumeLayout {
+    /// One 3D texture; the sampler reads a sample's eight corners.
+    Texture3d,
+    /// A 2D array texture of two-channel texels: layer z holds slices z and
+    /// min(z + 1, D − 1), so one bilinear sample of a layer reads the eight corners
+    /// in four texels and the shader interpolates between the two slices. Twice
+    /// the memory. On lavapipe a DVR frame is about a fifth faster
+    /// (docs/performance.md); a GPU's 3D sampler needs no help, so GPUs keep 3D.
+    SlicePairs,
+}
+
+impl VolumeLayout {
+    /// The shaders' `VOLUME_LAYOUT`.
+    pub fn shader_id(self) -> u32 {
+        match self {
+            Self::Texture3d => 0,
+            Self::SlicePairs => 1,
+        }
+    }
+
+    /// Slice pairs on a CPU device (lavapipe), where they are faster, if the
+    /// volume fits its 2D array limits; else a 3D texture.
+    pub fn preferred(ctx: &GpuContext, dims: [u32; 3]) -> Self {
+        let on_cpu = ctx.info.device_type == wgpu::DeviceType::Cpu;
+        if on_cpu && Self::SlicePairs.fits(ctx, dims) {
+            Self::SlicePairs
+        } else {
+            Self::Texture3d
+        }
+    }
+
+    fn fits(self, ctx: &GpuContext, dims: [u32; 3]) -> bool {
+        let limits = ctx.device.limits();
+        match self {
+            Self::Texture3d => dims.iter().all(|&d| d <= limits.max_texture_dimension_3d),
+            Self::SlicePairs => {
+                dims[0] <= limits.max_texture_dimension_2d
+                    && dims[1] <= limits.max_texture_dimension_2d
+                    && dims[2] <= limits.max_texture_array_layers
+            }
+        }
+    }
+
+    /// The texture format holding a pair of `format` values, or one.
+    fn wgpu_format(self, format: TexelFormat) -> wgpu::TextureFormat {
+        match (self, format) {
+            (Self::Texture3d, f) => wgpu_format(f),
+            (Self::SlicePairs, TexelFormat::R8Unorm) => wgpu::TextureFormat::Rg8Unorm,
+            (Self::SlicePairs, TexelFormat::R16Unorm) => wgpu::TextureFormat::Rg16Unorm,
+            (Self::SlicePairs, TexelFormat::R16Float) => wgpu::TextureFormat::Rg16Float,
+            (Self::SlicePairs, TexelFormat::R32Float) => wgpu::TextureFormat::Rg32Float,
+        }
+    }
+}
+
+/// The texels of slice pairs from one value per texel (`bpt` bytes, x fastest):
+/// texel (x, y, z) holds the values at z and min(z + 1, D − 1), layers `layers`.
+fn slice_pair_bytes(
+    values: &[u8],
+    dims: [u32; 3],
+    bpt: usize,
+    layers: std::ops::Range<u32>,
+) -> Vec<u8> {
+    let slice = dims[0] as usize * dims[1] as usize * bpt;
+    let mut out = Vec::with_capacity(2 * slice * layers.len());
+    for z in layers {
+        let here = &values[z as usize * slice..][..slice];
+        let next_z = (z + 1).min(dims[2] - 1) as usize;
+        let next = &values[next_z * slice..][..slice];
+        for (a, b) in here.chunks_exact(bpt).zip(next.chunks_exact(bpt)) {
+            out.extend_from_slice(a);
+            out.extend_from_slice(b);
+        }
+    }
+    out
+}
+
 /// A volume resident on the GPU.
 #[derive(Debug)]
 pub struct GpuVolume {
@@ -36,8 +122,17 @@ pub struct GpuVolume {
     /// Names its values: a streamed volume takes a new one whenever blocks
     /// arrive, so that what was computed from the old values is computed again.
     pub(crate) content_id: u64,
+    /// The values: the 3D texture or the slice pairs of a plain volume (see
+    /// `layout`), a multiresolution volume's atlas.
     pub texture: wgpu::Texture,
-    pub view: wgpu::TextureView,
+    /// How a plain volume is stored ([`VolumeLayout::Texture3d`] for an atlas).
+    pub layout: VolumeLayout,
+    /// Binding 1 of the kernels: the 3D texture or atlas; a 1-texel placeholder
+    /// for slice pairs.
+    pub(crate) view: wgpu::TextureView,
+    /// Binding 11: the slice pairs; a 1-texel placeholder otherwise.
+    pub(crate) slices: wgpu::TextureView,
+    /// The format of one value (the slice pairs hold two per texel).
     pub format: TexelFormat,
     pub geometry: VolumeGeometry,
     /// `data = texel · data_scale + data_offset`.
@@ -170,11 +265,23 @@ impl GpuVolume {
         Self::upload_with_bricks(ctx, volume, DEFAULT_BRICK_SIZE)
     }
 
-    /// Uploads, with bricks of `brick_size`³ voxels (2 or more) for skipping.
+    /// Uploads, with bricks of `brick_size`³ voxels (2 or more) for skipping, in
+    /// the device's [`VolumeLayout::preferred`] layout.
     pub fn upload_with_bricks(
         ctx: &GpuContext,
         volume: &Volume,
         brick_size: u32,
+    ) -> Result<Self, RenderError> {
+        let layout = VolumeLayout::preferred(ctx, volume.dims());
+        Self::upload_with_layout(ctx, volume, brick_size, layout)
+    }
+
+    /// Uploads with bricks of `brick_size`³ voxels, stored in `layout`.
+    pub fn upload_with_layout(
+        ctx: &GpuContext,
+        volume: &Volume,
+        brick_size: u32,
+        layout: VolumeLayout,
     ) -> Result<Self, RenderError> {
         if volume.components() != 1 {
             return Err(RenderError::UnsupportedVolume(format!(
@@ -185,23 +292,65 @@ impl GpuVolume {
             )));
         }
         let dims = volume.dims();
-        let max = ctx.device.limits().max_texture_dimension_3d;
-        if dims.iter().any(|&d| d > max) {
-            return Err(RenderError::VolumeTooLarge { dims, max });
+        if !layout.fits(ctx, dims) {
+            let limits = ctx.device.limits();
+            return Err(match layout {
+                VolumeLayout::Texture3d => RenderError::VolumeTooLarge {
+                    dims,
+                    max: limits.max_texture_dimension_3d,
+                },
+                VolumeLayout::SlicePairs => RenderError::UnsupportedVolume(format!(
+                    "volume {dims:?} does not fit slice pairs on this device (at most {} \
+                     texels in x and y and {} slices); upload it as a 3D texture \
+                     (VolumeLayout::Texture3d) or under a memory budget (`lumivox render \
+                     --budget SIZE`)",
+                    limits.max_texture_dimension_2d, limits.max_texture_array_layers
+                )),
+            });
         }
         let format = TexelFormat::choose(volume, ctx.texel_caps());
         let texels = Texels::encode(volume, format);
         let bpt = format.bytes_per_texel();
-        let texture = upload_texture_3d(
+        let wgpu_format = layout.wgpu_format(format);
+        let (texture, view, slices) = match layout {
+            VolumeLayout::Texture3d => {
+                let texture = upload_texture_3d(
+                    ctx,
+                    "lumivox volume",
+                    dims,
+                    wgpu_format,
+                    bpt,
+                    &texels.bytes,
+                )?;
+                let view = texture.create_view(&Default::default());
+                (texture, view, slices_placeholder(ctx)?)
+            }
+            VolumeLayout::SlicePairs => {
+                let texture = upload_layers(
+                    ctx,
+                    "lumivox volume slice pairs",
+                    dims,
+                    wgpu::TextureDimension::D2,
+                    wgpu_format,
+                    2 * bpt,
+                    |layers| Cow::Owned(slice_pair_bytes(&texels.bytes, dims, bpt, layers)),
+                )?;
+                let slices = texture.create_view(&wgpu::TextureViewDescriptor {
+                    dimension: Some(wgpu::TextureViewDimension::D2Array),
+                    ..Default::default()
+                });
+                (texture, volume_placeholder(ctx)?, slices)
+            }
+        };
+        let bricks = BrickGrid::build(
             ctx,
-            "lumivox volume",
-            dims,
-            wgpu_format(format),
-            bpt,
-            &texels.bytes,
+            VolumeViews {
+                layout,
+                volume: &view,
+                slices: &slices,
+            },
+            BrickLayout::new(dims, brick_size),
         )?;
-        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let bricks = BrickGrid::build(ctx, &view, BrickLayout::new(dims, brick_size))?;
         let placeholder = upload_texture_3d(
             ctx,
             "lumivox block index placeholder",
@@ -215,7 +364,9 @@ impl GpuVolume {
             id,
             content_id: id,
             texture,
+            layout,
             view,
+            slices,
             format,
             geometry: VolumeGeometry::of(volume),
             data_affine: [texels.data_scale, texels.data_offset],
@@ -316,6 +467,8 @@ impl GpuVolume {
             content_id: id,
             view: texture.create_view(&Default::default()),
             texture,
+            layout: VolumeLayout::Texture3d,
+            slices: slices_placeholder(ctx)?,
             format: format.texel_format(),
             geometry: volume.geometry,
             data_affine: [hi - lo, lo],
@@ -352,17 +505,21 @@ impl GpuVolume {
     /// What the light caches of this volume read with `sampling`
     /// ([`GpuVolume::sampling`]): another interpolation of a multiresolution
     /// volume gives other values, so other caches.
-    pub(crate) fn sampled_id(&self, sampling: u32) -> u64 {
-        self.content_id + u64::from(sampling)
+    pub(crate) fn sampled_id(&self, sampling: VolumeSampling) -> u64 {
+        self.content_id + u64::from(sampling.multires)
     }
 
-    /// How the kernels read this volume with `settings` (their `MULTIRES`
-    /// constant): 0 for a plain volume texture.
-    pub fn sampling(&self, settings: &lumivox_scene::RenderSettings) -> u32 {
-        match &self.multires {
+    /// How the kernels read this volume with `settings`: their `MULTIRES`
+    /// constant (0 for a plain volume) and `VOLUME_LAYOUT`.
+    pub(crate) fn sampling(&self, settings: &lumivox_scene::RenderSettings) -> VolumeSampling {
+        let multires = match &self.multires {
             Some(r) if r.replicated_samples => REPLICATED_SAMPLING,
             Some(_) => settings.multires.interpolation.shader_id(),
             None => 0,
+        };
+        VolumeSampling {
+            multires,
+            layout: self.layout.shader_id(),
         }
     }
 
@@ -395,6 +552,17 @@ pub(crate) fn create_texture_3d(
     dims: [u32; 3],
     format: wgpu::TextureFormat,
 ) -> Result<wgpu::Texture, RenderError> {
+    create_layered(ctx, label, dims, wgpu::TextureDimension::D3, format)
+}
+
+/// An empty texture of `dims` texels: 3D, or 2D with `dims[2]` array layers.
+fn create_layered(
+    ctx: &GpuContext,
+    label: &'static str,
+    dims: [u32; 3],
+    dimension: wgpu::TextureDimension,
+    format: wgpu::TextureFormat,
+) -> Result<wgpu::Texture, RenderError> {
     ctx.scoped("creating a volume texture", |device| {
         device.create_texture(&wgpu::TextureDescriptor {
             label: Some(label),
@@ -405,7 +573,7 @@ pub(crate) fn create_texture_3d(
             },
             mip_level_count: 1,
             sample_count: 1,
-            dimension: wgpu::TextureDimension::D3,
+            dimension,
             format,
             usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
@@ -423,19 +591,45 @@ pub(crate) fn upload_texture_3d(
     bytes_per_texel: usize,
     bytes: &[u8],
 ) -> Result<wgpu::Texture, RenderError> {
+    let slice_bytes = dims[0] as usize * dims[1] as usize * bytes_per_texel;
+    upload_layers(
+        ctx,
+        label,
+        dims,
+        wgpu::TextureDimension::D3,
+        format,
+        bytes_per_texel,
+        |layers| {
+            Cow::Borrowed(
+                &bytes[layers.start as usize * slice_bytes..layers.end as usize * slice_bytes],
+            )
+        },
+    )
+}
+
+/// A texture of `dims` texels (3D, or 2D with `dims[2]` layers) created and filled
+/// in z-slabs of at most 64 MiB, `slab(z0..z1)` giving the texels of those slices
+/// or layers (x fastest, `bytes_per_texel` each).
+fn upload_layers<'a>(
+    ctx: &GpuContext,
+    label: &'static str,
+    dims: [u32; 3],
+    dimension: wgpu::TextureDimension,
+    format: wgpu::TextureFormat,
+    bytes_per_texel: usize,
+    slab: impl Fn(std::ops::Range<u32>) -> Cow<'a, [u8]>,
+) -> Result<wgpu::Texture, RenderError> {
     let size = wgpu::Extent3d {
         width: dims[0],
         height: dims[1],
         depth_or_array_layers: dims[2],
     };
-    let texture = create_texture_3d(ctx, label, dims, format)?;
+    let texture = create_layered(ctx, label, dims, dimension, format)?;
     let slice_bytes = dims[0] as usize * dims[1] as usize * bytes_per_texel;
     let slices_per_slab = (UPLOAD_SLAB_BYTES / slice_bytes.max(1)).max(1) as u32;
     let mut z = 0;
     while z < dims[2] {
         let depth = slices_per_slab.min(dims[2] - z);
-        let start = z as usize * slice_bytes;
-        let end = start + depth as usize * slice_bytes;
         ctx.queue.write_texture(
             wgpu::TexelCopyTextureInfo {
                 texture: &texture,
@@ -443,7 +637,7 @@ pub(crate) fn upload_texture_3d(
                 origin: wgpu::Origin3d { x: 0, y: 0, z },
                 aspect: wgpu::TextureAspect::All,
             },
-            &bytes[start..end],
+            &slab(z..z + depth),
             wgpu::TexelCopyBufferLayout {
                 offset: 0,
                 bytes_per_row: Some(dims[0] * bytes_per_texel as u32),
@@ -457,4 +651,56 @@ pub(crate) fn upload_texture_3d(
         z += depth;
     }
     Ok(texture)
+}
+
+/// Binding 1's 1-texel placeholder where the volume is not a 3D texture.
+fn volume_placeholder(ctx: &GpuContext) -> Result<wgpu::TextureView, RenderError> {
+    let t = upload_texture_3d(
+        ctx,
+        "lumivox volume placeholder",
+        [1; 3],
+        wgpu::TextureFormat::R8Unorm,
+        1,
+        &[0],
+    )?;
+    Ok(t.create_view(&Default::default()))
+}
+
+/// Binding 11's 1-texel placeholder where the volume is not slice pairs.
+fn slices_placeholder(ctx: &GpuContext) -> Result<wgpu::TextureView, RenderError> {
+    let t = upload_layers(
+        ctx,
+        "lumivox slice pairs placeholder",
+        [1; 3],
+        wgpu::TextureDimension::D2,
+        wgpu::TextureFormat::Rg8Unorm,
+        2,
+        |_| Cow::Owned(vec![0; 2]),
+    )?;
+    Ok(t.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(wgpu::TextureViewDimension::D2Array),
+        ..Default::default()
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::slice_pair_bytes;
+
+    #[test]
+    fn slice_pairs_hold_each_slice_and_the_next_clamped() {
+        // 2 × 1 × 3 voxels of 2 bytes: voxel (x, z) = [10 z + x, 100 + z].
+        let dims = [2, 1, 3];
+        let values: Vec<u8> = (0..3u8)
+            .flat_map(|z| (0..2u8).flat_map(move |x| [10 * z + x, 100 + z]))
+            .collect();
+        let pairs = slice_pair_bytes(&values, dims, 2, 0..3);
+        let texel = |x: usize, z: usize| &pairs[(z * 2 + x) * 4..][..4];
+        assert_eq!(texel(0, 0), [0, 100, 10, 101]);
+        assert_eq!(texel(1, 1), [11, 101, 21, 102]);
+        // The last slice pairs with itself, as the sampler clamps to the edge.
+        assert_eq!(texel(1, 2), [21, 102, 21, 102]);
+        // A slab of layers gives the same texels as the whole.
+        assert_eq!(slice_pair_bytes(&values, dims, 2, 1..3), pairs[8..]);
+    }
 }

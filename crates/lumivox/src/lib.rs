@@ -34,8 +34,8 @@ pub mod shadow_scene;
 
 pub use lumivox_render::{
     AdapterChoice, Convergence, Frame, GeometryLayer, GlobalLightMaps, GpuContext, GpuVolume,
-    LaoProgress, PassTime, RenderError, RenderTarget, Renderer, StreamFrame, VolumeStream, passes,
-    quiet_headless_device_select, wgpu,
+    LaoProgress, PassTime, RenderError, RenderTarget, Renderer, StreamFrame, VolumeLayout,
+    VolumeStream, passes, quiet_headless_device_select, wgpu,
 };
 /// The brick grid: layout and apron ([`lumivox_scene::bricks`]) and its GPU side.
 pub mod bricks {

@@ -90,6 +90,7 @@ impl DeferredShadePass {
                             },
                         ),
                         entry(10, super::raycast::BLOCK_INDEX),
+                        entry(11, super::raycast::VOLUME_SLICES),
                     ],
                 });
         let layout = ctx

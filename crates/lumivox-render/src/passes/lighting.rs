@@ -522,7 +522,7 @@ impl LightingPass {
 
     /// Builds this pass's kernels (and LAO's and global light's) for volumes read
     /// with `sampling` (`GpuVolume::sampling`).
-    pub(crate) fn set_sampling(&mut self, sampling: u32) {
+    pub(crate) fn set_sampling(&mut self, sampling: super::VolumeSampling) {
         self.pipelines.set_sampling(sampling);
         self.occlusion.pipeline.set_sampling(sampling);
         self.global.pipelines.set_sampling(sampling);

@@ -49,34 +49,52 @@ pub(crate) fn compute_pipeline(
     })
 }
 
-/// A pass's pipelines, all built for one way of reading the volume: the shaders'
-/// `MULTIRES` constant, 0 for a plain volume texture, else the multiresolution
-/// atlas's `BlockInterpolation::shader_id`. A frame whose volume is read another
-/// way drops them ([`Pipelines::set_sampling`]).
+/// How the kernels read the volume: the shaders' `MULTIRES` constant (0 for a plain
+/// volume, else the multiresolution atlas's `BlockInterpolation::shader_id`) and
+/// `VOLUME_LAYOUT` (a plain volume's [`crate::VolumeLayout::shader_id`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) struct VolumeSampling {
+    pub(crate) multires: u32,
+    pub(crate) layout: u32,
+}
+
+impl VolumeSampling {
+    /// The constants every kernel that reads the volume is built with.
+    pub(crate) fn constants(self) -> [(&'static str, f64); 2] {
+        [
+            ("MULTIRES", f64::from(self.multires)),
+            ("VOLUME_LAYOUT", f64::from(self.layout)),
+        ]
+    }
+}
+
+/// A pass's pipelines, all built for one way of reading the volume
+/// ([`VolumeSampling`]). A frame whose volume is read another way drops them
+/// ([`Pipelines::set_sampling`]).
 #[derive(Debug)]
 pub(crate) struct Pipelines<K> {
-    sampling: u32,
+    sampling: VolumeSampling,
     built: std::collections::HashMap<K, wgpu::ComputePipeline>,
 }
 
 impl<K> Default for Pipelines<K> {
     fn default() -> Self {
         Self {
-            sampling: 0,
+            sampling: VolumeSampling::default(),
             built: std::collections::HashMap::new(),
         }
     }
 }
 
 impl<K: std::hash::Hash + Eq + Clone> Pipelines<K> {
-    pub(crate) fn set_sampling(&mut self, sampling: u32) {
+    pub(crate) fn set_sampling(&mut self, sampling: VolumeSampling) {
         if sampling != self.sampling {
             self.built.clear();
             self.sampling = sampling;
         }
     }
 
-    pub(crate) fn sampling(&self) -> u32 {
+    pub(crate) fn sampling(&self) -> VolumeSampling {
         self.sampling
     }
 
@@ -85,8 +103,8 @@ impl<K: std::hash::Hash + Eq + Clone> Pipelines<K> {
         &self.built[key]
     }
 
-    /// The pipeline for `key`, built from `kernel` with `constants` (and
-    /// `MULTIRES`) the first time.
+    /// The pipeline for `key`, built from `kernel` with `constants` (and the
+    /// [`VolumeSampling`] constants) the first time.
     pub(crate) fn get(
         &mut self,
         ctx: &GpuContext,
@@ -97,7 +115,7 @@ impl<K: std::hash::Hash + Eq + Clone> Pipelines<K> {
     ) -> Result<&wgpu::ComputePipeline, RenderError> {
         if !self.built.contains_key(&key) {
             let mut all = constants.to_vec();
-            all.push(("MULTIRES", f64::from(self.sampling)));
+            all.extend(self.sampling.constants());
             let p = compute_pipeline(ctx, layout, kernel, &all)?;
             self.built.insert(key.clone(), p);
         }

@@ -15,7 +15,8 @@ pub struct RaycastPass {
     pub(crate) lighting_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
     pub(crate) pipelines: super::Pipelines<RaycastVariant>,
-    ceiling: Option<wgpu::ComputePipeline>,
+    /// The fetch-only ceiling, built for one way of reading the volume.
+    ceiling: Option<(super::VolumeSampling, wgpu::ComputePipeline)>,
 }
 
 impl RaycastPass {
@@ -116,6 +117,7 @@ impl RaycastPass {
                         },
                     ),
                     entry(10, BLOCK_INDEX),
+                    entry(11, VOLUME_SLICES),
                 ],
             })
     }
@@ -126,7 +128,7 @@ impl RaycastPass {
         variant: RaycastVariant,
     ) -> Result<&wgpu::ComputePipeline, RenderError> {
         // Adaptive steps follow the blocks of a multiresolution volume only.
-        let adaptive = if self.pipelines.sampling() == 0 {
+        let adaptive = if self.pipelines.sampling().multires == 0 {
             1
         } else {
             variant.adaptive_steps
@@ -156,15 +158,21 @@ impl RaycastPass {
         &mut self,
         ctx: &GpuContext,
     ) -> Result<&wgpu::ComputePipeline, RenderError> {
-        if self.ceiling.is_none() {
-            self.ceiling = Some(compute_pipeline(
+        let sampling = self.pipelines.sampling();
+        if self
+            .ceiling
+            .as_ref()
+            .is_none_or(|(built_for, _)| *built_for != sampling)
+        {
+            let pipeline = compute_pipeline(
                 ctx,
                 &self.layout,
                 lumivox_shaders::FETCH_CEILING,
-                &[],
-            )?);
+                &sampling.constants(),
+            )?;
+            self.ceiling = Some((sampling, pipeline));
         }
-        Ok(self.ceiling.as_ref().expect("just built"))
+        Ok(&self.ceiling.as_ref().expect("just built").1)
     }
 
     /// Builds every unshaded pipeline now rather than on first use (e.g. before
@@ -211,6 +219,14 @@ impl RaycastPass {
 pub(crate) const BLOCK_INDEX: wgpu::BindingType = wgpu::BindingType::Texture {
     sample_type: wgpu::TextureSampleType::Uint,
     view_dimension: wgpu::TextureViewDimension::D3,
+    multisampled: false,
+};
+
+/// Binding 11 of group 0: a plain volume's slice pairs
+/// ([`crate::VolumeLayout::SlicePairs`]; a 1-texel placeholder otherwise).
+pub(crate) const VOLUME_SLICES: wgpu::BindingType = wgpu::BindingType::Texture {
+    sample_type: wgpu::TextureSampleType::Float { filterable: true },
+    view_dimension: wgpu::TextureViewDimension::D2Array,
     multisampled: false,
 };
 
