@@ -40,6 +40,22 @@ fn i16_copy(v: &Volume) -> Volume {
     Volume::new(v.dims(), VoxelData::I16(data)).unwrap()
 }
 
+/// The blobs of edge `n` as u8, i16 (with the value range its copy was scaled to)
+/// and f32 voxels.
+fn voxel_types(n: u32) -> [(&'static str, Volume, lumivox::volume::ValueRange); 3] {
+    use lumivox::volume::ValueRange;
+    let f32_volume = blobs(n);
+    [
+        ("u8", u8_copy(&f32_volume), ValueRange::Default),
+        (
+            "i16",
+            i16_copy(&f32_volume),
+            ValueRange::Explicit([-1000.0, 2000.0]),
+        ),
+        ("f32", f32_volume, ValueRange::Default),
+    ]
+}
+
 fn cameras() -> Vec<Camera> {
     let mut ortho = Camera::orbit(Vec3::ZERO, 2.5, -35.0, 25.0, 30.0);
     ortho.projection = Projection::Orthographic { height: 1.3 };
@@ -139,18 +155,7 @@ fn every_mode_and_camera_matches_the_cpu_twin() {
 
 #[test]
 fn jitter_steps_and_voxel_types_match_the_cpu_twin() {
-    let f32_volume = blobs(36);
-    let volumes = [
-        ("u8", u8_copy(&f32_volume)),
-        ("i16", i16_copy(&f32_volume)),
-        ("f32", f32_volume),
-    ];
-    for (name, volume) in volumes {
-        let range = if name == "i16" {
-            lumivox::volume::ValueRange::Explicit([-1000.0, 2000.0])
-        } else {
-            lumivox::volume::ValueRange::Default
-        };
+    for (name, volume, range) in voxel_types(36) {
         for (jitter, step) in [(true, 0.5), (false, 0.37), (true, 1.3)] {
             let settings = RenderSettings {
                 jitter,
@@ -180,19 +185,8 @@ fn jitter_steps_and_voxel_types_match_the_cpu_twin() {
 #[test]
 fn both_volume_layouts_match_the_cpu_twin() {
     use lumivox::VolumeLayout;
-    let f32_volume = blobs(30);
-    let volumes = [
-        ("u8", u8_copy(&f32_volume)),
-        ("i16", i16_copy(&f32_volume)),
-        ("f32", f32_volume),
-    ];
     let mut cases = Vec::new();
-    for (name, volume) in volumes {
-        let range = if name == "i16" {
-            lumivox::volume::ValueRange::Explicit([-1000.0, 2000.0])
-        } else {
-            lumivox::volume::ValueRange::Default
-        };
+    for (name, volume, range) in voxel_types(30) {
         // lavapipe filters 8-bit texels with 8-bit fixed-point weights (in x and y
         // with slice pairs, in all three axes in 3D), so with this sharp TF u8
         // volumes differ from the twin's exact weights by up to 1.06e-2 (3D) and
