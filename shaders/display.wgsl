@@ -16,10 +16,14 @@
 //     Q_n = Q_(n−1) + Y_n²,   Var[mean] ≈ (Q_n / n − (S_n,Y / n)²) / (n − 1)
 // (RenderTarget::read_convergence).
 //
-// The first frame of a mean (n = 1) has a pipeline of its own, ACCUMULATE = 0, that
-// writes S_1 and Q_1 without reading the sums: lavapipe loads a storage buffer at a
-// per-lane index one lane at a time, and the two reads cost about 5 ms of a 512²
-// frame on 2 CPU cores (docs/performance.md).
+// The sums are written only where a second frame needs them: lavapipe stores to
+// (and loads from) a storage buffer at a per-lane index one lane at a time, and the
+// two stores cost about 2 ms of a 512² frame on 2 CPU cores, the two loads about 5
+// (docs/performance.md). So a mean's first frame only encodes (SUMS = 0: nothing
+// else is read from the sums while n = 1, RenderTarget::read_mean reads the linear
+// image itself). Before a second frame overwrites the linear image, one pass with
+// SUMS = 1 starts the sums from it, S_1 = C_1 and Q_1 = Y_1²; the second and later
+// frames add to them (SUMS = 2).
 
 struct DisplayUniforms {
     // Frames in the mean, this one included (≥ 1).
@@ -45,8 +49,9 @@ fn read_display_uniforms() {
 
 @group(0) @binding(4) var<storage, read_write> running_square: array<f32>;
 
-// 1: add this frame to the sums (n > 1); 0: start them (n = 1). Fixed per pipeline.
-override ACCUMULATE: u32 = 1u;
+// 0: encode the frame only (n = 1); 1: start the sums from it; 2: add it to them
+// (n > 1). Fixed per pipeline (passes::display::Sums).
+override SUMS: u32 = 2u;
 
 fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
     let x = clamp(c, vec3<f32>(0.0), vec3<f32>(1.0));
@@ -79,12 +84,16 @@ fn display_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let y = dot(c.rgb, vec3<f32>(0.2126, 0.7152, 0.0722));
     var sum = c;
     var square = y * y;
-    if ACCUMULATE != 0u {
+    if SUMS == 2u {
         sum += running_sum[i];
         square += running_square[i];
     }
-    running_sum[i] = sum;
-    running_square[i] = square;
+    if SUMS != 0u {
+        running_sum[i] = sum;
+        running_square[i] = square;
+    }
     let mean = sum / f32(max(d.samples, 1u));
-    textureStore(display_image, gid.xy, vec4<f32>(srgb_encode(tone_map(mean.rgb)), clamp(mean.a, 0.0, 1.0)));
+    if SUMS != 1u {
+        textureStore(display_image, gid.xy, vec4<f32>(srgb_encode(tone_map(mean.rgb)), clamp(mean.a, 0.0, 1.0)));
+    }
 }

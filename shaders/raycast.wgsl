@@ -283,5 +283,9 @@ fn raycast_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let out = acc + (1.0 - acc.a) * behind_volume(gid.xy);
     textureStore(output_linear, gid.xy, out);
-    textureStore(surface_hits, gid.xy, hit);
+    // Only the modes with surfaces store hits (RenderTarget::read_surface reads
+    // t = −1 after the others).
+    if RENDER_MODE >= 4u {
+        textureStore(surface_hits, gid.xy, hit);
+    }
 }

@@ -516,6 +516,39 @@ fn sphere_iso_hits_are_refined_to_a_thousandth_of_a_voxel() {
     });
 }
 
+/// Only the modes with surfaces store hits; after a frame in another mode on the
+/// same target the hits read as none, not as the last iso frame's.
+#[test]
+fn surface_hits_read_as_none_after_a_mode_without_surfaces() {
+    let ctx = lumivox_tests::gpu();
+    let case = sphere_case(RenderSettings::default());
+    let gv = lumivox::GpuVolume::upload(ctx, &case.volume).unwrap();
+    let [w, h] = case.size;
+    let mut target = lumivox::RenderTarget::new(ctx, w, h).unwrap();
+    let mut r = lumivox_tests::renderer();
+    let mut render = |settings: &RenderSettings, target: &mut lumivox::RenderTarget| {
+        r.render(ctx, &gv, &case.tf, &case.camera, settings, target)
+            .unwrap();
+        target.read_surface(ctx).unwrap()
+    };
+    let none = vec![[0.0, 0.0, 0.0, -1.0]; (w * h) as usize];
+    let iso_hits = render(&case.settings, &mut target)
+        .iter()
+        .filter(|hit| hit[3] >= 0.0)
+        .count();
+    assert!(iso_hits > 100, "only {iso_hits} rays hit the sphere");
+    let dvr = RenderSettings {
+        mode: RenderMode::Dvr,
+        ..case.settings.clone()
+    };
+    assert_eq!(render(&dvr, &mut target), none);
+    assert!(
+        render(&case.settings, &mut target)
+            .iter()
+            .any(|hit| hit[3] >= 0.0)
+    );
+}
+
 /// On a sphere of radius R both principal curvatures are 1/R. Measured at the GPU's
 /// deferred G-buffer hits with the twin's differentials (the GPU's own curvature
 /// colouring is compared with the twin in gpu_vs_cpu.rs): within 10% of 1/R, for

@@ -651,6 +651,8 @@ impl Renderer {
         geometry: Option<&GeometryLayer>,
     ) -> Result<wgpu::SubmissionIndex, RenderError> {
         let size = [target.width, target.height];
+        let displays_frame =
+            kernel != RaycastKernel::FetchCeiling && passes != FramePasses::SurfaceHitsOnly;
         let mut uniforms = Self::uniforms(volume, camera, settings, size)?;
         // Every kernel that reads the volume is built for how this one is read.
         let sampling = volume.sampling(settings);
@@ -829,6 +831,15 @@ impl Renderer {
             });
             target.display_bind_group = Some((self.id, bind_group));
         }
+        if displays_frame && target.samples == 2 {
+            // The linear image still holds the mean's first frame.
+            let display_bg = &target.display_bind_group.as_ref().expect("set above").1;
+            self.display.encode_start_of_sums(
+                &mut encoder,
+                display_bg,
+                (target.width, target.height),
+            );
+        }
         let raycast_bg = match &frame_group {
             Some(g) => g,
             None => &target.raycast_bind_group.as_ref().expect("set above").1,
@@ -851,11 +862,15 @@ impl Renderer {
             tf: self.tf_table.baked_tf(),
             geometry: &volume.geometry,
         };
+        // Whether the surface-hit image holds this frame's hits; reshading keeps
+        // the last frame's.
+        let mut surface_hits = target.surface_hits;
         let encoded = self
             .lighting
             .prepare(ctx, &mut encoder, &inputs)
             .and_then(|group| {
                 if path_traced {
+                    surface_hits = false;
                     let path_uniforms = lumivox_scene::gpu_data::PathUniforms::new(
                         settings,
                         table_step,
@@ -875,6 +890,7 @@ impl Renderer {
                     )?;
                 } else if passes != FramePasses::ShadeOnly {
                     // Reshading keeps the last frame's G-buffer: no ray pass.
+                    surface_hits = kernel.writes_surface_hits();
                     self.raycast.encode(
                         ctx,
                         &mut encoder,
@@ -990,7 +1006,7 @@ impl Renderer {
                 )?;
             }
         }
-        if kernel != RaycastKernel::FetchCeiling && passes != FramePasses::SurfaceHitsOnly {
+        if displays_frame {
             let display_bg = &target.display_bind_group.as_ref().expect("set above").1;
             self.display.encode(
                 &mut encoder,
@@ -1003,6 +1019,7 @@ impl Renderer {
         if let Some(t) = timer {
             t.finish(&mut encoder);
         }
+        target.surface_hits = surface_hits;
         Ok(ctx.queue.submit([encoder.finish()]))
     }
 }

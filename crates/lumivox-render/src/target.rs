@@ -16,7 +16,8 @@ pub struct RenderTarget {
     pub display: wgpu::Texture,
     /// The iso and hybrid modes' first surface hit: scene-space gradient (xyz) and
     /// ray parameter t (w, scene units; −1 where no surface was hit). Other modes
-    /// write −1 everywhere.
+    /// leave it as it was (a per-pixel store costs about 1.5% of a DVR frame on
+    /// lavapipe); [`RenderTarget::read_surface`] then reads −1 everywhere.
     pub surface: wgpu::Texture,
     pub(crate) surface_view: wgpu::TextureView,
     pub(crate) display_view: wgpu::TextureView,
@@ -30,6 +31,8 @@ pub struct RenderTarget {
     pub(crate) display_uniforms: wgpu::Buffer,
     /// Frames in the running mean the display image shows (0: none).
     pub(crate) samples: u32,
+    /// Whether `surface` holds the last frame's surface hits.
+    pub(crate) surface_hits: bool,
     /// Raycast bind group, keyed by (renderer id, volume id).
     pub(crate) raycast_bind_group: Option<((u64, u64), wgpu::BindGroup)>,
     pub(crate) display_bind_group: Option<(u64, wgpu::BindGroup)>,
@@ -134,6 +137,7 @@ impl RenderTarget {
             running_square,
             display_uniforms,
             samples: 0,
+            surface_hits: false,
             raycast_bind_group: None,
             display_bind_group: None,
             deferred_bind_group: None,
@@ -146,8 +150,13 @@ impl RenderTarget {
         Ok(bytemuck::pod_collect_to_vec(&bytes))
     }
 
-    /// Reads the first-surface-hit image back (see [`RenderTarget::surface`]).
+    /// Reads the first-surface-hit image back (see [`RenderTarget::surface`]):
+    /// after a frame in a mode without surfaces, t = −1 everywhere.
     pub fn read_surface(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>, RenderError> {
+        if !self.surface_hits {
+            let pixels = self.width as usize * self.height as usize;
+            return Ok(vec![[0.0, 0.0, 0.0, -1.0]; pixels]);
+        }
         let bytes = read_texture(ctx, &self.surface, 16)?;
         Ok(bytemuck::pod_collect_to_vec(&bytes))
     }

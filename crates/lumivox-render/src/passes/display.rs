@@ -1,7 +1,8 @@
 //! Linear float image → sRGB-encoded 8-bit image through the running mean of
 //! progressive refinement (`shaders/display.wgsl`), which also sums each pixel's
-//! squared luminance for the convergence estimate. A mean's first frame has a
-//! pipeline of its own that starts the sums without reading them.
+//! squared luminance for the convergence estimate. The sums are written only once
+//! a mean has a second frame: a first frame only encodes, and a second one first
+//! starts the sums from the first frame's linear image (`Sums`).
 
 use super::{compute_pipeline, workgroups};
 use crate::{GpuContext, RenderError};
@@ -9,10 +10,20 @@ use crate::{GpuContext, RenderError};
 #[derive(Debug)]
 pub struct DisplayPass {
     pub(crate) bind_group_layout: wgpu::BindGroupLayout,
-    /// `ACCUMULATE = 0`: the first frame of a mean.
-    first_frame: wgpu::ComputePipeline,
-    /// `ACCUMULATE = 1`: every later frame.
-    accumulate: wgpu::ComputePipeline,
+    /// `SUMS = 0`: a mean's first frame, encoded without sums.
+    encode_only: wgpu::ComputePipeline,
+    /// `SUMS = 1`: the sums started from the linear image (no display image).
+    start_sums: wgpu::ComputePipeline,
+    /// `SUMS = 2`: every later frame, added to the sums.
+    add_to_sums: wgpu::ComputePipeline,
+}
+
+/// What a display dispatch does with the running sums (`SUMS` in display.wgsl).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Sums {
+    None = 0,
+    Start = 1,
+    Add = 2,
 }
 
 impl DisplayPass {
@@ -81,18 +92,38 @@ impl DisplayPass {
                 bind_group_layouts: &[Some(&bind_group_layout)],
                 immediate_size: 0,
             });
-        let variant = |accumulate: bool| {
-            let constants = [("ACCUMULATE", f64::from(u8::from(accumulate)))];
+        let variant = |sums: Sums| {
+            let constants = [("SUMS", f64::from(sums as u8))];
             compute_pipeline(ctx, &layout, lumivox_shaders::DISPLAY, &constants)
         };
         Ok(Self {
             bind_group_layout,
-            first_frame: variant(false)?,
-            accumulate: variant(true)?,
+            encode_only: variant(Sums::None)?,
+            start_sums: variant(Sums::Start)?,
+            add_to_sums: variant(Sums::Add)?,
         })
     }
 
-    /// `samples`: the frames in the mean, this one included.
+    /// Before the second frame of a mean overwrites the linear image: starts the
+    /// sums from it, the mean's first frame (S_1 = C_1, Q_1 = Y_1²).
+    pub(crate) fn encode_start_of_sums(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        bind_group: &wgpu::BindGroup,
+        size: (u32, u32),
+    ) {
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("lumivox display: start of the sums"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&self.start_sums);
+        pass.set_bind_group(0, bind_group, &[]);
+        let (x, y) = workgroups(size.0, size.1);
+        pass.dispatch_workgroups(x, y, 1);
+    }
+
+    /// `samples`: the frames in the mean, this one included (the sums hold the
+    /// others once `samples` > 1: see [`DisplayPass::encode_start_of_sums`]).
     pub(crate) fn encode(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -106,9 +137,9 @@ impl DisplayPass {
             timestamp_writes,
         });
         pass.set_pipeline(if samples > 1 {
-            &self.accumulate
+            &self.add_to_sums
         } else {
-            &self.first_frame
+            &self.encode_only
         });
         pass.set_bind_group(0, bind_group, &[]);
         let (x, y) = workgroups(size.0, size.1);

@@ -354,3 +354,12 @@ pub enum RaycastKernel {
     /// Same rays and fetches, nothing else: the speed limit for `Render`.
     FetchCeiling,
 }
+
+impl RaycastKernel {
+    /// Whether the kernel stores its first surface hits (`surface_hits`): the iso
+    /// and hybrid modes and the deferred G-buffer do, the others store nothing
+    /// there (raycast.wgsl).
+    pub fn writes_surface_hits(self) -> bool {
+        matches!(self, Self::Render(v) if v.mode >= 4)
+    }
+}
