@@ -33,10 +33,15 @@ fn volume_texel(pos_in_tex: vec3<f32>) -> f32 {
 // lavapipe's sampler reads four texels for it where a 3D sample reads eight, and the
 // weight f is f32 where the 3D sampler's is 8-bit fixed point.
 fn slice_pair_texel(pos_in_tex: vec3<f32>) -> f32 {
-    let depth = u.volume_dims.z;
-    let z = clamp(pos_in_tex.z * depth - 0.5, 0.0, depth - 1.0);
+    return slice_pair_sample(volume_slices, u.volume_dims.z, pos_in_tex);
+}
+
+// The trilinear sample at p of slice pairs of `depth` slices (the volume's, or the
+// shadow volume's: shadow_volume_pairs.wgsl).
+fn slice_pair_sample(pairs: texture_2d_array<f32>, depth: f32, p: vec3<f32>) -> f32 {
+    let z = clamp(p.z * depth - 0.5, 0.0, depth - 1.0);
     let k = floor(z);
-    let pair = textureSampleLevel(volume_slices, linear_clamp, pos_in_tex.xy, i32(k), 0.0).rg;
+    let pair = textureSampleLevel(pairs, linear_clamp, p.xy, i32(k), 0.0).rg;
     return mix(pair.x, pair.y, z - k);
 }
 

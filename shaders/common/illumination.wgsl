@@ -10,6 +10,7 @@
 
 #import "common/raycast_bindings.wgsl"
 #import "common/lighting_bindings.wgsl"
+#import "common/classify.wgsl"
 #import "common/gradients.wgsl"
 #import "common/shadow_rays.wgsl"
 #import "common/light_space.wgsl"
@@ -37,6 +38,10 @@ override LIGHT_MAP: u32 = 0u;
 // ShadowMode::shader_id: 0 none, 1 rays, 2 opaque rays, 3 shadow volume, 4 shadow
 // map, 5 deep shadow map.
 override SHADOWS: u32 = 0u;
+
+// With SHADOWS = 3: 1 reads the grey shadow volume's slice pairs (shadow_pairs,
+// RaycastVariant::shadow_pairs), 0 the rgba16float 3D texture. Fixed per pipeline.
+override SHADOW_PAIRS: u32 = 0u;
 
 // The number of lights `illuminate` loops over, fixed per pipeline, so that the loop
 // has a constant length and reads each light's uniforms at a constant index (the
@@ -86,6 +91,10 @@ fn light_visibility(j: u32, p: vec3<f32>, rotation: f32) -> vec3<f32> {
     }
     if j != 0u || SHADOWS == 0u {
         return vec3<f32>(1.0);
+    }
+    if SHADOWS == 3u && SHADOW_PAIRS == 1u {
+        let depth = f32(light.shadow_volume_dims.z);
+        return vec3<f32>(slice_pair_sample(shadow_pairs, depth, p * light.shadow_volume_scale));
     }
     if SHADOWS == 3u {
         return textureSampleLevel(shadow_volume, linear_clamp, p * light.shadow_volume_scale, 0.0).rgb;

@@ -45,3 +45,6 @@ fn read_lighting_uniforms() {
 // The light map: the key light's direct and forward-scattered light mixed,
 // mix(T, I, s), per shadow-volume voxel (shadow_volume_sweep.wgsl, LIGHT_MAP = 1).
 @group(1) @binding(11) var light_map: texture_3d<f32>;
+// The grey shadow volume as slice pairs: layer z holds (T_z, T_z+1)
+// (shadow_volume_pairs.wgsl; read where SHADOW_PAIRS = 1).
+@group(1) @binding(12) var shadow_pairs: texture_2d_array<f32>;

@@ -234,6 +234,63 @@ fn gpu_matches_the_twin_in_every_mode() {
     }
 }
 
+/// On slice-pair volumes the ray pass reads grey shadows from the shadow volume's
+/// slice pairs (`shadow_volume_pairs.wgsl`), on 3D ones and for coloured shadows
+/// from the 3D texture: the same trilinear lookup, so both frames match the twin
+/// as closely as `gpu_matches_the_twin_in_every_mode` asks, and each other.
+#[test]
+fn the_shadow_volume_reads_alike_as_slice_pairs_and_as_a_3d_texture() {
+    let ctx = gpu();
+    let mut r = Renderer::new(ctx).unwrap();
+    for colored in [0.0, 1.0] {
+        let mut case = occluder_case(ShadowMode::Volume, 24);
+        case.settings.lighting.colored_shadows = colored;
+        let cpu_image = case.cpu();
+        let mut frame = |layout: lumivox::VolumeLayout| {
+            let volume = GpuVolume::upload_with_layout(
+                ctx,
+                &case.volume,
+                lumivox::bricks::DEFAULT_BRICK_SIZE,
+                layout,
+            )
+            .unwrap();
+            let mut target = RenderTarget::new(ctx, 24, 24).unwrap();
+            let before = r.cache_builds().shadow_volume_pairs;
+            let frame = r
+                .render_frame(
+                    ctx,
+                    &volume,
+                    &case.tf,
+                    &case.camera,
+                    &case.settings,
+                    &mut target,
+                )
+                .unwrap();
+            (frame.linear, r.cache_builds().shadow_volume_pairs - before)
+        };
+        let (pairs_image, pairs_built) = frame(lumivox::VolumeLayout::SlicePairs);
+        let (cube_image, cube_built) = frame(lumivox::VolumeLayout::Texture3d);
+        // Grey shadows on lavapipe (FLOAT32_FILTERABLE): the pairs are read.
+        let grey = colored == 0.0 && ctx.texel_caps().float32_filterable;
+        assert_eq!((pairs_built, cube_built), (u64::from(grey), 0));
+        for (name, image) in [("slice pairs", &pairs_image), ("3D", &cube_image)] {
+            let diff = max_abs_diff(image, &cpu_image);
+            // As in gpu_matches_the_twin_in_every_mode (llvmpipe).
+            assert!(
+                diff < 2e-2,
+                "{name}, colored {colored}: GPU and twin differ by {diff}"
+            );
+        }
+        // llvmpipe: the two lookups differ by f32 rounding of the weights (the
+        // volume's own layouts differ by up to 3/255, its 8-bit x and y weights).
+        let between = max_abs_diff(&pairs_image, &cube_image);
+        assert!(
+            between < 2e-2,
+            "colored {colored}: layouts differ by {between}"
+        );
+    }
+}
+
 fn display_image(frame: &lumivox::Frame) -> image::RgbaImage {
     image::RgbaImage::from_raw(frame.width, frame.height, frame.display.clone()).unwrap()
 }

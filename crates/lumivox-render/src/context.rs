@@ -235,7 +235,7 @@ impl GpuContext {
         match oom_err.or(validation_err) {
             Some(e) => Err(RenderError::Gpu {
                 during,
-                message: e.to_string(),
+                message: error_message(e),
             }),
             None => Ok(value),
         }
@@ -250,5 +250,21 @@ impl GpuContext {
                 during: "waiting for the GPU",
                 message: e.to_string(),
             })
+    }
+}
+
+/// What went wrong, in full: a validation error's `Display` may hold only its kind,
+/// with the reason in its sources.
+fn error_message(e: wgpu::Error) -> String {
+    let mut causes = Vec::new();
+    let mut cause = std::error::Error::source(&e);
+    while let Some(c) = cause {
+        causes.push(c.to_string());
+        cause = c.source();
+    }
+    if causes.is_empty() {
+        e.to_string()
+    } else {
+        causes.join(": ")
     }
 }

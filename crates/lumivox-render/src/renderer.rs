@@ -691,6 +691,17 @@ impl Renderer {
             &camera.basis(size[0], size[1])?,
             table_step,
         )?;
+        let kernel = match kernel {
+            RaycastKernel::Render(v)
+                if shadow_volume_in_pairs(ctx, volume, settings, &v, &lighting_uniforms) =>
+            {
+                RaycastKernel::Render(RaycastVariant {
+                    shadow_pairs: 1,
+                    ..v
+                })
+            }
+            k => k,
+        };
         if settings.lighting.environment.enabled {
             let mean = self.lighting.environment_mean().ok_or_else(|| {
                 RenderError::Scene(lumivox_scene::SceneError::Settings(
@@ -861,6 +872,7 @@ impl Renderer {
             build_caches: passes != FramePasses::SurfaceHitsOnly && !path_traced,
             tf: self.tf_table.baked_tf(),
             geometry: &volume.geometry,
+            shadow_pairs: matches!(kernel, RaycastKernel::Render(v) if v.shadow_pairs == 1),
         };
         // Whether the surface-hit image holds this frame's hits; reshading keeps
         // the last frame's.
@@ -1022,6 +1034,27 @@ impl Renderer {
         target.surface_hits = surface_hits;
         Ok(ctx.queue.submit([encoder.finish()]))
     }
+}
+
+/// Whether a ray pass of `variant` reads the shadow volume as slice pairs
+/// (`shadow_volume_pairs.wgsl`): as the volume itself is read, where its shadows are
+/// grey (colored_shadows = 0: one transmittance per voxel), the device filters
+/// rg32float and the shadow volume fits its 2D array limits.
+fn shadow_volume_in_pairs(
+    ctx: &GpuContext,
+    volume: &GpuVolume,
+    settings: &RenderSettings,
+    variant: &RaycastVariant,
+    lighting: &LightingUniforms,
+) -> bool {
+    let limits = ctx.device.limits();
+    let [x, y, z] = lighting.shadow_volume_dims;
+    variant.shadows == lumivox_scene::ShadowMode::Volume.shader_id()
+        && volume.layout == crate::VolumeLayout::SlicePairs
+        && settings.lighting.colored_shadows == 0.0
+        && ctx.texel_caps().float32_filterable
+        && x.max(y) <= limits.max_texture_dimension_2d
+        && z <= limits.max_texture_array_layers
 }
 
 /// Reclassifies `volume`'s bricks if the table or uniforms changed; whether it ran.

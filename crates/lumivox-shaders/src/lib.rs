@@ -95,6 +95,12 @@ pub const SHADOW_VOLUME_SWEEP: Kernel = Kernel {
     entry_point: "shadow_volume_sweep_main",
     workgroup_size: IMAGE_GROUP,
 };
+/// One thread per shadow-volume voxel, 8 × 8 × 1 per group.
+pub const SHADOW_VOLUME_PAIRS: Kernel = Kernel {
+    file: "shadow_volume_pairs.wgsl",
+    entry_point: "shadow_volume_pairs_main",
+    workgroup_size: IMAGE_GROUP,
+};
 /// One thread per shadow-map texel.
 pub const SHADOW_MAP: Kernel = Kernel {
     file: "shadow_map.wgsl",
@@ -169,6 +175,7 @@ pub const KERNELS: &[Kernel] = &[
     GRADIENT_VOLUME_F32,
     SHADOW_VOLUME_RAYS,
     SHADOW_VOLUME_SWEEP,
+    SHADOW_VOLUME_PAIRS,
     SHADOW_MAP,
     DEEP_SHADOW_MAP,
     LAO_MAP,

@@ -6,6 +6,7 @@
 //! |---|---|---|
 //! | gradient volume (∇ and value; rgba16float, rgba32float for 16-bit unorm and f32 data, which need FLOAT32_FILTERABLE) | `gradient_volume.wgsl`, `gradient_volume_f32.wgsl` | the volume or the filter |
 //! | shadow volume (rgba16float, RGB transmittance) | `shadow_volume_sweep.wgsl` / `shadow_volume_rays.wgsl` | the key light, the TF, the value range, the cuts, the volume or its settings |
+//! | its slice pairs (rg32float 2D array; grey shadows of slice-pair volumes on devices with FLOAT32_FILTERABLE) | `shadow_volume_pairs.wgsl` | the shadow volume |
 //! | shadow map (r32float first-hit depth) | `shadow_map.wgsl` | the same |
 //! | deep shadow map (N keys per texel, storage buffer) | `deep_shadow_map.wgsl` | the same |
 //! | LAO map (rgba16float, emitted and occlusion light) | `lao_map.wgsl` ([`super::occlusion`]) | the TF, the value range, the cuts, the volume or the LAO settings |
@@ -27,6 +28,8 @@ use crate::{GpuContext, RenderError};
 pub struct CacheBuilds {
     pub gradients: u64,
     pub shadow_volume: u64,
+    /// The grey shadow volume copied into slice pairs (`shadow_volume_pairs.wgsl`).
+    pub shadow_volume_pairs: u64,
     /// Light maps swept (`Illumination::Lightmap`).
     pub light_map: u64,
     pub shadow_map: u64,
@@ -147,6 +150,9 @@ pub(crate) struct CacheInputs<'a> {
     /// The TF the table was last baked from (the LAO map reads its emission).
     pub tf: Option<&'a lumivox_scene::TransferFunction>,
     pub geometry: &'a lumivox_scene::VolumeGeometry,
+    /// Whether the ray pass reads the shadow volume as slice pairs
+    /// (`RaycastVariant::shadow_pairs`).
+    pub shadow_pairs: bool,
 }
 
 #[derive(Debug)]
@@ -159,6 +165,8 @@ pub struct LightingPass {
     gradient_out: wgpu::BindGroupLayout,
     gradient_out_f32: wgpu::BindGroupLayout,
     volume_out: wgpu::BindGroupLayout,
+    pairs_out: wgpu::BindGroupLayout,
+    pairs_layout: wgpu::PipelineLayout,
     sweep_out: wgpu::BindGroupLayout,
     map_out: wgpu::BindGroupLayout,
     dsm_out: wgpu::BindGroupLayout,
@@ -181,6 +189,11 @@ pub struct LightingPass {
     /// soon as a frame does not read it, so that it does not outlive its volume.
     gradients_borrowed: bool,
     shadow_volume: Option<Cached<ShadowKey, Texture>>,
+    /// `shadow_volume` as slice pairs (rg32float 2D array), where the ray pass
+    /// reads them; keyed as the shadow volume it was copied from.
+    shadow_pairs: Option<Cached<ShadowKey, Texture>>,
+    /// Bound where no shadow pairs were made: one texel, one layer.
+    dummy_pairs: Texture,
     /// The light map: the shadow volume's sweep with forward-scattered light.
     light_map: Option<Cached<ShadowKey, Texture>>,
     shadow_map: Option<Cached<ShadowKey, Texture>>,
@@ -340,6 +353,14 @@ pub(crate) fn bind_group_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
                 entry(9, float2d),
                 entry(10, float2d),
                 entry(11, float3d),
+                entry(
+                    12,
+                    wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: D::D2Array,
+                        multisampled: false,
+                    },
+                ),
             ],
         })
 }
@@ -387,6 +408,23 @@ impl LightingPass {
             )],
         );
         let volume_out = out_layout("lumivox shadow volume out", &[entry(0, rgba16_3d)]);
+        let pairs_out = out_layout(
+            "lumivox shadow pairs out",
+            &[
+                entry(
+                    0,
+                    wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: D::D3,
+                        multisampled: false,
+                    },
+                ),
+                entry(
+                    1,
+                    storage_texture(wgpu::TextureFormat::Rg32Float, D::D2Array),
+                ),
+            ],
+        );
         let sweep_out = out_layout(
             "lumivox shadow sweep out",
             &[
@@ -447,6 +485,13 @@ impl LightingPass {
             wgpu::TextureFormat::Rgba32Float,
         )
         .expect("a 1-texel texture");
+        let dummy_pairs = layered_texture(
+            ctx,
+            "lumivox unused shadow pairs",
+            [1, 1, 1],
+            wgpu::TextureFormat::Rgba16Float,
+        )
+        .expect("a 1-texel texture");
         let dummy_env = texture(
             ctx,
             "lumivox unused DAO environments",
@@ -459,6 +504,7 @@ impl LightingPass {
             gradient_layout: layout(&gradient_out),
             gradient_layout_f32: layout(&gradient_out_f32),
             volume_layout: layout(&volume_out),
+            pairs_layout: layout(&pairs_out),
             sweep_layout: layout(&sweep_out),
             map_layout: layout(&map_out),
             dsm_layout: layout(&dsm_out),
@@ -468,6 +514,7 @@ impl LightingPass {
             gradient_out,
             gradient_out_f32,
             volume_out,
+            pairs_out,
             sweep_out,
             map_out,
             dsm_out,
@@ -477,6 +524,8 @@ impl LightingPass {
             dummy_dsm,
             dummy_env,
             dummy_ids,
+            dummy_pairs,
+            shadow_pairs: None,
             gradients: None,
             gradients_borrowed: false,
             shadow_volume: None,
@@ -540,6 +589,7 @@ impl LightingPass {
                 "gradient_volume.wgsl" => &self.gradient_layout,
                 "gradient_volume_f32.wgsl" => &self.gradient_layout_f32,
                 "shadow_volume_rays.wgsl" => &self.volume_layout,
+                "shadow_volume_pairs.wgsl" => &self.pairs_layout,
                 "shadow_volume_sweep.wgsl" => &self.sweep_layout,
                 "shadow_map.wgsl" => &self.map_layout,
                 _ => &self.dsm_layout,
@@ -687,6 +737,7 @@ impl LightingPass {
         }
         let gradient_view = view_of(&self.gradients, &self.dummy_3d.view);
         let volume_view = view_of(&self.shadow_volume, &self.dummy_3d.view);
+        let pairs_view = view_of(&self.shadow_pairs, &self.dummy_pairs.view);
         let light_map_view = view_of(&self.light_map, &self.dummy_3d.view);
         let map_view = view_of(&self.shadow_map, &self.dummy_map.view);
         let ao_view = self.occlusion.view().unwrap_or(&self.dummy_3d.view).clone();
@@ -757,6 +808,10 @@ impl LightingPass {
                 wgpu::BindGroupEntry {
                     binding: 11,
                     resource: wgpu::BindingResource::TextureView(&light_map_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 12,
+                    resource: wgpu::BindingResource::TextureView(&pairs_view),
                 },
             ],
         })
@@ -939,9 +994,10 @@ impl LightingPass {
         let sweep = inp.settings.lighting.sweeps_shadow_volume();
         let key = self.shadow_key(inp, sweep);
         if self.shadow_volume.as_ref().is_some_and(|c| c.key == key) {
-            return Ok(());
+            return self.update_shadow_pairs(ctx, encoder, inp);
         }
         self.shadow_volume = None;
+        self.shadow_pairs = None;
         let l = inp.lighting_uniforms;
         let dims = l.shadow_volume_dims;
         let out = texture(
@@ -972,6 +1028,58 @@ impl LightingPass {
         }
         self.shadow_volume = Some(Cached { key, resource: out });
         self.builds.shadow_volume += 1;
+        self.update_shadow_pairs(ctx, encoder, inp)
+    }
+
+    /// Copies the shadow volume into slice pairs if the ray pass reads them and
+    /// they are not those of the current shadow volume (`shadow_volume_pairs.wgsl`).
+    fn update_shadow_pairs(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        inp: &CacheInputs<'_>,
+    ) -> Result<(), RenderError> {
+        let Some(volume) = self.shadow_volume.as_ref().filter(|_| inp.shadow_pairs) else {
+            return Ok(());
+        };
+        if self
+            .shadow_pairs
+            .as_ref()
+            .is_some_and(|c| c.key == volume.key)
+        {
+            return Ok(());
+        }
+        let key = volume.key.clone();
+        let dims = inp.lighting_uniforms.shadow_volume_dims;
+        let pairs = layered_texture(
+            ctx,
+            "creating the shadow volume's slice pairs (8 bytes per shadow voxel; raise \
+             shadow_volume_downsample if the GPU has too little memory)",
+            dims,
+            wgpu::TextureFormat::Rg32Float,
+        )?;
+        let group = Self::output_group(
+            ctx,
+            &self.pairs_out,
+            &[
+                wgpu::BindingResource::TextureView(&volume.resource.view),
+                wgpu::BindingResource::TextureView(&pairs.view),
+            ],
+        );
+        self.dispatch(
+            ctx,
+            encoder,
+            "shadow volume pairs",
+            lumivox_shaders::SHADOW_VOLUME_PAIRS,
+            &[],
+            (inp.raycast_group, &group),
+            dims,
+        )?;
+        self.shadow_pairs = Some(Cached {
+            key,
+            resource: pairs,
+        });
+        self.builds.shadow_volume_pairs += 1;
         Ok(())
     }
 
@@ -1200,6 +1308,7 @@ impl LightingPass {
         self.occlusion.forget();
         self.global.forget();
         self.shadow_volume = None;
+        self.shadow_pairs = None;
         self.light_map = None;
         self.shadow_map = None;
         self.deep_shadow_map = None;

@@ -143,6 +143,7 @@ impl RaycastPass {
                 ("SHADING", f64::from(variant.shading)),
                 ("GRADIENT", f64::from(variant.gradient)),
                 ("SHADOWS", f64::from(variant.shadows)),
+                ("SHADOW_PAIRS", f64::from(variant.shadow_pairs)),
                 ("AMBIENT", f64::from(variant.ambient)),
                 ("GLOBAL", f64::from(variant.global)),
                 ("ENVIRONMENT", f64::from(variant.environment)),
@@ -244,6 +245,9 @@ pub struct RaycastVariant {
     pub gradient: u32,
     /// `SHADOWS` (`ShadowMode::shader_id`).
     pub shadows: u32,
+    /// `SHADOW_PAIRS`: 1 when the shadow volume is read as slice pairs (grey
+    /// shadows of a slice-pair volume: `Renderer` decides per frame), else 0.
+    pub shadow_pairs: u32,
     /// `AMBIENT` (`AmbientOcclusion::shader_id`).
     pub ambient: u32,
     /// `GLOBAL`: 1 when global light propagation lights the key light.
@@ -272,6 +276,7 @@ impl RaycastVariant {
             shading: 0,
             gradient: 0,
             shadows: 0,
+            shadow_pairs: 0,
             ambient: 0,
             global: 0,
             environment: 0,
@@ -336,6 +341,7 @@ impl RaycastVariant {
                 (false, lumivox_scene::GradientFilter::Sobel) => 1,
             },
             shadows: l.shadows.shader_id(),
+            shadow_pairs: 0,
             ambient,
             global,
             environment: u32::from(l.environment.enabled),
