@@ -8,10 +8,8 @@
 // Grey shadows only (colored_shadows = 0, where T_r = T_g = T_b): two slices of RGB
 // would not fit in one texel.
 
-// The cache kernels share group 0 and are all built with the volume's sampling
-// constants, which these declare.
-#import "common/raycast_bindings.wgsl"
-#import "common/multires.wgsl"
+// It reads only its own group 2 (the pipeline is built without the volume's
+// sampling constants: it does not read the volume).
 
 @group(2) @binding(0) var shadow_in: texture_3d<f32>;
 @group(2) @binding(1) var pairs_out: texture_storage_2d_array<rg32float, write>;

@@ -167,6 +167,9 @@ pub struct LightingPass {
     volume_out: wgpu::BindGroupLayout,
     pairs_out: wgpu::BindGroupLayout,
     pairs_layout: wgpu::PipelineLayout,
+    /// `shadow_volume_pairs.wgsl`, built on first use; it does not read the volume,
+    /// so it is not one of `pipelines` (built with the volume's sampling).
+    pairs_pipeline: Option<wgpu::ComputePipeline>,
     sweep_out: wgpu::BindGroupLayout,
     map_out: wgpu::BindGroupLayout,
     dsm_out: wgpu::BindGroupLayout,
@@ -505,6 +508,7 @@ impl LightingPass {
             gradient_layout_f32: layout(&gradient_out_f32),
             volume_layout: layout(&volume_out),
             pairs_layout: layout(&pairs_out),
+            pairs_pipeline: None,
             sweep_layout: layout(&sweep_out),
             map_layout: layout(&map_out),
             dsm_layout: layout(&dsm_out),
@@ -589,7 +593,6 @@ impl LightingPass {
                 "gradient_volume.wgsl" => &self.gradient_layout,
                 "gradient_volume_f32.wgsl" => &self.gradient_layout_f32,
                 "shadow_volume_rays.wgsl" => &self.volume_layout,
-                "shadow_volume_pairs.wgsl" => &self.pairs_layout,
                 "shadow_volume_sweep.wgsl" => &self.sweep_layout,
                 "shadow_map.wgsl" => &self.map_layout,
                 _ => &self.dsm_layout,
@@ -1066,15 +1069,30 @@ impl LightingPass {
                 wgpu::BindingResource::TextureView(&pairs.view),
             ],
         );
-        self.dispatch(
-            ctx,
-            encoder,
-            "shadow volume pairs",
-            lumivox_shaders::SHADOW_VOLUME_PAIRS,
-            &[],
-            (inp.raycast_group, &group),
-            dims,
-        )?;
+        let kernel = lumivox_shaders::SHADOW_VOLUME_PAIRS;
+        if self.pairs_pipeline.is_none() {
+            self.pairs_pipeline = Some(super::compute_pipeline(
+                ctx,
+                &self.pairs_layout,
+                kernel,
+                &[],
+            )?);
+        }
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("lumivox shadow volume pairs"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(self.pairs_pipeline.as_ref().expect("built above"));
+        pass.set_bind_group(0, inp.raycast_group, &[]);
+        pass.set_bind_group(1, &self.uniform_group, &[]);
+        pass.set_bind_group(2, &group, &[]);
+        let w = kernel.workgroup_size;
+        pass.dispatch_workgroups(
+            dims[0].div_ceil(w[0]),
+            dims[1].div_ceil(w[1]),
+            dims[2].div_ceil(w[2]),
+        );
+        drop(pass);
         self.shadow_pairs = Some(Cached {
             key,
             resource: pairs,
