@@ -8,11 +8,11 @@
 // Grey shadows only (colored_shadows = 0, where T_r = T_g = T_b): two slices of RGB
 // would not fit in one texel.
 
-// It reads only its own group 2 (the pipeline is built without the volume's
-// sampling constants: it does not read the volume).
+// It binds only its own group (its pipeline reads neither the volume nor the
+// lighting uniforms).
 
-@group(2) @binding(0) var shadow_in: texture_3d<f32>;
-@group(2) @binding(1) var pairs_out: texture_storage_2d_array<rg32float, write>;
+@group(0) @binding(0) var shadow_in: texture_3d<f32>;
+@group(0) @binding(1) var pairs_out: texture_storage_2d_array<rg32float, write>;
 
 @compute @workgroup_size(8, 8, 1)
 fn shadow_volume_pairs_main(@builtin(global_invocation_id) gid: vec3<u32>) {

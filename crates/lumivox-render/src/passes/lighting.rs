@@ -167,8 +167,10 @@ pub struct LightingPass {
     volume_out: wgpu::BindGroupLayout,
     pairs_out: wgpu::BindGroupLayout,
     pairs_layout: wgpu::PipelineLayout,
-    /// `shadow_volume_pairs.wgsl`, built on first use; it does not read the volume,
-    /// so it is not one of `pipelines` (built with the volume's sampling).
+    /// `shadow_volume_pairs.wgsl`, built on first use. It binds only its own group
+    /// (the 3D shadow volume in, the pairs out), not the cache kernels' three, and
+    /// reads no volume, so it is not one of `pipelines` (built with the volume's
+    /// sampling).
     pairs_pipeline: Option<wgpu::ComputePipeline>,
     sweep_out: wgpu::BindGroupLayout,
     map_out: wgpu::BindGroupLayout,
@@ -286,6 +288,31 @@ fn layered_texture(
         ..Default::default()
     });
     Ok(Texture { _texture, view })
+}
+
+/// One compute pass: `groups` bound from index 0, one invocation per thread of
+/// `threads` in workgroups of `workgroup`.
+fn encode_dispatch(
+    encoder: &mut wgpu::CommandEncoder,
+    name: &'static str,
+    pipeline: &wgpu::ComputePipeline,
+    groups: &[&wgpu::BindGroup],
+    workgroup: [u32; 3],
+    threads: [u32; 3],
+) {
+    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some(name),
+        timestamp_writes: None,
+    });
+    pass.set_pipeline(pipeline);
+    for (index, group) in groups.iter().enumerate() {
+        pass.set_bind_group(index as u32, *group, &[]);
+    }
+    pass.dispatch_workgroups(
+        threads[0].div_ceil(workgroup[0]),
+        threads[1].div_ceil(workgroup[1]),
+        threads[2].div_ceil(workgroup[2]),
+    );
 }
 
 fn check_limit(what: &'static str, bytes: u64, limit: u64) -> Result<(), RenderError> {
@@ -507,7 +534,11 @@ impl LightingPass {
             gradient_layout: layout(&gradient_out),
             gradient_layout_f32: layout(&gradient_out_f32),
             volume_layout: layout(&volume_out),
-            pairs_layout: layout(&pairs_out),
+            pairs_layout: device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("lumivox shadow volume pairs"),
+                bind_group_layouts: &[Some(&pairs_out)],
+                immediate_size: 0,
+            }),
             pairs_pipeline: None,
             sweep_layout: layout(&sweep_out),
             map_layout: layout(&map_out),
@@ -833,19 +864,13 @@ impl LightingPass {
     ) -> Result<(), RenderError> {
         let uniform_group = self.uniform_group.clone();
         let pipeline = self.pipeline(ctx, name, kernel, constants)?;
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some(name),
-            timestamp_writes: None,
-        });
-        pass.set_pipeline(pipeline);
-        pass.set_bind_group(0, groups.0, &[]);
-        pass.set_bind_group(1, &uniform_group, &[]);
-        pass.set_bind_group(2, groups.1, &[]);
-        let w = kernel.workgroup_size;
-        pass.dispatch_workgroups(
-            threads[0].div_ceil(w[0]),
-            threads[1].div_ceil(w[1]),
-            threads[2].div_ceil(w[2]),
+        encode_dispatch(
+            encoder,
+            name,
+            pipeline,
+            &[groups.0, &uniform_group, groups.1],
+            kernel.workgroup_size,
+            threads,
         );
         Ok(())
     }
@@ -1078,21 +1103,14 @@ impl LightingPass {
                 &[],
             )?);
         }
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("lumivox shadow volume pairs"),
-            timestamp_writes: None,
-        });
-        pass.set_pipeline(self.pairs_pipeline.as_ref().expect("built above"));
-        pass.set_bind_group(0, inp.raycast_group, &[]);
-        pass.set_bind_group(1, &self.uniform_group, &[]);
-        pass.set_bind_group(2, &group, &[]);
-        let w = kernel.workgroup_size;
-        pass.dispatch_workgroups(
-            dims[0].div_ceil(w[0]),
-            dims[1].div_ceil(w[1]),
-            dims[2].div_ceil(w[2]),
+        encode_dispatch(
+            encoder,
+            "shadow volume pairs",
+            self.pairs_pipeline.as_ref().expect("built above"),
+            &[&group],
+            kernel.workgroup_size,
+            dims,
         );
-        drop(pass);
         self.shadow_pairs = Some(Cached {
             key,
             resource: pairs,
