@@ -24,7 +24,7 @@ fn scatter_direction(p: vec3<f32>, j: u32) -> vec3<f32> {
     let dir = tex_from_scene3() * global_uniforms.directions[j].xyz;
     let delta = gl.radius_scene / f32(gl.samples);
     // The table's opacity is for a step of table_step_voxels (index-space) voxels.
-    let delta_steps = delta * length(dir * u.volume_dims) / gl.table_step_voxels;
+    let delta_steps = delta * voxels_along(dir) / gl.table_step_voxels;
     var transmittance = vec3<f32>(1.0);
     var light_in = vec3<f32>(0.0);
     for (var m = 0u; m < gl.samples; m++) {

@@ -88,7 +88,7 @@ fn next_surface(x: vec3<f32>, d: vec3<f32>) -> NextSurface {
     m.dir = (u.tex_from_scene * vec4<f32>(d, 0.0)).xyz;
     m.view_dir = d;
     let exit = clip_segment(x, m.dir, intersect_box(x, m.dir, u.crop_min, u.crop_max)).y;
-    let voxels_per_t = length(m.dir * u.volume_dims);
+    let voxels_per_t = voxels_along(m.dir);
     let dt = u.step_len_voxels / voxels_per_t;
     let lowest = lowest_isovalue();
     var out = NextSurface(false, position_at(m, max(exit, 0.0)), 0.0);

@@ -30,7 +30,7 @@ fn exit_t(p: vec3<f32>, d: vec3<f32>) -> f32 {
 fn shadow_ray_transmittance(p: vec3<f32>, scene_dir: vec3<f32>, distance: f32, state: ptr<function, u32>) -> f32 {
     let d = tex_dir(scene_dir);
     let t1 = min(exit_t(p, d), distance);
-    return transmittance(p, d, 0.0, t1, length(d * u.volume_dims), state);
+    return transmittance(p, d, 0.0, t1, voxels_along(d), state);
 }
 
 // Next-event estimation at texture position p for a path arriving along scene
@@ -83,7 +83,7 @@ fn pathtrace_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // The density of the direction the path last scattered into.
     var scatter_pdf = 0.0;
     for (var bounce = 0u; bounce < pt.max_bounces; bounce++) {
-        let t = sample_collision(p, d, t0, t1, length(d * u.volume_dims), &state);
+        let t = sample_collision(p, d, t0, t1, voxels_along(d), &state);
         if t < 0.0 {
             if bounce > 0u && pt.environment == 1u {
                 let w = power_heuristic(scatter_pdf, environment_pdf(d_scene));

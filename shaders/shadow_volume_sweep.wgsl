@@ -136,7 +136,7 @@ fn shadow_volume_sweep_main(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
         }
         // Volume voxels from p to q, in sub-steps.
-        let length_voxels = length(back * light.shadow_volume_downsample);
+        let length_voxels = voxels_along(back / sv_per_tex);
         // (Bounded: the validated light width keeps every direction ≥ 5° off the slices.)
         let parts = clamp(u32(ceil(length_voxels / light.shadow_step_voxels)), 1u, 256u);
         var optical = vec3<f32>(0.0);

@@ -39,7 +39,7 @@ fn light_texel_ray(texel: vec2<u32>) -> LightTexelRay {
 fn light_texel_march(texel: vec2<u32>) -> RayMarch {
     let r = light_texel_ray(texel);
     let seg = clip_segment(r.origin, r.dir, intersect_box(r.origin, r.dir, u.crop_min, u.crop_max));
-    let voxels_per_t = length(r.dir * u.volume_dims);
+    let voxels_per_t = voxels_along(r.dir);
     let dt = light.shadow_step_voxels / voxels_per_t;
     let first = ceil(max(seg.x, 0.0) / dt - 0.5);
     let last = floor(seg.y / dt - 0.5);

@@ -3,9 +3,10 @@
 // by the crop box and up to six planes, and the division of the kept segment into
 // sampling steps.
 //
-// The segment [t_start, t_exit] inside the texture cube is L voxels long (measured in
-// voxel index space). It is cut into floor(L / Δ) full steps of Δ = step_len_voxels and
-// one last step of fraction f = L/Δ − floor(L/Δ). Each step is represented by one
+// The segment [t_start, t_exit] inside the texture cube is L voxels long, a voxel
+// being the smallest voxel side in the world (voxels_along), so that an anisotropic
+// volume's material is equally dense whichever way a ray runs. It is cut into
+// floor(L / Δ) full steps of Δ = step_len_voxels and one last step of fraction f = L/Δ − floor(L/Δ). Each step is represented by one
 // sample at fraction `offset` through it (½ without jitter), and the last step's
 // opacity is corrected for its shorter length, so a homogeneous segment composites to
 // exactly (1 − a)^(L / unit) whatever Δ is.
@@ -158,7 +159,7 @@ fn setup_march(pixel: vec2<u32>) -> RayMarch {
         hit.y = min(hit.y, geometry_t(pixel, ray));
     }
     m.t_start = max(hit.x, ray.t_near);
-    let voxels_per_t = length(m.dir * u.volume_dims);
+    let voxels_per_t = voxels_along(m.dir);
     let len_voxels = max(hit.y - m.t_start, 0.0) * voxels_per_t;
     let steps = min(len_voxels / u.step_len_voxels, MAX_STEPS);
     m.full_steps = u32(floor(steps));

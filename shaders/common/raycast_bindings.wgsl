@@ -22,6 +22,13 @@ fn read_raycast_uniforms() {
     u = raycast_uniforms;
 }
 
+// The length in voxels of the texture-space displacement d. A voxel is the volume's
+// smallest side in the world, so in an anisotropic volume a step or an opacity unit
+// spans the same world distance in every direction (common/ray.wgsl).
+fn voxels_along(d: vec3<f32>) -> f32 {
+    return length(u.voxels_from_tex * d);
+}
+
 // A plain volume is stored one of two ways (VolumeLayout, fixed per pipeline):
 // 0, volume_tex is its 3D texture; 1, volume_slices holds its slice pairs, layer z
 // the texels of slices z and z + 1 (clamped) in r and g, so that one bilinear

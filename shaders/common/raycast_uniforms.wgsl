@@ -54,4 +54,9 @@ struct RaycastUniforms {
     // 1: camera rays pass through a random point of their pixel each frame.
     pixel_jitter: u32,
     _pad2: u32,
+    // Voxels per texture unit along each texture axis, as a linear map: the
+    // length of voxels_from_tex · d is texture displacement d's length in voxels,
+    // the unit being the volume's smallest voxel side in the world
+    // (VolumeGeometry::voxels_from_tex). Steps and opacity units are measured in it.
+    voxels_from_tex: mat3x3<f32>,
 }

@@ -93,7 +93,7 @@ fn min3(v: vec3<f32>) -> f32 {
 // cut to the crop box and the clip planes; it starts `skip_voxels` from p.
 fn shadow_march(p: vec3<f32>, dir: vec3<f32>, t_far: f32, skip_voxels: f32) -> RayMarch {
     var seg = clip_segment(p, dir, intersect_box(p, dir, u.crop_min, u.crop_max));
-    let voxels_per_t = length(dir * u.volume_dims);
+    let voxels_per_t = voxels_along(dir);
     seg.x = max(seg.x, skip_voxels / voxels_per_t);
     seg.y = min(seg.y, t_far);
     let steps = min(max(seg.y - seg.x, 0.0) * voxels_per_t / light.shadow_step_voxels, MAX_STEPS);

@@ -98,6 +98,59 @@ fn oblique_ray_through_slab_sees_the_longer_path() {
     }
 }
 
+#[test]
+fn anisotropic_voxels_are_equally_dense_in_every_direction() {
+    // 16 × 16 × 8 voxels of 1 × 1 × 2 mm: a 16 mm cube. Steps and the opacity unit
+    // count the smallest side (1 mm), so every ray through the centre crosses 16 mm
+    // of material as 16 voxels, whichever way it runs (in voxel index space it was
+    // 8 along z).
+    let volume = volume_from_fn([16, 16, 8], |_, _, _| 0.5)
+        .with_spacing(Vec3::new(1.0, 1.0, 2.0))
+        .unwrap();
+    let tf = TransferFunction::constant([1.0; 3], 0.1);
+    let tilt = 35f32.to_radians();
+    for (name, towards_eye, path_mm) in [
+        ("along z", Vec3::Z, 16.0f32),
+        ("along x", Vec3::X, 16.0),
+        (
+            "35° off z",
+            Vec3::new(tilt.sin(), 0.0, tilt.cos()),
+            16.0 / tilt.cos(),
+        ),
+    ] {
+        let camera = Camera {
+            projection: Projection::Orthographic { height: 0.05 },
+            eye: 3.0 * towards_eye,
+            target: Vec3::ZERO,
+            up: if towards_eye == Vec3::Z {
+                Vec3::Y
+            } else {
+                Vec3::Z
+            },
+            near: 1e-3,
+        };
+        let expected = 0.9f32.powf(path_mm);
+        for step in [0.5f32, 0.77] {
+            let case = Case {
+                volume: volume.clone(),
+                tf: tf.clone(),
+                camera,
+                settings: transmittance_settings(step),
+                size: [5, 5],
+            };
+            let (gpu, cpu) = centre_transmittance(&case);
+            assert!(
+                (gpu - expected).abs() < 1e-3,
+                "{name}, step {step}: GPU T = {gpu}, closed form {expected}"
+            );
+            assert!(
+                (cpu - expected).abs() < 1e-3,
+                "{name}, step {step}: CPU T = {cpu}, closed form {expected}"
+            );
+        }
+    }
+}
+
 /// A block of 200 inside a field of 50: known maximum and minimum along the centre ray.
 fn plateau_case(mode: RenderMode) -> Case {
     let volume = volume_from_fn([21, 21, 21], |x, y, z| {

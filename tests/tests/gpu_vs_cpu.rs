@@ -41,7 +41,7 @@ fn i16_copy(v: &Volume) -> Volume {
 }
 
 /// The blobs of edge `n` as u8, i16 (with the value range its copy was scaled to)
-/// and f32 voxels.
+/// and f32 voxels; the u8 and f32 ones with anisotropic voxels (1 × 0.8 × 1.5).
 fn voxel_types(n: u32) -> [(&'static str, Volume, lumivox::volume::ValueRange); 3] {
     use lumivox::volume::ValueRange;
     let f32_volume = blobs(n);
@@ -52,7 +52,11 @@ fn voxel_types(n: u32) -> [(&'static str, Volume, lumivox::volume::ValueRange); 
             i16_copy(&f32_volume),
             ValueRange::Explicit([-1000.0, 2000.0]),
         ),
-        ("f32", f32_volume, ValueRange::Default),
+        (
+            "f32",
+            f32_volume.with_spacing(Vec3::new(1.0, 0.8, 1.5)).unwrap(),
+            ValueRange::Default,
+        ),
     ]
 }
 
@@ -189,10 +193,18 @@ fn both_volume_layouts_match_the_cpu_twin() {
     for (name, volume, range) in voxel_types(30) {
         // lavapipe filters 8-bit texels with 8-bit fixed-point weights (in x and y
         // with slice pairs, in all three axes in 3D), so with this sharp TF u8
-        // volumes differ from the twin's exact weights by up to 1.06e-2 (3D) and
-        // 1.03e-2 (slice pairs) on lit DVR; other voxel types by under 1.3e-3.
-        // (Mesa 22.3.6 lavapipe.)
-        let tolerance = if name == "u8" { 3.0 / 255.0 } else { TOLERANCE };
+        // volumes differ from the twin's exact weights by up to 8.6e-3 (3D) and
+        // 7.8e-3 (slice pairs), and by up to 2.32e-2 (3D) and 2.02e-2 (slice pairs)
+        // where DVR is lit by gradients taken on the fly, whose central differences
+        // magnify the weights' rounding; f32 voxels, as anisotropic as the u8 ones,
+        // differ by under 3.2e-5. (Mesa 22.3.6 lavapipe.)
+        let tolerance = |mode: RenderMode, shading: Shading, precomputed: bool| match name {
+            "u8" if mode == RenderMode::Dvr && shading != Shading::None && !precomputed => {
+                7.0 / 255.0
+            }
+            "u8" => 3.0 / 255.0,
+            _ => TOLERANCE,
+        };
         let [lo, hi] = volume.data_range();
         let at = |f: f64| (lo + f * (hi - lo)) as f32;
         for mode in [
@@ -230,7 +242,7 @@ fn both_volume_layouts_match_the_cpu_twin() {
                     mode.name()
                 );
                 let cpu = case.cpu();
-                cases.push((label, case, cpu, tolerance));
+                cases.push((label, case, cpu, tolerance(mode, shading, precomputed)));
             }
         }
     }

@@ -264,11 +264,10 @@ fn single_scattering_reference(
     sub: u32,
 ) -> Vec3 {
     let u = inp.u;
-    let dims = Vec3::from(u.volume_dims);
     let tex_from_scene = Mat4::from_cols_array_2d(&u.tex_from_scene);
     let step = 0.25;
     let optical_depth = |p: Vec3, d: Vec3, t1: f32| -> f32 {
-        let dt = step / (d * dims).length();
+        let dt = step / u.voxels_along(d);
         let mut tau = 0.0;
         let mut t = 0.5 * dt;
         while t < t1 {
@@ -288,7 +287,7 @@ fn single_scattering_reference(
             let o = tex_from_scene.transform_point3(ray.origin);
             let d = tex_from_scene.transform_vector3(ray.dir);
             let seg = lumivox_reference::raycast::intersect_box(o, d, Vec3::ZERO, Vec3::ONE);
-            let dt = step / (d * dims).length();
+            let dt = step / u.voxels_along(d);
             let mut t = seg.x.max(ray.t_near) + 0.5 * dt;
             let mut transmittance = 1.0;
             let mut radiance = Vec3::ZERO;

@@ -171,7 +171,7 @@ pub fn scatter_direction(
 ) -> Vec3 {
     let dir = tex_from_scene3(inp) * g.direction(j);
     let delta = g.radius_scene / g.samples as f32;
-    let delta_steps = delta * (dir * Vec3::from(inp.u.volume_dims)).length() / g.table_step_voxels;
+    let delta_steps = delta * inp.u.voxels_along(dir) / g.table_step_voxels;
     let mut transmittance = Vec3::ONE;
     let mut light_in = Vec3::ZERO;
     for m in 0..g.samples {

@@ -291,7 +291,7 @@ pub fn shadow_march(
         dir,
         intersect_box(p, dir, Vec3::from(u.crop_min), Vec3::from(u.crop_max)),
     );
-    let voxels_per_t = (dir * Vec3::from(u.volume_dims)).length();
+    let voxels_per_t = u.voxels_along(dir);
     seg.x = seg.x.max(skip_voxels / voxels_per_t);
     seg.y = seg.y.min(t_far);
     let steps = ((seg.y - seg.x).max(0.0) * voxels_per_t / l.shadow_step_voxels).min(MAX_STEPS);
@@ -392,7 +392,7 @@ pub fn light_texel_march(inp: &Inputs<'_>, l: &LightingUniforms, texel: [u32; 2]
         dir,
         intersect_box(origin, dir, Vec3::from(u.crop_min), Vec3::from(u.crop_max)),
     );
-    let voxels_per_t = (dir * Vec3::from(u.volume_dims)).length();
+    let voxels_per_t = u.voxels_along(dir);
     let dt = l.shadow_step_voxels / voxels_per_t;
     let first = (seg.x.max(0.0) / dt - 0.5).ceil();
     let last = (seg.y / dt - 0.5).floor();

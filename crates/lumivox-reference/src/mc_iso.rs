@@ -72,7 +72,7 @@ pub fn next_surface(inp: &Inputs<'_>, x: Vec3, d: Vec3) -> NextSurface {
         intersect_box(x, dir, Vec3::from(u.crop_min), Vec3::from(u.crop_max)),
     )
     .y;
-    let voxels_per_t = (dir * Vec3::from(u.volume_dims)).length();
+    let voxels_per_t = u.voxels_along(dir);
     let dt = u.step_len_voxels / voxels_per_t;
     let lowest = lowest_isovalue(inp);
     let mut out = NextSurface {

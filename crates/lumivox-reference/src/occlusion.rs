@@ -69,7 +69,7 @@ pub fn lao_direction(inp: &Inputs<'_>, lao: &LaoUniforms, p: Vec3, k: usize) -> 
     let tex_from_scene3 = Mat3::from_mat4(Mat4::from_cols_array_2d(&u.tex_from_scene));
     let dir = tex_from_scene3 * lao.direction(k);
     let delta = (lao.radius_scene - lao.start_scene) / lao.samples as f32;
-    let delta_steps = delta * (dir * Vec3::from(u.volume_dims)).length() / lao.table_step_voxels;
+    let delta_steps = delta * u.voxels_along(dir) / lao.table_step_voxels;
     let mut transmittance = 1.0f32;
     let mut light_in = 0.0f32;
     let mut emitted = Vec3::ZERO;

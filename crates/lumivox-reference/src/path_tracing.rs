@@ -251,7 +251,7 @@ fn shadow_ray_transmittance(
 ) -> f32 {
     let d = tex_dir(inp, scene_dir);
     let t1 = exit_t(inp, p, d).min(distance);
-    let vpt = (d * Vec3::from(inp.u.volume_dims)).length();
+    let vpt = inp.u.voxels_along(d);
     transmittance(inp, pi, p, d, 0.0, t1, vpt, state)
 }
 
@@ -321,9 +321,8 @@ pub fn pathtrace_main(inp: &Inputs<'_>, pi: &PathInputs<'_>, pixel: [u32; 2]) ->
     let mut throughput = Vec3::ONE;
     let mut met_medium = false;
     let mut scatter_pdf = 0.0;
-    let dims = Vec3::from(u.volume_dims);
     for bounce in 0..pt.max_bounces {
-        let t = sample_collision(inp, pi, p, d, t0, t1, (d * dims).length(), &mut state);
+        let t = sample_collision(inp, pi, p, d, t0, t1, u.voxels_along(d), &mut state);
         if t < 0.0 {
             if bounce > 0
                 && pt.environment == 1

@@ -201,7 +201,7 @@ pub fn setup_march_with(
         hit.y = hit.y.min(geometry_t(u, g, pixel, &ray));
     }
     let t_start = hit.x.max(ray.t_near);
-    let voxels_per_t = (dir * Vec3::from(u.volume_dims)).length();
+    let voxels_per_t = u.voxels_along(dir);
     let len_voxels = (hit.y - t_start).max(0.0) * voxels_per_t;
     let steps = (len_voxels / u.step_len_voxels).min(MAX_STEPS);
     let mut offset = 0.5;

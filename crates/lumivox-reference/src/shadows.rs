@@ -177,7 +177,7 @@ fn sweep(inp: &Inputs<'_>, l: &LightingUniforms, light_map: bool) -> Vec<[f32; 4
                             }
                         }
                     }
-                    let length_voxels = (back * l.shadow_volume_downsample).length();
+                    let length_voxels = inp.u.voxels_along(back / sv_per_tex);
                     let parts =
                         ((length_voxels / l.shadow_step_voxels).ceil() as u32).clamp(1, 256);
                     let mut optical = Vec3::ZERO;

@@ -10,8 +10,14 @@
 //! and spacing and orientation are kept.
 //!
 //! `scene_from_tex = scene_from_world · world_from_voxel · voxel_from_tex`.
+//!
+//! Ray steps and a TF's opacity unit are counted in *voxels*, the unit being the
+//! smallest voxel side in the world (as in VTK and most ray casters): a step of ½
+//! voxel is the same world distance whichever way a ray runs through an anisotropic
+//! volume, so the same material is equally dense in every direction.
+//! `voxels_from_tex` maps a texture-space displacement to that unit.
 
-use glam::{Mat4, Vec3};
+use glam::{Mat3, Mat4, Vec3};
 use lumivox_volume::Volume;
 
 /// Where a volume's texture cube sits in the scene.
@@ -60,6 +66,34 @@ impl VolumeGeometry {
     pub fn world_from_tex(&self) -> Mat4 {
         self.scene_from_world.inverse() * self.scene_from_tex
     }
+
+    /// Scene units per voxel along the finest axis: the smallest voxel side.
+    pub fn finest_spacing(&self) -> f32 {
+        (0..3)
+            .map(|i| self.scene_from_tex.col(i).truncate().length() / self.dims[i].max(1) as f32)
+            .fold(f32::INFINITY, f32::min)
+    }
+
+    /// The linear map from texture-space displacements to scene space in units of
+    /// the smallest voxel side: `|voxels_from_tex · d|` is `d`'s length in voxels.
+    /// Texture axis k maps to its scene direction times `dims[k] · side_k / finest`;
+    /// sides equal to f32 precision count as equal, so that isotropic voxels measure
+    /// exactly voxel index space (`diag(dims)`, up to rotation).
+    pub fn voxels_from_tex(&self) -> Mat3 {
+        let finest = self.finest_spacing().max(f32::MIN_POSITIVE);
+        let [x, y, z] = [0, 1, 2].map(|k| {
+            let column = self.scene_from_tex.col(k).truncate();
+            let n = self.dims[k].max(1) as f32;
+            let ratio = column.length() / n / finest;
+            let ratio = if (ratio - 1.0).abs() < 1e-5 {
+                1.0
+            } else {
+                ratio
+            };
+            column.normalize_or_zero() * (n * ratio)
+        });
+        Mat3::from_cols(x, y, z)
+    }
 }
 
 #[cfg(test)]
@@ -90,5 +124,25 @@ mod tests {
             (c - Vec3::new(-0.1875, -0.0625, -0.25)).length() < 1e-6,
             "{c}"
         );
+    }
+
+    #[test]
+    fn voxels_measure_the_same_world_length_along_every_axis() {
+        // 1 × 1 × 4 mm voxels: one voxel is 1 mm whichever way.
+        let v = Volume::new([4, 2, 2], VoxelData::U8(vec![0; 16]))
+            .unwrap()
+            .with_spacing(Vec3::new(1.0, 1.0, 4.0))
+            .unwrap();
+        let g = VolumeGeometry::of(&v);
+        let m = g.voxels_from_tex();
+        // Across the box: 4 voxels along x, 2 along y, 2 · 4 = 8 along z.
+        assert!(((m * Vec3::X).length() - 4.0).abs() < 1e-5);
+        assert!(((m * Vec3::Y).length() - 2.0).abs() < 1e-5);
+        assert!(((m * Vec3::Z).length() - 8.0).abs() < 1e-5);
+        // An isotropic volume counts index-space voxels.
+        let iso = VolumeGeometry::of(&Volume::new([4, 2, 2], VoxelData::U8(vec![0; 16])).unwrap());
+        let d = Vec3::new(0.3, -0.2, 0.5);
+        let index_space = (d * Vec3::new(4.0, 2.0, 2.0)).length();
+        assert!(((iso.voxels_from_tex() * d).length() - index_space).abs() < 1e-5);
     }
 }

@@ -69,6 +69,8 @@ pub struct RaycastUniforms {
     /// (Monte-Carlo iso ray casting's primary rays).
     pub pixel_jitter: u32,
     pub _pad2: u32,
+    /// `VolumeGeometry::voxels_from_tex`, its columns padded to four.
+    pub voxels_from_tex: [[f32; 4]; 3],
 }
 
 impl RaycastUniforms {
@@ -161,7 +163,18 @@ impl RaycastUniforms {
                 settings.illumination == crate::path_tracing::Illumination::McIso,
             ),
             _pad2: 0,
+            voxels_from_tex: {
+                let m = geometry.voxels_from_tex();
+                [m.x_axis, m.y_axis, m.z_axis].map(|c| c.extend(0.0).to_array())
+            },
         }
+    }
+
+    /// The length in voxels of texture-space displacement `d` (`voxels_along` in
+    /// `raycast_bindings.wgsl`).
+    pub fn voxels_along(&self, d: Vec3) -> f32 {
+        let [x, y, z] = self.voxels_from_tex.map(|c| Vec3::new(c[0], c[1], c[2]));
+        (x * d.x + y * d.y + z * d.z).length()
     }
 }
 

@@ -35,12 +35,7 @@ pub struct LaoUniforms {
 
 /// Scene units per voxel along the finest axis of `geometry`.
 pub fn finest_spacing(geometry: &VolumeGeometry) -> f32 {
-    (0..3)
-        .map(|i| {
-            let column = geometry.scene_from_tex.col(i).truncate();
-            column.length() / geometry.dims[i].max(1) as f32
-        })
-        .fold(f32::INFINITY, f32::min)
+    geometry.finest_spacing()
 }
 
 impl LaoUniforms {

@@ -96,7 +96,9 @@ impl std::str::FromStr for RenderMode {
 #[serde(default, deny_unknown_fields)]
 pub struct RenderSettings {
     pub mode: RenderMode,
-    /// Distance between samples, in voxels (index space).
+    /// Distance between samples, in voxels: units of the smallest voxel side in the
+    /// world, the same world distance along every direction
+    /// (`VolumeGeometry::voxels_from_tex`).
     pub step_len_voxels: f32,
     /// Stop a ray once its accumulated opacity reaches this; above 1 disables it.
     pub ert_threshold: f32,

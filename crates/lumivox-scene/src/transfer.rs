@@ -34,7 +34,8 @@ pub struct TransferFunction {
     pub name: Option<String>,
     /// Control points `[v, r, g, b, a]`, sorted by `v`.
     pub points: Vec<[f32; 5]>,
-    /// The slab thickness, in voxels, that a point's opacity `a` refers to.
+    /// The slab thickness, in voxels (units of the smallest voxel side in the world),
+    /// that a point's opacity `a` refers to.
     #[serde(default = "one")]
     pub opacity_unit_voxels: f32,
     /// Emission `[v, e]`, sorted by `v` (none: no emission): material at `v` emits

@@ -137,6 +137,7 @@ fn raycast_uniforms_match_wgsl() {
         geometry_far,
         pixel_jitter,
         _pad2,
+        voxels_from_tex,
     });
     assert_eq!(host, wgsl);
 }
