@@ -31,7 +31,16 @@ def scene_file(scene, sidecar, mode, size, step, path):
     The TF goes in inline over the type's value range (`--range type`); the light's
     `direction` is the way the light travels, the opposite of towards_light; no
     jitter; empty-space skipping and early ray termination stay at lumivox's
-    defaults (they are part of what is measured)."""
+    defaults (they are part of what is measured).
+
+    Two settings make lumivox draw the scene VTK draws:
+    - `crop` to the hull of the voxel centres. VTK's image data spans its points,
+      from the first voxel centre to the last; lumivox's box spans the voxels'
+      cells, half a voxel further out on every side, where material that touches
+      the box would otherwise be drawn thicker.
+    - `gradient_threshold` 0. VTK lights a sample by its gradient's direction however
+      weak the gradient is; lumivox by default fades the directional terms of weak
+      gradients to an unshaded sample, so its homogeneous regions were brighter."""
     tf = scene["transfer_function"]
     k = scene["shading"]
     light = {"kind": "directional",
@@ -39,6 +48,8 @@ def scene_file(scene, sidecar, mode, size, step, path):
              "color": scene["light"].get("color", [1.0, 1.0, 1.0]),
              "intensity": float(scene["light"].get("intensity", 1.0))}
     cam = scene["camera"]
+    with open(sidecar) as f:
+        dims = json.load(f)["dims"]
     doc = {
         "volume": os.path.abspath(sidecar),
         "transfer_function": {"name": scene["name"], "points": tf["points"],
@@ -50,11 +61,13 @@ def scene_file(scene, sidecar, mode, size, step, path):
             "step_len_voxels": step,
             "jitter": False,
             "background": list(cam.get("background", [0.0, 0.0, 0.0])) + [1.0],
+            "crop": {"min": [0.5, 0.5, 0.5], "max": [n - 0.5 for n in dims]},
             # One-sided lighting, as VTK is set up (lumivox's own default is two-sided,
             # which lights surfaces seen from behind and brightens shaded images).
             "lighting": dict(_LIGHTING[mode], lights=[light], ambient=k["ambient"],
                              diffuse=k["diffuse"], specular=k["specular"],
-                             shininess=k["shininess"], two_sided=False),
+                             shininess=k["shininess"], two_sided=False,
+                             gradient_threshold=0.0),
         },
         "size": [size, size],
     }

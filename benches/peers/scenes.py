@@ -7,7 +7,9 @@ renderers must agree on:
 
 - Data axes are world axes (no orientation matrix is applied).
 - The volume's box is centred at the origin and its largest physical side is 1.
-- Voxel centres sit at (i + 0.5) / N of the box along each axis.
+- Voxel centres sit at (i + 0.5) / N of the box along each axis. VTK draws the
+  hull of the centres (its image data spans its points); lumivox is cropped to
+  the same hull (lumivox_peer.scene_file).
 - A "voxel" (step length, opacity unit) is the smallest voxel side in world units.
 
 Only the standard library and numpy are used, so the orchestrator can import it

@@ -6,10 +6,11 @@
 // The segment [t_start, t_exit] inside the texture cube is L voxels long, a voxel
 // being the smallest voxel side in the world (voxels_along), so that an anisotropic
 // volume's material is equally dense whichever way a ray runs. It is cut into
-// floor(L / Δ) full steps of Δ = step_len_voxels and one last step of fraction f = L/Δ − floor(L/Δ). Each step is represented by one
-// sample at fraction `offset` through it (½ without jitter), and the last step's
-// opacity is corrected for its shorter length, so a homogeneous segment composites to
-// exactly (1 − a)^(L / unit) whatever Δ is.
+// floor(L / Δ) full steps of Δ = step_len_voxels and one last step of fraction
+// f = L/Δ − floor(L/Δ). Each step is represented by one sample at fraction `offset`
+// through it (½ without jitter), and the last step's opacity is corrected for its
+// shorter length, so a homogeneous segment composites to exactly (1 − a)^(L / unit)
+// whatever Δ is.
 
 #import "common/raycast_bindings.wgsl"
 #import "common/hash.wgsl"
