@@ -34,6 +34,20 @@ fn centre_transmittance(case: &Case) -> (f32, f32) {
     (1.0 - gpu[3], 1.0 - cpu[3])
 }
 
+/// Asserts that the centre transmittance is `expected` to 1e-3, on the GPU and in
+/// the CPU twin.
+fn assert_centre_transmittance(case: &Case, expected: f32, what: &str) {
+    let (gpu, cpu) = centre_transmittance(case);
+    assert!(
+        (gpu - expected).abs() < 1e-3,
+        "{what}: GPU T = {gpu}, closed form {expected}"
+    );
+    assert!(
+        (cpu - expected).abs() < 1e-3,
+        "{what}: CPU T = {cpu}, closed form {expected}"
+    );
+}
+
 #[test]
 fn homogeneous_slab_matches_closed_form_at_every_step() {
     // 24 x 24 x 20 voxels of one value: 20 voxels deep along z.
@@ -50,15 +64,8 @@ fn homogeneous_slab_matches_closed_form_at_every_step() {
                 settings: transmittance_settings(step),
                 size: [9, 9],
             };
-            let (gpu, cpu) = centre_transmittance(&case);
-            assert!(
-                (gpu - expected).abs() < 1e-3,
-                "a={alpha}, unit={unit}, step {step}: GPU T = {gpu}, closed form {expected}"
-            );
-            assert!(
-                (cpu - expected).abs() < 1e-3,
-                "a={alpha}, unit={unit}, step {step}: CPU T = {cpu}, closed form {expected}"
-            );
+            let what = format!("a={alpha}, unit={unit}, step {step}");
+            assert_centre_transmittance(&case, expected, &what);
         }
     }
 }
@@ -86,15 +93,7 @@ fn oblique_ray_through_slab_sees_the_longer_path() {
             settings: transmittance_settings(step),
             size: [5, 5],
         };
-        let (gpu, cpu) = centre_transmittance(&case);
-        assert!(
-            (gpu - expected).abs() < 1e-3,
-            "step {step}: GPU {gpu} vs {expected}"
-        );
-        assert!(
-            (cpu - expected).abs() < 1e-3,
-            "step {step}: CPU {cpu} vs {expected}"
-        );
+        assert_centre_transmittance(&case, expected, &format!("step {step}"));
     }
 }
 
@@ -138,15 +137,7 @@ fn anisotropic_voxels_are_equally_dense_in_every_direction() {
                 settings: transmittance_settings(step),
                 size: [5, 5],
             };
-            let (gpu, cpu) = centre_transmittance(&case);
-            assert!(
-                (gpu - expected).abs() < 1e-3,
-                "{name}, step {step}: GPU T = {gpu}, closed form {expected}"
-            );
-            assert!(
-                (cpu - expected).abs() < 1e-3,
-                "{name}, step {step}: CPU T = {cpu}, closed form {expected}"
-            );
+            assert_centre_transmittance(&case, expected, &format!("{name}, step {step}"));
         }
     }
 }
