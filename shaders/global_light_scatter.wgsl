@@ -23,7 +23,7 @@ fn henyey_greenstein(cos_theta: f32) -> f32 {
 fn scatter_direction(p: vec3<f32>, j: u32) -> vec3<f32> {
     let dir = tex_from_scene3() * global_uniforms.directions[j].xyz;
     let delta = gl.radius_scene / f32(gl.samples);
-    // The table's opacity is for a step of table_step_voxels (index-space) voxels.
+    // The table's opacity is for a step of table_step_voxels voxels (voxels_along).
     let delta_steps = delta * voxels_along(dir) / gl.table_step_voxels;
     var transmittance = vec3<f32>(1.0);
     var light_in = vec3<f32>(0.0);

@@ -43,7 +43,7 @@ fn lao_direction(p: vec3<f32>, k: u32) -> vec4<f32> {
     let tex_from_scene3 = mat3x3<f32>(u.tex_from_scene[0].xyz, u.tex_from_scene[1].xyz, u.tex_from_scene[2].xyz);
     let dir = tex_from_scene3 * lao_uniforms.directions[k].xyz;
     let delta = (lao.radius_scene - lao.start_scene) / f32(lao.samples);
-    // The table's opacity is for a step of table_step_voxels (index-space) voxels.
+    // The table's opacity is for a step of table_step_voxels voxels (voxels_along).
     let delta_steps = delta * voxels_along(dir) / lao.table_step_voxels;
     var transmittance = 1.0;
     var light_in = 0.0;

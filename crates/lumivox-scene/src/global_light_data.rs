@@ -6,7 +6,6 @@ use glam::Vec3;
 use crate::VolumeGeometry;
 use crate::global_light::GlobalLight;
 use crate::occlusion::MAX_LAO_DIRECTIONS;
-use crate::occlusion_data::finest_spacing;
 
 /// `GlobalUniforms` in WGSL. Vectors of three are padded by the scalar after them.
 #[repr(C)]
@@ -55,7 +54,7 @@ impl GlobalUniforms {
         {
             *out = d.extend(0.0).to_array();
         }
-        let spacing = finest_spacing(geometry);
+        let spacing = geometry.finest_spacing();
         u.map_dims = global.map_dims(geometry.dims);
         u.svr_dims = global.svr_dims(geometry.dims);
         u.first = first;

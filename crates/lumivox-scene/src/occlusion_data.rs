@@ -33,11 +33,6 @@ pub struct LaoUniforms {
     pub _pad2: u32,
 }
 
-/// Scene units per voxel along the finest axis of `geometry`.
-pub fn finest_spacing(geometry: &VolumeGeometry) -> f32 {
-    geometry.finest_spacing()
-}
-
 impl LaoUniforms {
     /// The block for adding `count` directions after `first` to the map of a volume
     /// placed by `geometry`, the TF table baked for steps of `table_step_voxels`.
@@ -60,7 +55,7 @@ impl LaoUniforms {
         for (i, e) in tf.bake_emission().into_iter().enumerate() {
             u.emission[i / 4][i % 4] = e;
         }
-        let spacing = finest_spacing(geometry);
+        let spacing = geometry.finest_spacing();
         u.map_dims = lao.map_dims(geometry.dims);
         u.first = first;
         u.count = count;
