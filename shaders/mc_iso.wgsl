@@ -147,23 +147,28 @@ fn scattered_light(p: vec3<f32>, n: vec3<f32>, c: vec3<f32>, state: ptr<function
 }
 
 @compute @workgroup_size(8, 8, 1)
-fn mc_iso_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+fn mc_iso_main(
+    @builtin(workgroup_id) group: vec3<u32>,
+    @builtin(num_workgroups) groups: vec3<u32>,
+    @builtin(local_invocation_id) local: vec3<u32>,
+) {
     read_raycast_uniforms();
     read_lighting_uniforms();
     read_mc_iso_uniforms();
-    if any(gid.xy >= u.image_size) {
+    let pixel = tile_pixel(group, groups, local);
+    if any(pixel >= u.image_size) {
         return;
     }
-    let hit = textureLoad(gbuffer, vec2<i32>(gid.xy), 0);
-    let behind = behind_volume(gid.xy);
+    let hit = textureLoad(gbuffer, vec2<i32>(pixel), 0);
+    let behind = behind_volume(pixel);
     var out = behind;
     if hit.w >= 0.0 {
         let p = hit.xyz;
         let surface = raycast_uniforms.iso_colors[nearest_surface(normalised_scalar(p))];
         let c = surface.rgb;
-        let view_dir = camera_ray_at(gid.xy, primary_offset(gid.xy)).dir;
+        let view_dir = camera_ray_at(pixel, primary_offset(pixel)).dir;
         let n = facing_normal(p, -view_dir);
-        var state = rng_seed(gid.xy, u.frame_index ^ 0x51ed270bu);
+        var state = rng_seed(pixel, u.frame_index ^ 0x51ed270bu);
         let diffuse = light.env_intensity * env_lookup(env_irradiance, n);
         let r = normalize(view_dir - 2.0 * dot(n, view_dir) * n);
         var specular = vec3<f32>(0.0);
@@ -181,5 +186,5 @@ fn mc_iso_main(@builtin(global_invocation_id) gid: vec3<u32>) {
             + light.specular * specular;
         out = vec4<f32>(color * surface.a, surface.a) + (1.0 - surface.a) * behind;
     }
-    textureStore(output_linear, gid.xy, out);
+    textureStore(output_linear, pixel, out);
 }

@@ -58,22 +58,27 @@ fn direct_light(p: vec3<f32>, d_in: vec3<f32>, last: bool, state: ptr<function, 
 }
 
 @compute @workgroup_size(8, 8, 1)
-fn pathtrace_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+fn pathtrace_main(
+    @builtin(workgroup_id) group: vec3<u32>,
+    @builtin(num_workgroups) groups: vec3<u32>,
+    @builtin(local_invocation_id) local: vec3<u32>,
+) {
     read_raycast_uniforms();
     read_lighting_uniforms();
     read_path_uniforms();
-    if any(gid.xy >= u.image_size) {
+    let pixel = tile_pixel(group, groups, local);
+    if any(pixel >= u.image_size) {
         return;
     }
-    var state = rng_seed(gid.xy, u.frame_index);
+    var state = rng_seed(pixel, u.frame_index);
     let jitter = vec2<f32>(next_random(&state), next_random(&state));
-    let ray = camera_ray_at(gid.xy, jitter);
+    let ray = camera_ray_at(pixel, jitter);
     var p = (u.tex_from_scene * vec4<f32>(ray.origin, 1.0)).xyz;
     var d_scene = ray.dir;
     var d = tex_dir(d_scene);
     var seg = clip_segment(p, d, intersect_box(p, d, u.crop_min, u.crop_max));
     if u.geometry == 1u {
-        seg.y = min(seg.y, geometry_t(gid.xy, ray));
+        seg.y = min(seg.y, geometry_t(pixel, ray));
     }
     var t0 = max(seg.x, ray.t_near);
     var t1 = seg.y;
@@ -113,6 +118,6 @@ fn pathtrace_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         t0 = 0.0;
         t1 = exit_t(p, d);
     }
-    let behind = select(behind_volume(gid.xy), vec4<f32>(0.0, 0.0, 0.0, 1.0), met_medium);
-    textureStore(output_linear, gid.xy, vec4<f32>(radiance, 0.0) + behind);
+    let behind = select(behind_volume(pixel), vec4<f32>(0.0, 0.0, 0.0, 1.0), met_medium);
+    textureStore(output_linear, pixel, vec4<f32>(radiance, 0.0) + behind);
 }

@@ -258,13 +258,18 @@ fn march_projection(m: RayMarch) -> f32 {
 }
 
 @compute @workgroup_size(8, 8, 1)
-fn raycast_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+fn raycast_main(
+    @builtin(workgroup_id) group: vec3<u32>,
+    @builtin(num_workgroups) groups: vec3<u32>,
+    @builtin(local_invocation_id) local: vec3<u32>,
+) {
     read_raycast_uniforms();
     read_lighting_uniforms();
-    if any(gid.xy >= u.image_size) {
+    let pixel = tile_pixel(group, groups, local);
+    if any(pixel >= u.image_size) {
         return;
     }
-    let m = setup_march(gid.xy);
+    let m = setup_march(pixel);
     var acc = vec4<f32>(0.0);
     var hit = vec4<f32>(0.0, 0.0, 0.0, -1.0);
     if RENDER_MODE == 0u {
@@ -281,11 +286,11 @@ fn raycast_main(@builtin(global_invocation_id) gid: vec3<u32>) {
             acc = vec4<f32>(c.rgb * c.a, c.a);
         }
     }
-    let out = acc + (1.0 - acc.a) * behind_volume(gid.xy);
-    textureStore(output_linear, gid.xy, out);
+    let out = acc + (1.0 - acc.a) * behind_volume(pixel);
+    textureStore(output_linear, pixel, out);
     // Only the modes with surfaces store hits (RenderTarget::read_surface reads
     // t = −1 after the others).
     if RENDER_MODE >= 4u {
-        textureStore(surface_hits, gid.xy, hit);
+        textureStore(surface_hits, pixel, hit);
     }
 }

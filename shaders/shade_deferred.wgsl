@@ -31,14 +31,19 @@ fn curvature_color(mean_per_voxel: f32) -> vec3<f32> {
 }
 
 @compute @workgroup_size(8, 8, 1)
-fn shade_deferred_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+fn shade_deferred_main(
+    @builtin(workgroup_id) group: vec3<u32>,
+    @builtin(num_workgroups) groups: vec3<u32>,
+    @builtin(local_invocation_id) local: vec3<u32>,
+) {
     read_raycast_uniforms();
     read_lighting_uniforms();
-    if any(gid.xy >= u.image_size) {
+    let pixel = tile_pixel(group, groups, local);
+    if any(pixel >= u.image_size) {
         return;
     }
-    let hit = textureLoad(gbuffer, vec2<i32>(gid.xy), 0);
-    let behind = behind_volume(gid.xy);
+    let hit = textureLoad(gbuffer, vec2<i32>(pixel), 0);
+    let behind = behind_volume(pixel);
     var out = behind;
     if hit.w >= 0.0 {
         let p = hit.xyz;
@@ -53,15 +58,15 @@ fn shade_deferred_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         } else {
             gradient = scene_gradient(p);
         }
-        let view_dir = camera_ray(gid.xy).dir;
+        let view_dir = camera_ray(pixel).dir;
         var c: vec3<f32>;
         if SHADING == 1u {
-            let rotation = 6.2831853 * pixel_random(gid.xy, u.frame_index ^ 0x5bd1e995u);
+            let rotation = 6.2831853 * pixel_random(pixel, u.frame_index ^ 0x5bd1e995u);
             c = illuminate(p, voxel_gradient(p), color, view_of(view_dir), rotation, true);
         } else {
             c = shade_surface(color, gradient, view_dir);
         }
         out = vec4<f32>(c * surface.a, surface.a) + (1.0 - surface.a) * behind;
     }
-    textureStore(output_linear, gid.xy, out);
+    textureStore(output_linear, pixel, out);
 }

@@ -22,6 +22,22 @@ fn read_raycast_uniforms() {
     u = raycast_uniforms;
 }
 
+// The pixel that invocation `local` of workgroup `group` renders, for kernels of
+// 8 × 8 invocations over the image. Workgroup row r renders the image's tile row
+//     (r · tile_row_step) mod rows,
+// a permutation of the rows since the step is coprime with their count. lavapipe
+// hands each of its threads one contiguous run of a dispatch's workgroups (Mesa
+// 22.3: the grid's count divided by the threads), so with rows in order one thread
+// rendered the top of the image and another the bottom, and the frame waited for
+// the costlier half. With a step near rows · (√5 − 1) / 2 (CPU devices) every run of
+// consecutive rows spreads evenly over the image, for any number of threads, while
+// a row's workgroups stay neighbours (their rays read the same bricks). GPUs use 1,
+// the rows in order (RaycastUniforms::tile_row_step).
+fn tile_pixel(group: vec3<u32>, groups: vec3<u32>, local: vec3<u32>) -> vec2<u32> {
+    let tile_row = (group.y * u.tile_row_step) % groups.y;
+    return vec2<u32>(group.x, tile_row) * 8u + local.xy;
+}
+
 // The length in voxels of the texture-space displacement d. A voxel is the volume's
 // smallest side in the world, so in an anisotropic volume a step or an opacity unit
 // spans the same world distance in every direction (common/ray.wgsl).

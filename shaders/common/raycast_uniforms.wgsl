@@ -53,7 +53,9 @@ struct RaycastUniforms {
     geometry_far: f32,
     // 1: camera rays pass through a random point of their pixel each frame.
     pixel_jitter: u32,
-    _pad2: u32,
+    // Workgroup row r renders tile row (r · tile_row_step) mod rows (tile_pixel in
+    // common/raycast_bindings.wgsl); coprime with the rows.
+    tile_row_step: u32,
     // Voxels per texture unit along each texture axis, as a linear map: the
     // length of voxels_from_tex · d is texture displacement d's length in voxels,
     // the unit being the volume's smallest voxel side in the world

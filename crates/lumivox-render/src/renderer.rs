@@ -6,7 +6,9 @@
 //! ray-cast pass → display pass → submit. Nothing is rebuilt per frame except the
 //! uniform contents; bind groups are cached on the target by what they reference.
 
-use lumivox_scene::gpu_data::{BrickUniforms, LightingUniforms, RaycastUniforms};
+use lumivox_scene::gpu_data::{
+    BrickUniforms, LightingUniforms, RaycastUniforms, interleaved_tile_row_step,
+};
 use lumivox_scene::path_tracing::Illumination;
 use lumivox_scene::{Camera, RenderSettings, TransferFunction};
 
@@ -654,6 +656,13 @@ impl Renderer {
         let displays_frame =
             kernel != RaycastKernel::FetchCeiling && passes != FramePasses::SurfaceHitsOnly;
         let mut uniforms = Self::uniforms(volume, camera, settings, size)?;
+        // lavapipe gives each thread a contiguous run of workgroups; spread each
+        // run over the whole image so that no thread waits for another's costlier
+        // part (tile_pixel in raycast_bindings.wgsl; docs/performance.md).
+        if ctx.info.device_type == wgpu::DeviceType::Cpu {
+            uniforms.tile_row_step =
+                interleaved_tile_row_step(size[1].div_ceil(lumivox_shaders::WORKGROUP_SIZE));
+        }
         // Every kernel that reads the volume is built for how this one is read.
         let sampling = volume.sampling(settings);
         self.raycast.pipelines.set_sampling(sampling);

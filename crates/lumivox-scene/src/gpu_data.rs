@@ -68,7 +68,10 @@ pub struct RaycastUniforms {
     /// 1: camera rays pass through a random point of their pixel each frame
     /// (Monte-Carlo iso ray casting's primary rays).
     pub pixel_jitter: u32,
-    pub _pad2: u32,
+    /// Workgroup row r of the per-pixel kernels renders tile row
+    /// `(r · tile_row_step) mod rows` (`tile_pixel` in `raycast_bindings.wgsl`):
+    /// 1 keeps the rows in order; [`interleaved_tile_row_step`] spreads them.
+    pub tile_row_step: u32,
     /// `VolumeGeometry::voxels_from_tex`, its columns padded to four.
     pub voxels_from_tex: [[f32; 4]; 3],
 }
@@ -162,7 +165,7 @@ impl RaycastUniforms {
             pixel_jitter: u32::from(
                 settings.illumination == crate::path_tracing::Illumination::McIso,
             ),
-            _pad2: 0,
+            tile_row_step: 1,
             voxels_from_tex: {
                 let m = geometry.voxels_from_tex();
                 [m.x_axis, m.y_axis, m.z_axis].map(|c| c.extend(0.0).to_array())
@@ -176,6 +179,31 @@ impl RaycastUniforms {
         let [x, y, z] = self.voxels_from_tex.map(|c| Vec3::new(c[0], c[1], c[2]));
         (x * d.x + y * d.y + z * d.z).length()
     }
+}
+
+/// The step for [`RaycastUniforms::tile_row_step`] that spreads every run of
+/// consecutive workgroup rows evenly over `rows` tile rows: the integer nearest
+/// `rows · (√5 − 1) / 2` that is coprime with `rows`, so that `r ↦ r · step mod rows`
+/// is a permutation (the golden-ratio sequence, whose every run of points is spread
+/// evenly). A CPU device that hands each thread a contiguous run of a dispatch's
+/// workgroups then gives every thread a share of every part of the image.
+pub fn interleaved_tile_row_step(rows: u32) -> u32 {
+    if rows <= 2 {
+        return 1;
+    }
+    let golden = (f64::from(rows) * (5f64.sqrt() - 1.0) / 2.0).round() as u32;
+    // A coprime step lies within a few of it (1 and rows − 1 always are).
+    (0..rows)
+        .flat_map(|d| [golden.saturating_sub(d), golden + d])
+        .find(|&step| (1..rows).contains(&step) && gcd(step, rows) == 1)
+        .unwrap_or(1)
+}
+
+fn gcd(mut a: u32, mut b: u32) -> u32 {
+    while b != 0 {
+        (a, b) = (b, a % b);
+    }
+    a
 }
 
 /// How `brick_classify.wgsl` decides that a brick is occupied.
@@ -269,5 +297,39 @@ impl DisplayUniforms {
             exposure: settings.exposure_stops.exp2(),
             _pad: 0,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interleaved_tile_rows_are_a_permutation_spread_over_the_image() {
+        for rows in 1..=600u32 {
+            let step = interleaved_tile_row_step(rows);
+            let mut seen = vec![false; rows as usize];
+            for r in 0..rows {
+                let tile_row = (r * step) % rows;
+                assert!(
+                    !seen[tile_row as usize],
+                    "rows {rows}, step {step}: {tile_row} twice"
+                );
+                seen[tile_row as usize] = true;
+            }
+            // Each half of the workgroup rows (what each of two threads takes)
+            // covers both halves of the image about equally.
+            if rows >= 16 {
+                let first_half_on_top = (0..rows / 2)
+                    .filter(|r| (r * step) % rows < rows / 2)
+                    .count() as f64;
+                let share = first_half_on_top / f64::from(rows / 2);
+                assert!(
+                    (0.35..=0.65).contains(&share),
+                    "rows {rows}, step {step}: {share}"
+                );
+            }
+        }
+        assert_eq!(interleaved_tile_row_step(64), 39);
     }
 }

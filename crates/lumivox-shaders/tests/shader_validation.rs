@@ -136,7 +136,7 @@ fn raycast_uniforms_match_wgsl() {
         geometry_near,
         geometry_far,
         pixel_jitter,
-        _pad2,
+        tile_row_step,
         voxels_from_tex,
     });
     assert_eq!(host, wgsl);
