@@ -17,7 +17,9 @@ The images are compared too (lumivox and VTK GPU, each against VTK CPU), so that
 a speed-up is only read at the same picture.
 
 --scatter adds, per scene, lumivox's shaded mode with a cached shadow volume
-against VTK GPU's volumetric scattering, both with a static light.
+against VTK GPU's volumetric scattering, both with a static light. VTK's
+scattering renders --scatter-frames timed frames (each takes 8-30 s here),
+lumivox --frames, as in the other cases.
 
 Output: one JSON line per case, then a Markdown table (see README.md).
 """
@@ -52,7 +54,8 @@ def parse_args():
     ap.add_argument("--scatter", action="store_true",
                     help="also lumivox shadow volume vs VTK GPU volumetric scattering")
     ap.add_argument("--scatter-frames", type=int, default=3,
-                    help="timed frames of the --scatter comparison")
+                    help="timed frames of VTK's scattering in the --scatter comparison "
+                         "(lumivox's side renders --frames)")
     ap.add_argument("--frames", type=int, default=10, help="timed frames after the first")
     ap.add_argument("--size", type=int, default=512, help="square image side in pixels")
     ap.add_argument("--step", type=float, default=0.5, help="ray step in voxels")
@@ -164,9 +167,10 @@ def run_scatter(bench, scene, sidecar):
     """lumivox shaded + cached shadow volume against VTK GPU volumetric scattering."""
     frames = bench.args.scatter_frames
     vtk, vtk_img = bench.vtk(scene, sidecar, "gpu", "scatter", frames)
-    lv, lv_img = bench.lumivox(scene, sidecar, "shadows", frames)
+    lv, lv_img = bench.lumivox(scene, sidecar, "shadows", bench.args.frames)
     case = {"case": f"{scene['name']} scatter", "scene": scene["name"],
             "mode": "shadow-volume-vs-scatter", "size": bench.args.size, "frames": frames,
+            "lumivox_frames": bench.args.frames,
             "step_voxels": bench.args.step, "extra": bench.args.extra,
             "vtk_gpu_scatter": vtk, "lumivox_shadow_volume": lv,
             "lumivox_vs_vtk_gpu_scatter": diff_or_none(lv_img, vtk_img),
@@ -229,7 +233,8 @@ def print_table(bench, cases):
     scatter = [c for c in cases if "lumivox_shadow_volume" in c]
     if scatter:
         print()
-        print(f"Shadows, static light, median of {a.scatter_frames} frames after a first one:")
+        print(f"Shadows, static light, median of {a.scatter_frames} (VTK) and {a.frames} "
+              "(lumivox) frames after a first one:")
         print()
         print("| case | VTK GPU volumetric scattering s | lumivox shadow volume s "
               "(first frame, builds it) | speed-up | RMSE lumivox vs VTK GPU scattering |")
