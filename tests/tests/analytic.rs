@@ -2,7 +2,7 @@
 //! Each is checked on the GPU and in the CPU twin.
 
 use glam::Vec3;
-use lumivox::{Camera, Projection, RenderMode, RenderSettings, TransferFunction};
+use lumivox::{Camera, Projection, RenderMode, RenderSettings, TransferFunction, Volume};
 use lumivox_tests::{Case, volume_from_fn};
 
 /// Orthographic camera looking down −Z at the scene origin, `height` world units tall.
@@ -48,6 +48,27 @@ fn assert_centre_transmittance(case: &Case, expected: f32, what: &str) {
     );
 }
 
+/// The same through a 5 × 5 image seen by `camera`, at a step that divides a voxel
+/// and one that does not.
+fn assert_beam_transmittance(
+    volume: &Volume,
+    tf: &TransferFunction,
+    camera: Camera,
+    expected: f32,
+    what: &str,
+) {
+    for step in [0.5f32, 0.77] {
+        let case = Case {
+            volume: volume.clone(),
+            tf: tf.clone(),
+            camera,
+            settings: transmittance_settings(step),
+            size: [5, 5],
+        };
+        assert_centre_transmittance(&case, expected, &format!("{what}, step {step}"));
+    }
+}
+
 #[test]
 fn homogeneous_slab_matches_closed_form_at_every_step() {
     // 24 x 24 x 20 voxels of one value: 20 voxels deep along z.
@@ -85,16 +106,7 @@ fn oblique_ray_through_slab_sees_the_longer_path() {
         near: 1e-3,
     };
     let expected = 0.9f32.powf(8.0 / theta.cos());
-    for step in [0.5f32, 0.77] {
-        let case = Case {
-            volume: volume.clone(),
-            tf: tf.clone(),
-            camera,
-            settings: transmittance_settings(step),
-            size: [5, 5],
-        };
-        assert_centre_transmittance(&case, expected, &format!("step {step}"));
-    }
+    assert_beam_transmittance(&volume, &tf, camera, expected, "tilted slab");
 }
 
 #[test]
@@ -128,17 +140,7 @@ fn anisotropic_voxels_are_equally_dense_in_every_direction() {
             },
             near: 1e-3,
         };
-        let expected = 0.9f32.powf(path_mm);
-        for step in [0.5f32, 0.77] {
-            let case = Case {
-                volume: volume.clone(),
-                tf: tf.clone(),
-                camera,
-                settings: transmittance_settings(step),
-                size: [5, 5],
-            };
-            assert_centre_transmittance(&case, expected, &format!("{name}, step {step}"));
-        }
+        assert_beam_transmittance(&volume, &tf, camera, 0.9f32.powf(path_mm), name);
     }
 }
 
