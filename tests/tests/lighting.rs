@@ -167,6 +167,52 @@ fn the_light_loop_runs_over_exactly_the_frames_lights() {
     );
 }
 
+/// A whole shininess is taken by squaring (`SHININESS_BITS`, 1–13 bits), any other
+/// by `pow`: both equal the twin, and the specular term they take is there.
+#[test]
+fn the_specular_power_is_the_twins_for_whole_and_fractional_shininesses() {
+    let lights = vec![
+        Light::directional([0.4, -0.7, -0.6]),
+        Light::Headlight {
+            color: [1.0; 3],
+            intensity: 0.4,
+        },
+    ];
+    let case_with = |shininess: f32, specular: f32| {
+        shadow_scene_case(Lighting {
+            precomputed_gradients: false,
+            shininess,
+            specular,
+            ..phong(lights.clone())
+        })
+    };
+    let mean = |image: &[[f32; 4]]| {
+        image.iter().map(|p| p[0] + p[1] + p[2]).sum::<f32>() / image.len() as f32
+    };
+    let unlit_specular = mean(&case_with(7.0, 0.0).gpu().linear);
+    for shininess in [1.0, 7.0, 40.0, 255.0, 4096.0, 12.5, 1.5] {
+        let case = case_with(shininess, 0.8);
+        let gpu_image = case.gpu().linear;
+        let diff = max_abs_diff(&gpu_image, &case.cpu());
+        let highlight = mean(&gpu_image) - unlit_specular;
+        eprintln!(
+            "shininess {shininess} ({} bits): max |GPU − twin| {diff:.2e}, specular adds {highlight:.4}",
+            lumivox::gpu_data::specular_power_bits(shininess)
+        );
+        // llvmpipe: ≤ 1e-6 (on-the-fly gradients, as above).
+        assert!(
+            diff < 5e-4,
+            "shininess {shininess}: GPU and twin differ by {diff}"
+        );
+        if shininess <= 40.0 {
+            assert!(
+                highlight > 1e-3,
+                "shininess {shininess}: no specular term ({highlight})"
+            );
+        }
+    }
+}
+
 /// A ramp along x fills the volume: ∇s points along +x everywhere, so the normal is
 /// −x and a directional light at angle θ from it gives n·l = cos θ.
 #[test]

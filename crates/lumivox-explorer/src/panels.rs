@@ -250,8 +250,11 @@ pub fn shading(
         .changed();
     changed |= ui
         .add(
+            // Whole shininesses: the kernels raise to them by squaring
+            // (`SHININESS_BITS`), cheaper than `pow` on CPUs.
             slider(&mut l.shininess, 1.0..=200.0)
                 .logarithmic(true)
+                .step_by(1.0)
                 .text("shininess"),
         )
         .changed();

@@ -611,7 +611,7 @@ pub fn illuminate(
         let n_dot_l = n.dot(to).max(0.0);
         let h = (to - view_dir).normalize();
         let specular = if n_dot_l > 0.0 {
-            n.dot(h).max(0.0).powf(l.shininess)
+            specular_power(l.shininess, n.dot(h).max(0.0))
         } else {
             0.0
         };
@@ -623,6 +623,25 @@ pub fn illuminate(
                 + Vec3::splat(l.specular * w * specular));
     }
     c
+}
+
+/// `specular_power`: x^shininess, by `SHININESS_BITS` squarings when the shininess
+/// is a whole number (`specular_power_bits`), else by `powf`.
+pub fn specular_power(shininess: f32, x: f32) -> f32 {
+    let bits = lumivox_scene::gpu_data::specular_power_bits(shininess);
+    if bits == 0 {
+        return x.powf(shininess);
+    }
+    let n = shininess as u32;
+    let mut power = 1.0;
+    let mut x_2b = x;
+    for b in 0..bits {
+        if (n >> b) & 1 != 0 {
+            power *= x_2b;
+        }
+        x_2b *= x_2b;
+    }
+    power
 }
 
 /// `sample_color`: lit when the frame is shaded and the sample has opacity; without
@@ -662,6 +681,30 @@ pub fn sample_color(inp: &Inputs<'_>, p: Vec3, smp: Sample, src: Vec4, m: &RayMa
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The squarings give what `powf` gives, to rounding: each squaring doubles the
+    /// relative error it receives, so after ⌊log2 n⌋ of them it is about n · 2⁻²⁴.
+    #[test]
+    fn a_whole_shininess_by_squaring_is_the_power() {
+        let xs = [0.0f32, 0.05, 0.3, 0.5, 0.8, 0.95, 0.99, 0.999, 0.9999, 1.0];
+        let mut worst = 0.0f32;
+        for n in 1..=4096u32 {
+            let shininess = n as f32;
+            assert!(lumivox_scene::gpu_data::specular_power_bits(shininess) > 0);
+            for x in xs {
+                let exact = (f64::from(x)).powi(n as i32) as f32;
+                let err = (specular_power(shininess, x) - exact).abs();
+                let bound = 1e-30 + exact * n as f32 * 2.0 * f32::EPSILON;
+                assert!(
+                    err <= bound,
+                    "{x}^{n}: {} against {exact}",
+                    specular_power(shininess, x)
+                );
+                worst = worst.max(err);
+            }
+        }
+        assert!(worst < 2e-4, "{worst}");
+    }
 
     /// The lookup as defined: walk the keys from the first until one is unused or at
     /// or beyond `t`.

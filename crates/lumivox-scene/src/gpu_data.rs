@@ -7,7 +7,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
 
 pub use crate::global_light_data::GlobalUniforms;
-pub use crate::light_data::{GpuLight, LightingUniforms, perpendicular_basis};
+pub use crate::light_data::{GpuLight, LightingUniforms, perpendicular_basis, specular_power_bits};
 pub use crate::occlusion_data::LaoUniforms;
 pub use crate::path_data::{McIsoUniforms, PathUniforms};
 

@@ -96,6 +96,18 @@ pub fn perpendicular_basis(w: Vec3) -> (Vec3, Vec3) {
     (u, w.cross(u))
 }
 
+/// `SHININESS_BITS` of the lit kernels (`common/illumination.wgsl`): for a whole
+/// shininess s (1 ≤ s ≤ 4096, the range lighting accepts) the number of bits of s,
+/// and the kernels take the specular power x^s by that many squarings of x; 0 for
+/// any other shininess, which the kernels raise to by `pow`.
+pub fn specular_power_bits(shininess: f32) -> u32 {
+    if shininess.fract() == 0.0 && (1.0..=4096.0).contains(&shininess) {
+        u32::BITS - (shininess as u32).leading_zeros()
+    } else {
+        0
+    }
+}
+
 impl LightingUniforms {
     /// The block for a frame of a volume placed by `geometry`, seen by `camera`, its
     /// TF table baked for steps of `table_step_voxels`. Fails where the key light
@@ -281,5 +293,29 @@ impl LightingUniforms {
         self.light_w = w.to_array();
         self.map_bias = bias_voxels / (w * dims).length();
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn whole_shininesses_are_taken_by_as_many_squarings_as_they_have_bits() {
+        for (shininess, bits) in [
+            (1.0, 1),
+            (2.0, 2),
+            (7.0, 3),
+            (16.0, 5),
+            (40.0, 6),
+            (255.0, 8),
+            (4096.0, 13),
+            (12.5, 0),
+            (0.5, 0),
+            (4097.0, 0),
+            (f32::NAN, 0),
+        ] {
+            assert_eq!(specular_power_bits(shininess), bits, "{shininess}");
+        }
     }
 }

@@ -11,8 +11,8 @@ use crate::{GpuContext, RenderError};
 pub struct DeferredShadePass {
     pub(crate) bind_group_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
-    /// By (SHADING, GRADIENT, SHADOWS, AMBIENT).
-    pub(crate) pipelines: super::Pipelines<(u32, u32, u32, u32, u32, u32, u32)>,
+    /// By the specialisation constants the kernel reads (`pipeline`).
+    pub(crate) pipelines: super::Pipelines<RaycastVariant>,
 }
 
 impl DeferredShadePass {
@@ -117,15 +117,15 @@ impl DeferredShadePass {
         ctx: &GpuContext,
         v: RaycastVariant,
     ) -> Result<&wgpu::ComputePipeline, RenderError> {
-        let key = (
-            v.shading,
-            v.gradient,
-            v.shadows,
-            v.ambient,
-            v.global,
-            v.environment,
-            v.lights,
-        );
+        // The kernel reads these constants only; the others are left at their defaults.
+        let key = RaycastVariant {
+            mode: 0,
+            shadow_pairs: 0,
+            light_map: 0,
+            point_lights: 0,
+            adaptive_steps: 1,
+            ..v
+        };
         self.pipelines.get(
             ctx,
             &self.layout,
@@ -139,6 +139,7 @@ impl DeferredShadePass {
                 ("GLOBAL", f64::from(v.global)),
                 ("ENVIRONMENT", f64::from(v.environment)),
                 ("LIGHT_COUNT", f64::from(v.lights)),
+                ("SHININESS_BITS", f64::from(v.shininess_bits)),
             ],
         )
     }

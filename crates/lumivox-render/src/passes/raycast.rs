@@ -150,6 +150,7 @@ impl RaycastPass {
                 ("LIGHT_MAP", f64::from(variant.light_map)),
                 ("POINT_LIGHTS", f64::from(variant.point_lights)),
                 ("LIGHT_COUNT", f64::from(variant.lights)),
+                ("SHININESS_BITS", f64::from(variant.shininess_bits)),
                 ("ADAPTIVE_STEPS", f64::from(adaptive)),
             ],
         )
@@ -264,6 +265,10 @@ pub struct RaycastVariant {
     /// (`Lighting::light_count`), so the loop has a constant length (8–10% of a
     /// shaded frame on lavapipe); 0 in unlit variants, which have no such loop.
     pub lights: u32,
+    /// `SHININESS_BITS` ([`lumivox_scene::gpu_data::specular_power_bits`]): a whole
+    /// shininess is taken by squaring instead of `pow` (10% of a shaded frame on
+    /// lavapipe); 0 in unlit variants and for other shininesses.
+    pub shininess_bits: u32,
     /// `ADAPTIVE_STEPS` (`MultiresSampling::adaptive_steps`; DVR of multiresolution
     /// volumes only, else 1).
     pub adaptive_steps: u32,
@@ -283,6 +288,7 @@ impl RaycastVariant {
             light_map: 0,
             point_lights: 0,
             lights: 0,
+            shininess_bits: 0,
             adaptive_steps: 1,
         }
     }
@@ -348,6 +354,7 @@ impl RaycastVariant {
             light_map,
             point_lights: u32::from(l.has_point_lights()),
             lights: l.light_count(),
+            shininess_bits: lumivox_scene::gpu_data::specular_power_bits(l.shininess),
             adaptive_steps: 1,
         }
     }
