@@ -64,8 +64,25 @@ def run_measured(cmd, idle_cores, idle_timeout_s, cwd=None, env=None):
             "others_cores": round(max(0.0, others) / wall, 2) if wall > 0 else None}
 
 
+def _cpuinfo_fields():
+    """The first processor's fields in /proc/cpuinfo (empty where there is none)."""
+    fields = {}
+    try:
+        with open("/proc/cpuinfo") as f:
+            for ln in f:
+                if not ln.strip():
+                    break
+                key, _, value = ln.partition(":")
+                fields[key.strip()] = value.strip()
+    except OSError:
+        pass
+    return fields
+
+
 def cpu_model():
-    """The CPU's model name (lscpu, else /proc/cpuinfo) and the usable core count."""
+    """The CPU's model name (lscpu, else /proc/cpuinfo), with its family, model and
+    widest vector extension (a virtual machine's model name is often just the vendor's
+    line, e.g. "AMD EPYC", whichever generation it is), and the usable core count."""
     name = None
     try:
         out = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
@@ -73,11 +90,16 @@ def cpu_model():
                      if ln.startswith("Model name:")), None)
     except OSError:
         pass
-    if name is None:
-        try:
-            with open("/proc/cpuinfo") as f:
-                name = next((ln.split(":", 1)[1].strip() for ln in f
-                             if ln.startswith("model name")), None)
-        except OSError:
-            pass
-    return name or "unknown CPU", len(os.sched_getaffinity(0))
+    info = _cpuinfo_fields()
+    name = name or info.get("model name") or "unknown CPU"
+    details = []
+    if "cpu family" in info and "model" in info:
+        details.append(f"family {info['cpu family']} model {info['model']}")
+    flags = set(info.get("flags", "").split())
+    if "avx512f" in flags:
+        details.append("AVX-512")
+    elif "avx2" in flags:
+        details.append("AVX2")
+    if details:
+        name = f"{name} ({', '.join(details)})"
+    return name, len(os.sched_getaffinity(0))
