@@ -51,14 +51,15 @@ fn march_dvr(m: RayMarch) -> vec4<f32> {
     var i = 0u;
     while i < m.full_steps && acc.a < u.ert_threshold {
         let segment = next_segment(m, i);
-        i = segment.x;
-        while i < segment.y && acc.a < u.ert_threshold {
+        i = segment.start;
+        while i < segment.end && acc.a < u.ert_threshold {
+            i = past_hole(segment, i);
             var p = step_position(m, i);
             // k base steps at once where the block is coarse, sampled at their
             // middle, with the opacity of a k-times longer step: 1 − (1 − a)^k.
             var k = 1u;
             if ADAPTIVE_STEPS > 1u {
-                k = adaptive_steps(m, p, i, segment.y);
+                k = adaptive_steps(m, p, i, segment.end);
                 p = position_at(m, step_t(m, i) + 0.5 * f32(k - 1u) * m.dt);
             }
             let smp = fetch_sample(p);
@@ -67,7 +68,7 @@ fn march_dvr(m: RayMarch) -> vec4<f32> {
             acc = composite(acc, sample_color(p, smp, src, m, view), alpha);
             i += k;
         }
-        i = max(i, segment.y);
+        i = max(i, segment.end);
     }
     if m.last_fraction > 0.0 && acc.a < u.ert_threshold {
         let p = last_step_position(m);
@@ -187,12 +188,14 @@ fn march_surfaces(m: RayMarch) -> SurfaceMarch {
         var s = 0.0;
         var t = 0.0;
         while i < m.full_steps && !crossed && state.acc.a < u.ert_threshold {
+            // Surfaces take every step of a segment, its hole too: a crossing is
+            // found between consecutive samples.
             let segment = next_segment(m, i);
-            i = segment.x;
-            if i < segment.y && i > 0u && state.prev_step != i - 1u {
+            i = segment.start;
+            if i < segment.end && i > 0u && state.prev_step != i - 1u {
                 state = resample_previous(m, state, i - 1u);
             }
-            for (; i < segment.y && state.acc.a < u.ert_threshold; i++) {
+            for (; i < segment.end && state.acc.a < u.ert_threshold; i++) {
                 // Adaptive sampling: the bricks sampled here are those holding a
                 // surface, and in them the way from the previous sample to step i's
                 // is cut into iso_substeps parts, so that features thinner than a
@@ -213,7 +216,7 @@ fn march_surfaces(m: RayMarch) -> SurfaceMarch {
                     break;
                 }
             }
-            i = select(max(i, segment.y), i, crossed);
+            i = select(max(i, segment.end), i, crossed);
         }
         if crossed {
             state = composite_surfaces(m, view, state, t, s);

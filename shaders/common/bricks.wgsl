@@ -8,8 +8,9 @@
 // which is one step of a 3D DDA through the grid. An empty brick at distance d from
 // the nearest occupied one (brick_distance.wgsl) sits in the middle of an empty cube
 // of (2d − 1)³ bricks, so its run leaps to the exit of that cube. DVR samples whole
-// segments of runs (next_segment); the iso modes go run by run. Either way the
-// samples taken sit exactly where they would without skipping.
+// segments of runs (next_segment), stepping over the longest empty stretch inside
+// each (its hole); the iso modes go run by run. Either way the samples taken sit
+// exactly where they would without skipping.
 
 #import "common/raycast_bindings.wgsl"
 #import "common/ray.wgsl"
@@ -55,14 +56,27 @@ fn brick_run(m: RayMarch, i: u32) -> BrickRun {
     return run;
 }
 
-// The next segment of steps worth sampling from step `first_step`: it starts at the
-// next occupied run and goes on through occupied runs and narrow gaps (empty bricks
-// within MERGED_GAP of an occupied one), ending after its last occupied run, before
-// the first wider gap. Its empty steps contribute nothing, but one plain sample loop
-// per segment costs far less in lockstep than one loop per brick (measured: with
-// every brick occupied, a loop per brick was 1.7× slower than no skipping).
-// [x, y), with x = y = full_steps when nothing is left.
-fn next_segment(m: RayMarch, first_step: u32) -> vec2<u32> {
+// A segment of steps worth sampling, [start, end), and the longest run of empty
+// steps inside it, [hole_start, hole_end) (empty when hole_start = hole_end): the
+// narrow gaps keep one segment across empty bricks near occupied ones, but a ray
+// that runs alongside occupied bricks can cross many of them before it meets one.
+struct Segment {
+    start: u32,
+    end: u32,
+    hole_start: u32,
+    hole_end: u32,
+}
+
+// The next segment from step `first_step`: it starts at the next occupied run and
+// goes on through occupied runs and narrow gaps (empty bricks within MERGED_GAP of
+// an occupied one), ending after its last occupied run, before the first wider
+// gap. Its empty steps contribute nothing, but one plain sample loop per segment
+// costs far less in lockstep than one loop per brick (measured: with every brick
+// occupied, a loop per brick was 1.7× slower than no skipping), and a sample loop
+// that steps over the segment's hole (past_hole) costs one select per step where a
+// loop per gap would make the lanes wait for each other at every gap.
+// start = end = full_steps when nothing is left.
+fn next_segment(m: RayMarch, first_step: u32) -> Segment {
     var i = first_step;
     var start = m.full_steps;
     while i < m.full_steps {
@@ -73,14 +87,23 @@ fn next_segment(m: RayMarch, first_step: u32) -> vec2<u32> {
         }
         i = run.end;
     }
-    var end = start;
+    var segment = Segment(start, start, start, start);
     while i < m.full_steps {
         let run = brick_run(m, i);
         if !run.occupied && !run.narrow_gap {
             break;
         }
-        end = select(end, run.end, run.occupied);
+        // An occupied run closes the gap since the last one, [end, i).
+        let longer = run.occupied && i - segment.end > segment.hole_end - segment.hole_start;
+        segment.hole_start = select(segment.hole_start, segment.end, longer);
+        segment.hole_end = select(segment.hole_end, i, longer);
+        segment.end = select(segment.end, run.end, run.occupied);
         i = run.end;
     }
-    return vec2<u32>(start, end);
+    return segment;
+}
+
+// The step to sample at step i of a segment: i, or the hole's end where i is in it.
+fn past_hole(segment: Segment, i: u32) -> u32 {
+    return select(i, segment.hole_end, i >= segment.hole_start && i < segment.hole_end);
 }

@@ -119,14 +119,15 @@ fn shadow_transmittance(p: vec3<f32>, to: vec4<f32>, opaque: bool) -> vec3<f32> 
     var depth = vec3<f32>(0.0);
     var i = 0u;
     while i < m.full_steps && min3(depth) < OPAQUE_DEPTH {
-        var segment = vec2<u32>(i, m.full_steps);
+        var segment = Segment(i, m.full_steps, i, i);
         if light.shadow_skip == 1u {
             segment = next_segment(m, i);
         }
-        for (i = segment.x; i < segment.y && min3(depth) < OPAQUE_DEPTH; i++) {
+        for (i = segment.start; i < segment.end && min3(depth) < OPAQUE_DEPTH; i++) {
+            i = past_hole(segment, i);
             depth += step_optical_depth(step_position(m, i), light.shadow_step_voxels, opaque);
         }
-        i = max(i, segment.y);
+        i = max(i, segment.end);
     }
     if m.last_fraction > 0.0 && min3(depth) < OPAQUE_DEPTH {
         depth += step_optical_depth(

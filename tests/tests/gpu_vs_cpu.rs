@@ -434,6 +434,89 @@ fn clipping_and_skipping_match_the_cpu_twin() {
     }
 }
 
+/// Two slabs across z with one empty brick (8³) between them, seen along z: the
+/// narrow gaps keep one segment across the empty brick, and the DVR loop steps over
+/// that hole. The twin finds a hole on most rays and takes fewer samples for it; the
+/// GPU matches the twin, and its picture with skipping off (the skipped samples are
+/// transparent, so to rounding).
+#[test]
+fn dvr_steps_over_the_holes_of_segments_as_the_twin_does() {
+    use lumivox_reference::raycast::{count_samples_skipping, next_segment, setup_march};
+    // Slab A in brick row z = 1 (voxels 9–14), slab B in row 3 (25–30); row 2 and
+    // its aprons (voxels 15–24) are empty, one brick from both: a narrow gap.
+    let volume = volume_from_fn([40, 40, 40], |x, y, z| {
+        let ripple = 0.1 * ((x as f32 * 0.7).sin() * (y as f32 * 0.5).cos());
+        match z {
+            9..=14 => 0.45 + ripple,
+            25..=30 => 0.9 + ripple,
+            _ => 0.0,
+        }
+    });
+    let case = Case {
+        volume,
+        tf: Preset::Generic.transfer_function(),
+        camera: Camera {
+            projection: Projection::Perspective { vfov_deg: 30.0 },
+            eye: Vec3::new(0.15, 0.1, 2.4),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            near: 0.01,
+        },
+        settings: RenderSettings {
+            jitter: true,
+            background: [0.0; 4],
+            ..Default::default()
+        },
+        size: [40, 40],
+    };
+    let (rays_with_holes, with_holes, without_holes) = case.with_twin(|inp| {
+        let [w, h] = inp.u.image_size;
+        let (mut rays, mut without) = (0, 0u64);
+        for y in 0..h {
+            for x in 0..w {
+                let m = setup_march(inp.u, [x, y]);
+                let mut i = 0;
+                let mut holes = false;
+                while i < m.full_steps {
+                    let segment = next_segment(inp, &m, i);
+                    holes |= segment.hole_end > segment.hole_start;
+                    without += u64::from(segment.end - segment.start);
+                    i = segment.end.max(segment.start);
+                }
+                without += u64::from(m.last_fraction > 0.0);
+                rays += u32::from(holes);
+            }
+        }
+        (rays, count_samples_skipping(inp), without)
+    });
+    eprintln!(
+        "rays with a hole: {rays_with_holes} of {}; samples {with_holes} with holes, \
+         {without_holes} without",
+        40 * 40
+    );
+    assert!(
+        rays_with_holes > 40 * 40 / 2,
+        "only {rays_with_holes} rays have a hole in a segment"
+    );
+    // Each hole is one brick, 16 steps of half a voxel: about a third of a
+    // segment's samples.
+    assert!(
+        (with_holes as f64) < 0.85 * without_holes as f64,
+        "holes save too little: {with_holes} against {without_holes}"
+    );
+    compare(&case, "slabs with a hole, skip on");
+    let skip_off = Case {
+        settings: RenderSettings {
+            skip: false,
+            ..case.settings.clone()
+        },
+        ..case.clone()
+    };
+    let diff = max_abs_diff(&case.gpu().linear, &skip_off.gpu().linear);
+    // llvmpipe: 0 (the same samples composite in the same order).
+    assert!(diff < 1e-5, "holes change the picture by {diff}");
+}
+
 /// Re-shading a G-buffer with new surface colours equals a whole frame with them.
 fn reshading_matches_a_full_frame(case: &Case) {
     let ctx = lumivox_tests::gpu();

@@ -5,8 +5,8 @@ use glam::{Mat3, Mat4, Vec2, Vec3, Vec4, Vec4Swizzles};
 use lumivox_scene::gpu_data::LightingUniforms;
 
 use crate::raycast::{
-    Inputs, MAX_STEPS, RayMarch, classify, clip_segment, intersect_box, last_step_position,
-    next_segment, normalised_scalar, step_position,
+    Inputs, MAX_STEPS, RayMarch, Segment, classify, clip_segment, intersect_box,
+    last_step_position, next_segment, normalised_scalar, past_hole, step_position,
 };
 
 /// The lit pipeline's inputs: the uniform block, the specialisation constants and
@@ -324,17 +324,23 @@ pub fn shadow_transmittance(
     let mut depth = Vec3::ZERO;
     let mut i = 0;
     while i < m.full_steps && min3(depth) < OPAQUE_DEPTH {
-        let (start, end) = if l.shadow_skip == 1 {
+        let segment = if l.shadow_skip == 1 {
             next_segment(inp, &m, i)
         } else {
-            (i, m.full_steps)
+            Segment {
+                start: i,
+                end: m.full_steps,
+                hole_start: i,
+                hole_end: i,
+            }
         };
-        i = start;
-        while i < end && min3(depth) < OPAQUE_DEPTH {
+        i = segment.start;
+        while i < segment.end && min3(depth) < OPAQUE_DEPTH {
+            i = past_hole(&segment, i);
             depth += step_optical_depth(inp, l, step_position(&m, i), l.shadow_step_voxels, opaque);
             i += 1;
         }
-        i = i.max(end);
+        i = i.max(segment.end);
     }
     if m.last_fraction > 0.0 && min3(depth) < OPAQUE_DEPTH {
         depth += step_optical_depth(

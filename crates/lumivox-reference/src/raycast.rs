@@ -252,7 +252,16 @@ pub struct BrickRun {
 
 const MERGED_GAP: u32 = 2;
 
-pub fn next_segment(inp: &Inputs<'_>, m: &RayMarch, first_step: u32) -> (u32, u32) {
+/// `Segment`: steps [start, end) and the longest empty run inside, [hole_start, hole_end).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Segment {
+    pub start: u32,
+    pub end: u32,
+    pub hole_start: u32,
+    pub hole_end: u32,
+}
+
+pub fn next_segment(inp: &Inputs<'_>, m: &RayMarch, first_step: u32) -> Segment {
     let mut i = first_step;
     let mut start = m.full_steps;
     while i < m.full_steps {
@@ -263,18 +272,37 @@ pub fn next_segment(inp: &Inputs<'_>, m: &RayMarch, first_step: u32) -> (u32, u3
         }
         i = run.end;
     }
-    let mut end = start;
+    let mut segment = Segment {
+        start,
+        end: start,
+        hole_start: start,
+        hole_end: start,
+    };
     while i < m.full_steps {
         let run = brick_run(inp, m, i);
         if !run.occupied && !run.narrow_gap {
             break;
         }
+        // An occupied run closes the gap since the last one, [end, i).
+        if run.occupied && i - segment.end > segment.hole_end - segment.hole_start {
+            segment.hole_start = segment.end;
+            segment.hole_end = i;
+        }
         if run.occupied {
-            end = run.end;
+            segment.end = run.end;
         }
         i = run.end;
     }
-    (start, end)
+    segment
+}
+
+/// `past_hole`: step i, or the hole's end where i is in it.
+pub fn past_hole(segment: &Segment, i: u32) -> u32 {
+    if (segment.hole_start..segment.hole_end).contains(&i) {
+        segment.hole_end
+    } else {
+        i
+    }
 }
 
 pub fn brick_run(inp: &Inputs<'_>, m: &RayMarch, i: u32) -> BrickRun {
@@ -449,13 +477,14 @@ pub fn march_dvr(inp: &Inputs<'_>, m: &RayMarch) -> Vec4 {
     let mut acc = Vec4::ZERO;
     let mut i = 0;
     while i < m.full_steps && acc.w < u.ert_threshold {
-        let (start, end) = next_segment(inp, m, i);
-        i = start;
-        while i < end && acc.w < u.ert_threshold {
+        let segment = next_segment(inp, m, i);
+        i = segment.start;
+        while i < segment.end && acc.w < u.ert_threshold {
+            i = past_hole(&segment, i);
             let mut p = step_position(m, i);
             let mut k = 1;
             if let Some(mr) = inp.multires.filter(|mr| mr.sampling.adaptive_steps > 1) {
-                k = adaptive_steps(inp, &mr, m, p, i, end);
+                k = adaptive_steps(inp, &mr, m, p, i, segment.end);
                 p = position_at(m, step_t(m, i) + 0.5 * (k - 1) as f32 * m.dt);
             }
             let smp = fetch_sample(inp, p);
@@ -468,7 +497,7 @@ pub fn march_dvr(inp: &Inputs<'_>, m: &RayMarch) -> Vec4 {
             acc = composite(acc, sample_color(inp, p, smp, src, m), alpha);
             i += k;
         }
-        i = i.max(end);
+        i = i.max(segment.end);
     }
     if m.last_fraction > 0.0 && acc.w < u.ert_threshold {
         let p = last_step_position(m);
@@ -593,7 +622,8 @@ pub fn march_surfaces(inp: &Inputs<'_>, m: &RayMarch, mode: RenderMode) -> Surfa
     };
     let mut i = 0;
     while i < m.full_steps && state.acc.w < u.ert_threshold {
-        let (start, end) = next_segment(inp, m, i);
+        // Every step of the segment, its hole too (crossings between consecutive samples).
+        let Segment { start, end, .. } = next_segment(inp, m, i);
         i = start;
         if i < end && i > 0 && state.prev_step != Some(i - 1) {
             resample(&mut state, i - 1);
@@ -745,8 +775,8 @@ pub fn count_samples(u: &RaycastUniforms) -> u64 {
 }
 
 /// Samples a DVR frame takes with skipping, early termination aside: the full
-/// steps of its segments (occupied runs and the narrow gaps between them) plus the
-/// last partial step, summed over pixels.
+/// steps of its segments (occupied runs and the narrow gaps between them) less their
+/// holes, plus the last partial step, summed over pixels.
 pub fn count_samples_skipping(inp: &Inputs<'_>) -> u64 {
     let [w, h] = inp.u.image_size;
     let mut total = 0u64;
@@ -755,9 +785,10 @@ pub fn count_samples_skipping(inp: &Inputs<'_>) -> u64 {
             let m = setup_march(inp.u, [x, y]);
             let mut i = 0;
             while i < m.full_steps {
-                let (start, end) = next_segment(inp, &m, i);
-                total += u64::from(end - start);
-                i = end.max(start);
+                let segment = next_segment(inp, &m, i);
+                total += u64::from(segment.end - segment.start)
+                    - u64::from(segment.hole_end - segment.hole_start);
+                i = segment.end.max(segment.start);
             }
             total += u64::from(m.last_fraction > 0.0);
         }
