@@ -9,8 +9,9 @@
 // the nearest occupied one (brick_distance.wgsl) sits in the middle of an empty cube
 // of (2d − 1)³ bricks, so its run leaps to the exit of that cube. DVR samples whole
 // segments of runs (next_segment), stepping over the longest empty stretch inside
-// each (its hole); the iso modes go run by run. Either way the samples taken sit
-// exactly where they would without skipping.
+// each (its hole), as do shadow rays; the iso modes walk the same segments, hole
+// included, since they compare consecutive samples. Either way the samples taken
+// sit exactly where they would without skipping.
 
 #import "common/raycast_bindings.wgsl"
 #import "common/ray.wgsl"
